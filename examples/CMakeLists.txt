@@ -1,0 +1,9 @@
+# Small programs a user copies. Each examples/<name>.cpp becomes example_<name>. They use only the
+# exported targets, so examples/standalone/ builds the same files against an installed slamadapt.
+file(GLOB example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${example_sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(example_${name} ${src})
+  target_link_libraries(example_${name} PRIVATE slamadapt::runtime)
+  slamadapt_target_defaults(example_${name})
+endforeach()

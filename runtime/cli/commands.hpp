@@ -1,0 +1,12 @@
+// Sub-commands of the `slamadapt` program. Each lives in its own file under runtime/cli/ and adds
+// itself to the app with add_<name>_command(app); main.cpp lists them. A command reports bad input
+// by throwing (std::exception); main prints "slamadapt: <reason>" on one line and exits non-zero.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace slamadapt::cli {
+
+
+
+}  // namespace slamadapt::cli

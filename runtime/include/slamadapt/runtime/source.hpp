@@ -1,0 +1,58 @@
+// Frame sources: where frames come from (recorded datasets, the synthetic scene, a live camera, DDS).
+//
+// A source is pulled by one consumer thread. `next()` fills a caller-owned Frame (reused from call
+// to call, so the steady state does not allocate) and says whether it produced a frame, skipped a
+// bad one (with the reason: the caller counts and reports it, then pulls again), reached the end,
+// or failed for good. Sources are named by a URI-like string, e.g. `tum:PATH`, `icl:PATH`,
+// `synthetic:PRESET?seed=N`, `openni2:DEVICE_OR_ONI_FILE`; `open_source` throws SourceError with a
+// message naming what was wrong (the string, the path, the file and line).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "slamadapt/runtime/frame.hpp"
+
+namespace slamadapt::runtime {
+
+/// Thrown when a source cannot be opened (bad string, missing folder, malformed list...).
+class SourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct SourceInfo {
+  std::string uri;            ///< the string the source was opened with
+  std::string description;    ///< one line for logs, e.g. "TUM folder /data/fr1_rpy, 240 frames"
+  int width = 0;              ///< image size of the frames it produces
+  int height = 0;
+  Intrinsics intrinsics;
+  double nominal_rate_hz = 30.0;          ///< recorded or sensor rate
+  std::optional<std::int64_t> frame_count;  ///< known for recorded data
+  bool has_ground_truth = false;
+};
+
+enum class PullStatus {
+  kFrame,    ///< `frame` holds the next frame
+  kSkipped,  ///< a bad frame was skipped; `reason` says which and why; pull again
+  kEnd,      ///< no more frames
+  kFailed,   ///< the source failed for good; `reason` says why
+};
+
+struct PullResult {
+  PullStatus status = PullStatus::kEnd;
+  std::string reason;  ///< empty for kFrame / kEnd
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  [[nodiscard]] virtual const SourceInfo& info() const = 0;
+  /// Fills `frame` with the next frame. Blocking is allowed (a live camera waits for its sensor).
+  [[nodiscard]] virtual PullResult next(Frame& frame) = 0;
+};
+
+}  // namespace slamadapt::runtime

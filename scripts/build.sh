@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# One entry point for a fresh Debian 12 machine: installs the missing Debian packages, builds, then
+#   run   -> runs the main job: `slamadapt run` on the built-in synthetic scene   (Release build)
+#   test  -> runs the whole test suite with warnings as errors                      (Release build)
+#   asan  -> runs the unit tests under AddressSanitizer + UndefinedBehaviorSanitizer
+# Usage: scripts/build.sh run|test|asan      (as root, or as a user who can sudo apt-get)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-run}
+jobs=${SLAMADAPT_JOBS:-$(nproc)}
+
+scripts/install-deps.sh
+
+case "$mode" in
+  run)
+    cmake --preset release -DSLAMADAPT_BUILD_TESTS=OFF -DSLAMADAPT_BUILD_BENCHMARKS=OFF >/dev/null
+    cmake --build build/release -j "$jobs" --target slamadapt
+    ./build/release/runtime/slamadapt run --out build/release/run-synthetic
+    ;;
+  test)
+    cmake --preset ci >/dev/null
+    cmake --build build/ci -j "$jobs"
+    ctest --preset ci -j "$jobs"
+    ;;
+  asan)
+    cmake --preset asan >/dev/null
+    cmake --build build/asan -j "$jobs"
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --preset asan -j "$jobs"
+    ;;
+  *)
+    echo "usage: scripts/build.sh run|test|asan" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,75 @@
+# Tests. Every file is picked up by its name, so adding a test needs no CMake edit:
+#   unit/<name>_test.cpp          -> executable test_<name>, label "unit"
+#   unit/<name>_data_test.cpp     -> also label "data" (needs ../shared/data; skipped outside CI)
+#   integration/<name>_test.cpp   -> label "integration" (+ "data" for *_data_test.cpp)
+#   fuzz/<name>_fuzz.cpp          -> fuzz target; CTest replays fuzz/corpus/<name>/*  (label "fuzz")
+#   bench/bench_<name>.cpp        -> Google Benchmark executable (not run by CTest; see docs/BENCHMARKS.md)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+include(GoogleTest)
+
+set(SLAMADAPT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Real data for tests (TUM fr1_rpy, trajectories); env SLAMADAPT_DATA_DIR overrides at run time")
+
+add_library(slamadapt_test_support INTERFACE)
+target_include_directories(slamadapt_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(slamadapt_test_support INTERFACE
+  SLAMADAPT_DEFAULT_DATA_DIR="${SLAMADAPT_DATA_DIR}"
+  SLAMADAPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SLAMADAPT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_link_libraries(slamadapt_test_support INTERFACE slamadapt::runtime ${OpenCV_LIBS}
+                      nlohmann_json::nlohmann_json yaml-cpp CycloneDDS::ddsc slamadapt::idl_types)
+
+function(slamadapt_add_gtests folder label)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  foreach(src ${test_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    string(REGEX REPLACE "_test$" "" name ${stem})
+    set(labels ${label})
+    if(stem MATCHES "_data_test$")
+      list(APPEND labels data)
+    endif()
+    add_executable(test_${name} ${src})
+    target_link_libraries(test_${name} PRIVATE slamadapt_test_support GTest::gtest GTest::gmock
+                                               GTest::gtest_main Threads::Threads)
+    slamadapt_target_defaults(test_${name})
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "${labels}" ENVIRONMENT "SLAMADAPT_TEST=1")
+  endforeach()
+endfunction()
+
+if(SLAMADAPT_BUILD_TESTS)
+  slamadapt_add_gtests(unit unit)
+  slamadapt_add_gtests(integration integration)
+
+  # Fuzz targets: built with libFuzzer under clang (SLAMADAPT_LIBFUZZER=ON), otherwise linked with a
+  # replay driver so that CTest runs every seed of the corpus through the target.
+  option(SLAMADAPT_LIBFUZZER "Build fuzz targets with -fsanitize=fuzzer (clang)" OFF)
+  file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
+  foreach(src ${fuzz_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    string(REGEX REPLACE "_fuzz$" "" name ${stem})
+    if(SLAMADAPT_LIBFUZZER)
+      add_executable(fuzz_${name} ${src})
+      target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+      target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    else()
+      add_executable(fuzz_${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay_main.cpp)
+    endif()
+    target_link_libraries(fuzz_${name} PRIVATE slamadapt_test_support)
+    slamadapt_target_defaults(fuzz_${name})
+    add_test(NAME fuzz_replay_${name}
+             COMMAND fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
+    set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS fuzz)
+  endforeach()
+endif()
+
+if(SLAMADAPT_BUILD_BENCHMARKS)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
+  foreach(src ${bench_sources})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE slamadapt_test_support benchmark::benchmark)
+    slamadapt_target_defaults(${name})
+  endforeach()
+endif()
