@@ -2,6 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(slamadapt VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Run-time adaptation middleware for embedded RGB-D SLAM")
 
+option(BUILD_SHARED_LIBS "Build slamadapt's libraries as shared libraries (their private dependencies then stay private)" ON)
 option(SLAMADAPT_BUILD_TESTS "Build unit, integration and fuzz tests" ON)
 option(SLAMADAPT_BUILD_BENCHMARKS "Build benchmarks in tests/bench" ON)
 option(SLAMADAPT_BUILD_EXAMPLES "Build examples/ against the in-tree targets" ON)
@@ -15,6 +16,9 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+
+# Installed programs and plugins find the installed libraries.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)

@@ -74,3 +74,11 @@ if(SLAMADAPT_BUILD_BENCHMARKS)
     slamadapt_target_defaults(${name})
   endforeach()
 endif()
+
+# find_package(slamadapt) from an installed tree builds and links the examples.
+if(SLAMADAPT_BUILD_TESTS AND NOT SLAMADAPT_SANITIZERS)
+  add_test(NAME install_find_package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/check-install.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR})
+  set_tests_properties(install_find_package PROPERTIES LABELS install RUN_SERIAL TRUE TIMEOUT 900)
+endif()
