@@ -42,11 +42,14 @@ TEST(Events, KeptReasonsAreExactlyTheKeepRules) {
   EXPECT_TRUE(is_kept(DecisionReason::kIntensityDivergence));
   EXPECT_TRUE(is_kept(DecisionReason::kDepthDivergence));
   EXPECT_TRUE(is_kept(DecisionReason::kGatingPaused));
+  EXPECT_TRUE(is_kept(DecisionReason::kEveryFrame));
+  EXPECT_TRUE(is_kept(DecisionReason::kFixedRateKeep));
   EXPECT_FALSE(is_kept(DecisionReason::kBelowThreshold));
   EXPECT_FALSE(is_kept(DecisionReason::kInputQueueFull));
   EXPECT_FALSE(is_kept(DecisionReason::kSlamQueueFull));
   EXPECT_FALSE(is_kept(DecisionReason::kInvalidFrame));
   EXPECT_FALSE(is_kept(DecisionReason::kFixedRate));
+  EXPECT_FALSE(is_kept(DecisionReason::kRuntimeStopped));
 }
 
 TEST(Events, CommandKindNamesRoundTrip) {

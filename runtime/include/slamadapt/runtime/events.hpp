@@ -84,19 +84,23 @@ enum class DecisionReason : std::uint8_t {
   kMaxGap,             ///< the time since the last kept frame exceeded the gate's max_gap_s
   kIntensityDivergence,  ///< delta_I >= tau_I
   kDepthDivergence,      ///< delta_D >= tau_D (and delta_I < tau_I)
+  kEveryFrame,         ///< comparison mode GateMode::kEveryFrame: every frame is kept
+  kFixedRateKeep,      ///< comparison mode GateMode::kFixedRate: the one frame in k that is kept
   // dropped
   kBelowThreshold,     ///< delta_I < tau_I and delta_D < tau_D: too little new information
   kInputQueueFull,     ///< the source side overran the gate; the oldest queued frame was dropped
   kSlamQueueFull,      ///< kept by the gate, but the SLAM queue was full; dropped (oldest policy)
   kInvalidFrame,       ///< divergence could not be computed (empty image, size change, no data)
   kFixedRate,          ///< dropped by the fixed-rate throttle (comparison mode, keep 1 in k)
+  kRuntimeStopped,     ///< kept, but the run stopped (SLAM fault, kStop) before SLAM took it
 };
 
 /// True for the reasons that pass a frame to SLAM.
 [[nodiscard]] constexpr bool is_kept(DecisionReason r) {
   return r == DecisionReason::kFirstFrame || r == DecisionReason::kGatingPaused ||
          r == DecisionReason::kMaxGap || r == DecisionReason::kIntensityDivergence ||
-         r == DecisionReason::kDepthDivergence;
+         r == DecisionReason::kDepthDivergence || r == DecisionReason::kEveryFrame ||
+         r == DecisionReason::kFixedRateKeep;
 }
 
 /// Stable lower-case names (used in CSV, JSON and DDS strings; never change a published one).
@@ -107,11 +111,14 @@ enum class DecisionReason : std::uint8_t {
     case DecisionReason::kMaxGap: return "max_gap";
     case DecisionReason::kIntensityDivergence: return "intensity_divergence";
     case DecisionReason::kDepthDivergence: return "depth_divergence";
+    case DecisionReason::kEveryFrame: return "every_frame";
+    case DecisionReason::kFixedRateKeep: return "fixed_rate_keep";
     case DecisionReason::kBelowThreshold: return "below_threshold";
     case DecisionReason::kInputQueueFull: return "input_queue_full";
     case DecisionReason::kSlamQueueFull: return "slam_queue_full";
     case DecisionReason::kInvalidFrame: return "invalid_frame";
     case DecisionReason::kFixedRate: return "fixed_rate";
+    case DecisionReason::kRuntimeStopped: return "runtime_stopped";
   }
   return "unknown";
 }
@@ -126,6 +133,10 @@ struct FrameDecision {
   std::uint64_t sequence = 0;   ///< 0-based count of frames pushed into the runtime
   double delta_I = kNotComputed;  ///< intensity divergence against the reference (last kept) frame
   double delta_D = kNotComputed;  ///< depth divergence against the reference frame
+  /// Divergence against the previous frame the gate saw (kept or not), for logs and difficulty
+  /// statistics (DESIGN.md "Reference frame"); the gate does not use it.
+  double delta_I_consecutive = kNotComputed;
+  double delta_D_consecutive = kNotComputed;
   double tau_I = kNotComputed;    ///< intensity threshold in effect for this frame
   double tau_D = kNotComputed;    ///< depth threshold in effect for this frame
   double battery_soc = kNotComputed;  ///< state of charge in [0, 1] the gate used
@@ -161,6 +172,8 @@ struct FramePose {
   double slam_ms = kNotComputed;  ///< wall time of Pipeline::process for this frame
   double pose_latency_ms = kNotComputed;  ///< arrival (push) to pose available, steady clock
   double energy_j = 0.0;        ///< energy charged to the battery model for this frame
+  bool has_ground_truth = false;  ///< the frame carried a ground-truth pose
+  Eigen::Isometry3d T_world_cam_gt = Eigen::Isometry3d::Identity();
   std::int64_t wall_ns = 0;
 };
 
@@ -261,6 +274,7 @@ enum class EventKind : std::uint8_t {
   kSourceEnded,       ///< the source reached its end
   kSourceFailed,      ///< the source failed for good; the run ends
   kStopped,           ///< the runtime stopped (detail: why); always the last event
+  kNoEligibleProfile, ///< no profile meets the application's targets: all are treated as eligible
 };
 
 [[nodiscard]] constexpr std::string_view to_string(EventKind k) {
@@ -277,6 +291,7 @@ enum class EventKind : std::uint8_t {
     case EventKind::kSourceEnded: return "source_ended";
     case EventKind::kSourceFailed: return "source_failed";
     case EventKind::kStopped: return "stopped";
+    case EventKind::kNoEligibleProfile: return "no_eligible_profile";
   }
   return "unknown";
 }
@@ -308,16 +323,17 @@ struct AdaptationEvent {
 /// Frame counters since the start of the run. Invariant once the run has drained:
 /// frames_in == kept_by_gate + dropped_below_threshold + dropped_input_queue_full +
 ///              dropped_invalid + dropped_fixed_rate, and
-/// kept_by_gate == processed + dropped_slam_queue_full.
+/// kept_by_gate == processed + dropped_slam_queue_full + dropped_runtime_stopped.
 struct FrameCounters {
   std::uint64_t frames_in = 0;            ///< frames pushed into the runtime
-  std::uint64_t kept_by_gate = 0;         ///< gate said keep
+  std::uint64_t kept_by_gate = 0;         ///< gate said keep (every kept reason)
   std::uint64_t processed = 0;            ///< reached Pipeline::process (incl. failed ones)
   std::uint64_t dropped_below_threshold = 0;
   std::uint64_t dropped_input_queue_full = 0;
   std::uint64_t dropped_slam_queue_full = 0;
   std::uint64_t dropped_invalid = 0;
   std::uint64_t dropped_fixed_rate = 0;
+  std::uint64_t dropped_runtime_stopped = 0;  ///< kept but never processed: the run stopped first
   std::uint64_t source_skipped = 0;       ///< bad frames the source skipped (never pushed)
   std::uint64_t slam_failures = 0;        ///< process() threw or stalled
   std::uint64_t tracking_lost = 0;        ///< process() returned kLost
@@ -343,6 +359,7 @@ struct RuntimeState {
   std::uint32_t slam_queue_depth = 0;
   std::uint32_t slam_queue_capacity = 0;
   bool out_of_envelope = false;   ///< no eligible profile covers the current divergence
+  bool slam_stalled = false;      ///< a Pipeline::process call is past the watchdog timeout
   bool paused = false;            ///< gating paused by command (every frame kept)
   bool running = false;           ///< false once stop() has completed
 };
