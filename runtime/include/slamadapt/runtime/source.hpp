@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "slamadapt/runtime/frame.hpp"
 
@@ -33,6 +34,18 @@ struct SourceInfo {
   double nominal_rate_hz = 30.0;          ///< recorded or sensor rate
   std::optional<std::int64_t> frame_count;  ///< known for recorded data
   bool has_ground_truth = false;
+  /// Problems found at open time that did not stop the source (e.g. list lines skipped under
+  /// SourceOptions::skip_bad_list_lines), one message each naming the file and line.
+  std::vector<std::string> warnings;
+};
+
+/// Running counts a source keeps; read them from the consumer thread (or after the run).
+struct SourceCounters {
+  std::int64_t delivered = 0;  ///< frames returned with PullStatus::kFrame
+  std::int64_t skipped = 0;    ///< bad frames returned as PullStatus::kSkipped
+  /// Real-time playback only: frames produced on schedule that the consumer never took (they
+  /// were overwritten in the bounded queue, drop-oldest).
+  std::int64_t untaken = 0;
 };
 
 enum class PullStatus {
@@ -53,6 +66,8 @@ class FrameSource {
   [[nodiscard]] virtual const SourceInfo& info() const = 0;
   /// Fills `frame` with the next frame. Blocking is allowed (a live camera waits for its sensor).
   [[nodiscard]] virtual PullResult next(Frame& frame) = 0;
+  /// Counters so far. Sources that do not count return zeros.
+  [[nodiscard]] virtual SourceCounters counters() const { return {}; }
 };
 
 }  // namespace slamadapt::runtime
