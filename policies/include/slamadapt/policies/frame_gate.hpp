@@ -1,0 +1,128 @@
+// Frame gate: decides, per received frame, whether it is passed to SLAM (DESIGN.md "Frame gate").
+//
+// A frame is kept when it is the first one (or the first after reset() / a clock jump backwards),
+// when delta_I >= tau_I or delta_D >= tau_D, or when more than `max_gap_s` passed since the last kept
+// frame. The thresholds come from a threshold law of the battery's state of charge b and the SLAM
+// side's backlog q (queue fill fraction), and are capped at kappa * the active profile's MS bound so
+// that gating never pushes the stream past what the profile was validated for:
+//
+//   pressure  p = clamp(law(b) + backlog_weight * q, 0, 1)       law(b) = (1 - b)^gamma by default
+//   tau_X     = min(tau_min_X + (tau_max_X - tau_min_X) * p,  kappa * M_X)      X in {I, D}
+//
+// so tau is non-increasing in b, non-decreasing in q, and never above kappa * M_X (the cap wins over
+// tau_min too). While paused (the DDS pause command), every frame is kept.
+//
+// Pure logic: no I/O, no threads, no allocation in decide(). One gate per stream, one thread.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "slamadapt/policies/types.hpp"
+
+namespace slamadapt::policies {
+
+/// How the battery's state of charge b in [0, 1] maps to the gate's pressure in [0, 1]
+/// (0 = thresholds at tau_min, 1 = at tau_max).
+enum class ThresholdLaw {
+  kPower,     ///< (1 - b)^gamma   (default; gamma > 1 keeps tau near tau_min until the battery is low)
+  kLinear,    ///< 1 - b
+  kConstant,  ///< 0: the battery is ignored (only the backlog raises tau)
+  kCustom,    ///< GateOptions::custom_law(b), clamped to [0, 1]
+};
+
+struct GateOptions {
+  /// Threshold range for intensity divergence (nats). Defaults sized from TUM fr1_rpy raw KL
+  /// (median ~0.012, p95 ~0.14 between consecutive frames): at full charge a frame with ~ the median
+  /// change since the last kept frame is dropped, a clearly new one is kept.
+  double tau_min_intensity = 0.02;
+  double tau_max_intensity = 0.2;
+  /// Threshold range for depth divergence (nats).
+  double tau_min_depth = 0.02;
+  double tau_max_depth = 0.2;
+
+  ThresholdLaw law = ThresholdLaw::kPower;
+  double gamma = 2.0;  ///< exponent of kPower, > 0
+  /// Used when law == kCustom: b -> pressure. Called once per decide(); must not allocate or throw.
+  std::function<double(double)> custom_law;
+
+  /// Pressure added per unit of backlog (queue fill fraction in [0, 1]); 0 disables. With the
+  /// default a full SLAM queue adds half of the threshold range.
+  double backlog_weight = 0.5;
+
+  /// Cap: tau_X <= kappa * M_X of the active profile, kappa in (0, 1].
+  double kappa = 0.5;
+
+  /// A frame is kept when more than this passed since the last kept frame (seconds, > 0).
+  double max_gap_s = 0.5;
+
+  /// Empty when valid, else one line per broken rule ("GateOptions.kappa = 1.5: must be in (0, 1]").
+  [[nodiscard]] std::string validate() const;
+};
+
+/// Why the gate kept or dropped a frame.
+enum class GateReason {
+  kFirstFrame,      ///< first frame, after reset(), or timestamp earlier than the last kept frame
+  kPaused,          ///< gating paused: every frame kept
+  kIntensity,       ///< delta_I >= tau_I
+  kDepth,           ///< delta_D >= tau_D (and not delta_I >= tau_I)
+  kGap,             ///< time since the last kept frame > max_gap_s (and neither divergence reached)
+  kBelowThreshold,  ///< dropped: both divergences below their thresholds, gap within the limit
+};
+
+/// Stable lower-case name ("first_frame", "paused", "intensity", "depth", "gap", "below_threshold").
+[[nodiscard]] const char* to_string(GateReason reason);
+
+/// What the gate is told about one frame.
+struct GateInput {
+  double t_s = 0.0;        ///< frame timestamp (source clock, seconds)
+  Divergence divergence;   ///< against the last frame passed to SLAM
+  double state_of_charge = 1.0;  ///< b; clamped to [0, 1], NaN treated as 0 (empty)
+  double backlog = 0.0;          ///< SLAM queue fill fraction; clamped to [0, 1], NaN as 1 (full)
+  MsBound active_bound;          ///< MS bound of the active profile (inf: no cap)
+};
+
+struct GateDecision {
+  bool keep = false;
+  GateReason reason = GateReason::kBelowThreshold;
+  Thresholds thresholds;          ///< tau used for this frame (after the cap)
+  Thresholds uncapped;            ///< tau from the law before the kappa cap
+  bool capped_intensity = false;  ///< tau_I was lowered by the kappa cap
+  bool capped_depth = false;      ///< tau_D was lowered by the kappa cap
+  double pressure = 0.0;          ///< p in [0, 1] of the law (battery + backlog)
+  double gap_s = 0.0;             ///< time since the last kept frame (0 for a first frame)
+};
+
+/// Thresholds for state of charge b, backlog q and active bound, by the law above. Pure function;
+/// FrameGate::decide uses it. `options` must be valid.
+[[nodiscard]] GateDecision compute_thresholds(const GateOptions& options, double state_of_charge,
+                                              double backlog, const MsBound& active_bound);
+
+class FrameGate {
+ public:
+  /// Throws std::invalid_argument with validate()'s message when `options` are invalid.
+  explicit FrameGate(GateOptions options);
+
+  /// Decides for one frame and, when kept, remembers its time as the last kept frame's.
+  /// No allocation, no throw.
+  [[nodiscard]] GateDecision decide(const GateInput& input);
+
+  /// Pause (true: keep every frame, reason kPaused) or resume gating.
+  void set_paused(bool paused) { paused_ = paused; }
+  [[nodiscard]] bool paused() const { return paused_; }
+
+  /// Forgets the last kept frame: the next frame is kept as kFirstFrame (e.g. after a re-init).
+  void reset() { has_kept_ = false; }
+
+  [[nodiscard]] const GateOptions& options() const { return options_; }
+  /// Time of the last kept frame; meaningless before the first decision.
+  [[nodiscard]] double last_kept_t_s() const { return last_kept_t_s_; }
+
+ private:
+  GateOptions options_;
+  bool paused_ = false;
+  bool has_kept_ = false;
+  double last_kept_t_s_ = 0.0;
+};
+
+}  // namespace slamadapt::policies

@@ -1,0 +1,214 @@
+// Profile switcher: picks, per kept frame, which Pareto profile the SLAM pipeline should run
+// (DESIGN.md "Profile switching").
+//
+// Profiles are points of a Pareto front with the MS bound (M_I, M_D) they were validated at and
+// their measured metrics. Eligible profiles meet the application's targets (ATE <= max_ate_m, time
+// per frame <= frame_budget_ms). For every kept frame the switcher updates a divergence statistic s
+// (per component: the raw value, or a quantile over the last few kept frames, see
+// DivergenceStatistic) and then:
+//   - s outside the active bound (s_I > M_I or s_D > M_D): switch to the cheapest eligible profile
+//     whose bound covers s ("bound_exceeded"); if none covers it, to the most robust eligible one and
+//     report "out of envelope";
+//   - s inside the active bound: a cheaper eligible profile p whose bound, shrunk by down_margin,
+//     has covered s without a break for down_dwell_s becomes active ("calm"; the cheapest such p);
+//   - never two switches within min_dwell_s (the switch waits; held_by_dwell says so).
+// Commands: force(p) switches at once and freezes automatic switching until release(); changing the
+// targets re-evaluates eligibility at once. Every switch is a SwitchEvent with its reason and the
+// numbers behind it; whether it is free or costs a re-initialisation comes from per-pair costs given
+// as data (what the pipeline's ParamDescription::apply says for the parameters that differ).
+//
+// Pure logic, one thread: commands from another thread (DDS) must be handed to the thread that owns
+// the switcher. update() does not allocate and does not throw.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "slamadapt/policies/types.hpp"
+
+namespace slamadapt::policies {
+
+/// What a switch between two profiles costs the pipeline (mirrors slam::ApplyMode).
+enum class SwitchCost {
+  kLive,      ///< free: takes effect at the next frame, map kept
+  kResample,  ///< the map is resampled at the next frame
+  kReinit,    ///< the pipeline re-initialises (new map at the current pose)
+};
+[[nodiscard]] const char* to_string(SwitchCost cost);  ///< "live", "resample", "reinit"
+
+struct ProfileMetrics {
+  double ate_m = 0.0;              ///< absolute trajectory error at the profile's MS bound
+  double time_per_frame_ms = 0.0;  ///< SLAM time per processed frame
+  std::optional<double> memory_mb;
+  std::optional<double> energy_j_per_frame;
+};
+
+/// One point of the front, as the switcher sees it (the parameters stay with the caller, indexed
+/// like this list).
+struct ProfilePoint {
+  std::string name;
+  MsBound ms_bound;
+  ProfileMetrics metrics;
+};
+
+struct ApplicationTargets {
+  double max_ate_m = std::numeric_limits<double>::infinity();        ///< > 0
+  double frame_budget_ms = std::numeric_limits<double>::infinity();  ///< > 0
+  [[nodiscard]] std::string validate() const;
+};
+
+/// Which divergence of the kept frames is compared with the bounds.
+enum class DivergenceStatistic {
+  kRaw,             ///< each kept frame's own divergence (the paper's max rule, frame by frame)
+  kWindowQuantile,  ///< per component, the `quantile` of the last `window_frames` kept frames
+};
+
+/// Which metric makes a profile "cheaper".
+enum class CostMetric {
+  kTimePerFrame,    ///< time_per_frame_ms
+  kEnergyPerFrame,  ///< energy_j_per_frame (profiles without it: time_per_frame_ms ordering after)
+};
+
+struct SwitcherOptions {
+  /// Default: the second largest of the last 5 kept frames (nearest-rank 0.75 quantile of 5), so a
+  /// single auto-exposure spike (DESIGN.md "The max is fragile") does not switch, two within five
+  /// kept frames do. kRaw reacts to every single frame.
+  DivergenceStatistic statistic = DivergenceStatistic::kWindowQuantile;
+  int window_frames = 5;   ///< 1..64
+  double quantile = 0.75;  ///< in (0, 1]; nearest rank: the ceil(q * n)-th smallest of n values
+
+  /// "Well inside": s <= down_margin * M of the cheaper profile, in (0, 1].
+  double down_margin = 0.5;
+  /// How long s must stay well inside a cheaper profile's bound before switching down (s, >= 0).
+  double down_dwell_s = 3.0;
+  /// Minimum time between two switches (anti-thrashing), seconds >= 0. Commands (force, release,
+  /// target change) are not held by it, but they restart it.
+  double min_dwell_s = 1.0;
+
+  CostMetric cost = CostMetric::kTimePerFrame;
+
+  [[nodiscard]] std::string validate() const;
+};
+
+enum class SwitchReason {
+  kBoundExceeded,     ///< s left the active bound; to the cheapest eligible profile covering s
+  kCalm,              ///< s stayed well inside a cheaper profile's bound for down_dwell_s
+  kOutOfEnvelope,     ///< no eligible profile covers s: to (or staying at) the most robust one
+  kBackInEnvelope,    ///< an eligible profile covers s again (status; no switch by itself)
+  kForced,            ///< force() command
+  kReleased,          ///< release() command (a switch only when the active profile is ineligible)
+  kTargetsChanged,    ///< set_targets() made the active profile ineligible
+  kNoEligibleProfile, ///< no profile meets the targets: all are treated as eligible (status)
+};
+/// "bound_exceeded", "calm", "out_of_envelope", "back_in_envelope", "forced", "released",
+/// "targets_changed", "no_eligible_profile".
+[[nodiscard]] const char* to_string(SwitchReason reason);
+
+/// A switch, or a change of status, with the numbers behind it.
+struct SwitchEvent {
+  double t_s = 0.0;
+  SwitchReason reason = SwitchReason::kBoundExceeded;
+  bool switched = false;     ///< false for status events (from == to)
+  std::size_t from = 0;      ///< profile index before
+  std::size_t to = 0;        ///< profile index after
+  SwitchCost cost = SwitchCost::kLive;  ///< cost of from -> to (kLive when !switched)
+  Divergence statistic;      ///< s at the time (NaN components when no frame was seen yet)
+  MsBound from_bound;
+  MsBound to_bound;
+  double time_in_from_s = 0.0;  ///< how long `from` was active (since the last switch)
+  double calm_s = 0.0;          ///< kCalm: how long s was well inside `to`'s shrunk bound
+};
+
+/// Result of one update().
+struct SwitchDecision {
+  std::size_t active = 0;       ///< profile to use from the next frame on
+  bool switched = false;        ///< active changed in this update
+  SwitchCost cost = SwitchCost::kLive;  ///< cost of the switch (kLive when !switched)
+  Divergence statistic;         ///< s after this frame
+  bool out_of_envelope = false; ///< no eligible profile covers s
+  bool forced = false;          ///< a forced profile is in effect
+  bool held_by_dwell = false;   ///< a switch was due but min_dwell_s had not passed
+  int event_count = 0;          ///< events[0 .. event_count)
+  std::array<SwitchEvent, 2> events{};
+};
+
+class ProfileSwitcher {
+ public:
+  /// `profiles` must not be empty; `initial` (default: the cheapest eligible profile) must index
+  /// it. Throws std::invalid_argument on invalid options, targets or profiles (negative or
+  /// non-finite bounds/metrics). All switch costs start as kLive.
+  ProfileSwitcher(std::vector<ProfilePoint> profiles, ApplicationTargets targets,
+                  SwitcherOptions options, std::optional<std::size_t> initial = std::nullopt);
+
+  /// Feeds the divergence of one kept frame at time t_s (against the previous kept frame).
+  /// NaN components are left out of the statistic. No allocation, no throw.
+  [[nodiscard]] SwitchDecision update(double t_s, const Divergence& kept_frame_divergence);
+
+  /// Costs of switching, row-major n x n: costs[from * n + to]. Throws std::invalid_argument on a
+  /// wrong size.
+  void set_switch_costs(std::vector<SwitchCost> costs);
+  [[nodiscard]] SwitchCost switch_cost(std::size_t from, std::size_t to) const;
+
+  /// Forces profile `index` (operator command): switches at once, ignoring eligibility and dwell;
+  /// no automatic switch until release(). Returns the event (switched == false when it already was
+  /// active). Throws std::out_of_range on a bad index (look names up with find()).
+  SwitchEvent force(std::size_t index, double t_s);
+  /// Ends a forced profile. When the active profile is not eligible, switches at once to the
+  /// cheapest eligible profile that covers the current statistic (or the most robust one).
+  std::optional<SwitchEvent> release(double t_s);
+  /// New targets (e.g. a run-time ATE target); throws std::invalid_argument when invalid. When the
+  /// active profile becomes ineligible (and nothing is forced), switches at once as release() does.
+  /// Returns the switch event and/or a kNoEligibleProfile status event.
+  std::vector<SwitchEvent> set_targets(const ApplicationTargets& targets, double t_s);
+
+  [[nodiscard]] std::size_t active() const { return active_; }
+  [[nodiscard]] const std::vector<ProfilePoint>& profiles() const { return profiles_; }
+  [[nodiscard]] const ProfilePoint& profile(std::size_t index) const { return profiles_.at(index); }
+  /// Index of the profile called `name`, if any.
+  [[nodiscard]] std::optional<std::size_t> find(const std::string& name) const;
+  [[nodiscard]] bool eligible(std::size_t index) const { return eligible_.at(index); }
+  [[nodiscard]] const ApplicationTargets& targets() const { return targets_; }
+  [[nodiscard]] const SwitcherOptions& options() const { return options_; }
+  [[nodiscard]] bool forced() const { return forced_; }
+  [[nodiscard]] bool out_of_envelope() const { return out_of_envelope_; }
+  /// The statistic s after the last update (NaN components before the first).
+  [[nodiscard]] Divergence statistic() const { return statistic_; }
+  [[nodiscard]] long switch_count() const { return switch_count_; }
+
+ private:
+  [[nodiscard]] bool cheaper(std::size_t a, std::size_t b) const;
+  [[nodiscard]] bool covers(std::size_t index, const Divergence& s, double margin) const;
+  [[nodiscard]] std::optional<std::size_t> cheapest_covering(const Divergence& s) const;
+  [[nodiscard]] std::size_t most_robust(const Divergence& s) const;
+  [[nodiscard]] std::size_t best_for(const Divergence& s) const;
+  void recompute_eligibility();
+  SwitchEvent make_event(double t_s, SwitchReason reason, std::size_t to) const;
+  void apply_switch(SwitchEvent& event, double t_s);
+  void push_sample(const Divergence& d);
+  [[nodiscard]] Divergence window_statistic() const;
+
+  std::vector<ProfilePoint> profiles_;
+  ApplicationTargets targets_;
+  SwitcherOptions options_;
+  std::vector<SwitchCost> costs_;
+  std::vector<bool> eligible_;
+  bool none_eligible_ = false;
+  std::size_t active_ = 0;
+  bool forced_ = false;
+  bool out_of_envelope_ = false;
+  bool has_switched_ = false;
+  double last_switch_t_s_ = 0.0;
+  long switch_count_ = 0;
+  Divergence statistic_;
+  std::vector<double> calm_since_s_;  ///< per profile; NaN: not calm
+  // Ring buffer of the last window_frames kept divergences (NaN = missing component).
+  std::vector<Divergence> window_;
+  std::size_t window_next_ = 0;
+  std::size_t window_size_ = 0;
+};
+
+}  // namespace slamadapt::policies

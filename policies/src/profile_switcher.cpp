@@ -1,0 +1,410 @@
+#include "slamadapt/policies/profile_switcher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace slamadapt::policies {
+namespace {
+
+constexpr int kMaxWindowFrames = 64;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool finite_non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
+
+std::string strip_last_newline(std::string text) {
+  if (!text.empty()) text.pop_back();
+  return text;
+}
+
+// s_X <= margin * M_X, where a NaN statistic (nothing measured) is covered by every bound.
+bool component_covered(double s, double bound, double margin) {
+  return std::isnan(s) || s <= margin * bound;
+}
+
+// Worst-component coverage ratio M_X / s_X (inf when s_X is 0 or NaN): the larger, the more of the
+// divergence the profile's bound covers.
+double coverage(const MsBound& bound, const Divergence& s) {
+  auto ratio = [](double m, double x) {
+    if (std::isnan(x) || x <= 0.0) return std::numeric_limits<double>::infinity();
+    return m / x;
+  };
+  return std::min(ratio(bound.intensity, s.intensity), ratio(bound.depth, s.depth));
+}
+
+}  // namespace
+
+const char* to_string(SwitchCost cost) {
+  switch (cost) {
+    case SwitchCost::kLive: return "live";
+    case SwitchCost::kResample: return "resample";
+    case SwitchCost::kReinit: return "reinit";
+  }
+  return "unknown";
+}
+
+const char* to_string(SwitchReason reason) {
+  switch (reason) {
+    case SwitchReason::kBoundExceeded: return "bound_exceeded";
+    case SwitchReason::kCalm: return "calm";
+    case SwitchReason::kOutOfEnvelope: return "out_of_envelope";
+    case SwitchReason::kBackInEnvelope: return "back_in_envelope";
+    case SwitchReason::kForced: return "forced";
+    case SwitchReason::kReleased: return "released";
+    case SwitchReason::kTargetsChanged: return "targets_changed";
+    case SwitchReason::kNoEligibleProfile: return "no_eligible_profile";
+  }
+  return "unknown";
+}
+
+std::string ApplicationTargets::validate() const {
+  std::ostringstream out;
+  if (!(max_ate_m > 0.0)) {
+    out << "ApplicationTargets.max_ate_m = " << max_ate_m << ": must be > 0 (inf: no target)\n";
+  }
+  if (!(frame_budget_ms > 0.0)) {
+    out << "ApplicationTargets.frame_budget_ms = " << frame_budget_ms
+        << ": must be > 0 (inf: no budget)\n";
+  }
+  return strip_last_newline(out.str());
+}
+
+std::string SwitcherOptions::validate() const {
+  std::ostringstream out;
+  if (window_frames < 1 || window_frames > kMaxWindowFrames) {
+    out << "SwitcherOptions.window_frames = " << window_frames << ": must be in [1, "
+        << kMaxWindowFrames << "]\n";
+  }
+  if (!(quantile > 0.0 && quantile <= 1.0)) {
+    out << "SwitcherOptions.quantile = " << quantile << ": must be in (0, 1]\n";
+  }
+  if (!(down_margin > 0.0 && down_margin <= 1.0)) {
+    out << "SwitcherOptions.down_margin = " << down_margin << ": must be in (0, 1]\n";
+  }
+  if (!finite_non_negative(down_dwell_s)) {
+    out << "SwitcherOptions.down_dwell_s = " << down_dwell_s << ": must be finite and >= 0\n";
+  }
+  if (!finite_non_negative(min_dwell_s)) {
+    out << "SwitcherOptions.min_dwell_s = " << min_dwell_s << ": must be finite and >= 0\n";
+  }
+  return strip_last_newline(out.str());
+}
+
+ProfileSwitcher::ProfileSwitcher(std::vector<ProfilePoint> profiles, ApplicationTargets targets,
+                                 SwitcherOptions options, std::optional<std::size_t> initial)
+    : profiles_(std::move(profiles)), targets_(targets), options_(options) {
+  std::ostringstream problems;
+  if (profiles_.empty()) problems << "no profiles\n";
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    const ProfilePoint& p = profiles_[i];
+    auto check = [&](const char* field, double value) {
+      if (!finite_non_negative(value)) {
+        problems << "profile " << i << " '" << p.name << "': " << field << " = " << value
+                 << ": must be finite and >= 0\n";
+      }
+    };
+    check("ms_bound.intensity", p.ms_bound.intensity);
+    check("ms_bound.depth", p.ms_bound.depth);
+    check("metrics.ate_m", p.metrics.ate_m);
+    check("metrics.time_per_frame_ms", p.metrics.time_per_frame_ms);
+    if (p.metrics.energy_j_per_frame) check("metrics.energy_j_per_frame", *p.metrics.energy_j_per_frame);
+    if (p.metrics.memory_mb) check("metrics.memory_mb", *p.metrics.memory_mb);
+  }
+  if (const std::string t = targets_.validate(); !t.empty()) problems << t << '\n';
+  if (const std::string o = options_.validate(); !o.empty()) problems << o << '\n';
+  if (initial && *initial >= profiles_.size()) {
+    problems << "initial profile index " << *initial << ": out of range (" << profiles_.size()
+             << " profiles)\n";
+  }
+  if (const std::string text = problems.str(); !text.empty()) {
+    throw std::invalid_argument("invalid profile switcher set-up:\n" + strip_last_newline(text));
+  }
+  const std::size_t n = profiles_.size();
+  costs_.assign(n * n, SwitchCost::kLive);
+  calm_since_s_.assign(n, kNaN);
+  window_.assign(static_cast<std::size_t>(options_.window_frames), Divergence{kNaN, kNaN});
+  statistic_ = Divergence{kNaN, kNaN};
+  recompute_eligibility();
+  if (initial) {
+    active_ = *initial;
+  } else {
+    active_ = best_for(statistic_);
+  }
+}
+
+void ProfileSwitcher::recompute_eligibility() {
+  eligible_.assign(profiles_.size(), false);
+  bool any = false;
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    const ProfileMetrics& m = profiles_[i].metrics;
+    eligible_[i] = m.ate_m <= targets_.max_ate_m && m.time_per_frame_ms <= targets_.frame_budget_ms;
+    any = any || eligible_[i];
+  }
+  none_eligible_ = !any;
+  if (none_eligible_) eligible_.assign(profiles_.size(), true);
+}
+
+bool ProfileSwitcher::cheaper(std::size_t a, std::size_t b) const {
+  const ProfileMetrics& ma = profiles_[a].metrics;
+  const ProfileMetrics& mb = profiles_[b].metrics;
+  if (options_.cost == CostMetric::kEnergyPerFrame) {
+    const bool ha = ma.energy_j_per_frame.has_value();
+    const bool hb = mb.energy_j_per_frame.has_value();
+    if (ha && hb && *ma.energy_j_per_frame != *mb.energy_j_per_frame) {
+      return *ma.energy_j_per_frame < *mb.energy_j_per_frame;
+    }
+    if (ha != hb) return ha;  // measured energy sorts before unknown energy
+  }
+  if (ma.time_per_frame_ms != mb.time_per_frame_ms) {
+    return ma.time_per_frame_ms < mb.time_per_frame_ms;
+  }
+  return a < b;  // file order breaks ties
+}
+
+bool ProfileSwitcher::covers(std::size_t index, const Divergence& s, double margin) const {
+  const MsBound& m = profiles_[index].ms_bound;
+  return component_covered(s.intensity, m.intensity, margin) &&
+         component_covered(s.depth, m.depth, margin);
+}
+
+std::optional<std::size_t> ProfileSwitcher::cheapest_covering(const Divergence& s) const {
+  std::optional<std::size_t> best;
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    if (!eligible_[i] || !covers(i, s, 1.0)) continue;
+    if (!best || cheaper(i, *best)) best = i;
+  }
+  return best;
+}
+
+std::size_t ProfileSwitcher::most_robust(const Divergence& s) const {
+  std::optional<std::size_t> best;
+  double best_coverage = 0.0;
+  double best_sum = 0.0;
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    if (!eligible_[i]) continue;
+    const MsBound& m = profiles_[i].ms_bound;
+    const double c = coverage(m, s);
+    const double sum = m.intensity + m.depth;
+    const bool better = !best || c > best_coverage ||
+                        (c == best_coverage && (sum > best_sum || (sum == best_sum && cheaper(i, *best))));
+    if (better) {
+      best = i;
+      best_coverage = c;
+      best_sum = sum;
+    }
+  }
+  return best.value_or(0);  // eligible_ is never all false (recompute_eligibility)
+}
+
+std::size_t ProfileSwitcher::best_for(const Divergence& s) const {
+  if (const auto c = cheapest_covering(s)) return *c;
+  return most_robust(s);
+}
+
+SwitchEvent ProfileSwitcher::make_event(double t_s, SwitchReason reason, std::size_t to) const {
+  SwitchEvent e;
+  e.t_s = t_s;
+  e.reason = reason;
+  e.from = active_;
+  e.to = to;
+  e.switched = to != active_;
+  e.cost = e.switched ? costs_[active_ * profiles_.size() + to] : SwitchCost::kLive;
+  e.statistic = statistic_;
+  e.from_bound = profiles_[active_].ms_bound;
+  e.to_bound = profiles_[to].ms_bound;
+  e.time_in_from_s = has_switched_ ? t_s - last_switch_t_s_ : 0.0;
+  return e;
+}
+
+void ProfileSwitcher::apply_switch(SwitchEvent& event, double t_s) {
+  if (!event.switched) return;
+  active_ = event.to;
+  has_switched_ = true;
+  last_switch_t_s_ = t_s;
+  ++switch_count_;
+  std::fill(calm_since_s_.begin(), calm_since_s_.end(), kNaN);
+}
+
+void ProfileSwitcher::push_sample(const Divergence& d) {
+  window_[window_next_] = d;
+  window_next_ = (window_next_ + 1) % window_.size();
+  window_size_ = std::min(window_size_ + 1, window_.size());
+}
+
+Divergence ProfileSwitcher::window_statistic() const {
+  // Nearest-rank quantile per component over the finite-or-inf (non-NaN) samples of the window.
+  auto quantile_of = [&](auto member) {
+    std::array<double, kMaxWindowFrames> values{};
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < window_size_; ++i) {
+      const double v = window_[i].*member;
+      if (!std::isnan(v)) values[n++] = v;
+    }
+    if (n == 0) return kNaN;
+    const auto rank = static_cast<std::size_t>(std::ceil(options_.quantile * static_cast<double>(n)));
+    const std::size_t k = std::clamp<std::size_t>(rank, 1, n) - 1;
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k),
+                     values.begin() + static_cast<std::ptrdiff_t>(n));
+    return values[k];
+  };
+  return Divergence{quantile_of(&Divergence::intensity), quantile_of(&Divergence::depth)};
+}
+
+SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_divergence) {
+  SwitchDecision out;
+  auto emit = [&](const SwitchEvent& e) {
+    if (out.event_count < static_cast<int>(out.events.size())) out.events[out.event_count++] = e;
+  };
+  // Time running backwards (a restarted source) restarts the dwell clocks.
+  if (has_switched_ && t_s < last_switch_t_s_) last_switch_t_s_ = t_s;
+  for (double& since : calm_since_s_) {
+    if (!std::isnan(since) && t_s < since) since = t_s;
+  }
+
+  if (options_.statistic == DivergenceStatistic::kRaw) {
+    statistic_ = kept_frame_divergence;
+  } else {
+    push_sample(kept_frame_divergence);
+    statistic_ = window_statistic();
+  }
+  const Divergence& s = statistic_;
+  const std::optional<std::size_t> covering = cheapest_covering(s);
+  const bool now_out = !covering.has_value();
+  const bool dwell_ok = !has_switched_ || t_s - last_switch_t_s_ >= options_.min_dwell_s;
+
+  bool switched_now = false;
+  if (now_out && !out_of_envelope_) {
+    out_of_envelope_ = true;
+    const std::size_t robust = most_robust(s);
+    if (!forced_ && robust != active_ && dwell_ok) {
+      SwitchEvent e = make_event(t_s, SwitchReason::kOutOfEnvelope, robust);
+      apply_switch(e, t_s);
+      emit(e);
+      switched_now = true;
+    } else {
+      emit(make_event(t_s, SwitchReason::kOutOfEnvelope, active_));
+    }
+  } else if (!now_out && out_of_envelope_) {
+    out_of_envelope_ = false;
+    emit(make_event(t_s, SwitchReason::kBackInEnvelope, active_));
+  }
+
+  if (!forced_ && !switched_now) {
+    if (!covers(active_, s, 1.0)) {
+      // Out of the active bound: climb (or, out of envelope, move to the most robust).
+      const std::size_t target = now_out ? most_robust(s) : *covering;
+      std::fill(calm_since_s_.begin(), calm_since_s_.end(), kNaN);
+      if (target != active_) {
+        if (dwell_ok) {
+          SwitchEvent e = make_event(
+              t_s, now_out ? SwitchReason::kOutOfEnvelope : SwitchReason::kBoundExceeded, target);
+          apply_switch(e, t_s);
+          emit(e);
+        } else {
+          out.held_by_dwell = true;
+        }
+      }
+    } else {
+      // Inside the active bound: track how long s has been well inside each cheaper profile.
+      std::optional<std::size_t> down;
+      for (std::size_t i = 0; i < profiles_.size(); ++i) {
+        const bool candidate = i != active_ && eligible_[i] && cheaper(i, active_);
+        if (!candidate || !covers(i, s, options_.down_margin)) {
+          calm_since_s_[i] = kNaN;
+          continue;
+        }
+        if (std::isnan(calm_since_s_[i])) calm_since_s_[i] = t_s;
+        if (t_s - calm_since_s_[i] >= options_.down_dwell_s && (!down || cheaper(i, *down))) {
+          down = i;
+        }
+      }
+      if (down) {
+        if (dwell_ok) {
+          SwitchEvent e = make_event(t_s, SwitchReason::kCalm, *down);
+          e.calm_s = t_s - calm_since_s_[*down];
+          apply_switch(e, t_s);
+          emit(e);
+        } else {
+          out.held_by_dwell = true;
+        }
+      }
+    }
+  }
+
+  out.active = active_;
+  for (int i = 0; i < out.event_count; ++i) {
+    if (out.events[static_cast<std::size_t>(i)].switched) {
+      out.switched = true;
+      out.cost = out.events[static_cast<std::size_t>(i)].cost;
+    }
+  }
+  out.statistic = statistic_;
+  out.out_of_envelope = out_of_envelope_;
+  out.forced = forced_;
+  return out;
+}
+
+void ProfileSwitcher::set_switch_costs(std::vector<SwitchCost> costs) {
+  const std::size_t n = profiles_.size();
+  if (costs.size() != n * n) {
+    throw std::invalid_argument("switch costs: expected " + std::to_string(n * n) +
+                                " entries (n x n, n = " + std::to_string(n) + "), got " +
+                                std::to_string(costs.size()));
+  }
+  costs_ = std::move(costs);
+}
+
+SwitchCost ProfileSwitcher::switch_cost(std::size_t from, std::size_t to) const {
+  const std::size_t n = profiles_.size();
+  if (from >= n || to >= n) throw std::out_of_range("switch_cost: profile index out of range");
+  return costs_[from * n + to];
+}
+
+SwitchEvent ProfileSwitcher::force(std::size_t index, double t_s) {
+  if (index >= profiles_.size()) {
+    throw std::out_of_range("force: profile index " + std::to_string(index) + " out of range (" +
+                            std::to_string(profiles_.size()) + " profiles)");
+  }
+  forced_ = true;
+  SwitchEvent e = make_event(t_s, SwitchReason::kForced, index);
+  apply_switch(e, t_s);
+  return e;
+}
+
+std::optional<SwitchEvent> ProfileSwitcher::release(double t_s) {
+  if (!forced_) return std::nullopt;
+  forced_ = false;
+  if (eligible_[active_]) {
+    return make_event(t_s, SwitchReason::kReleased, active_);
+  }
+  SwitchEvent e = make_event(t_s, SwitchReason::kReleased, best_for(statistic_));
+  apply_switch(e, t_s);
+  return e;
+}
+
+std::vector<SwitchEvent> ProfileSwitcher::set_targets(const ApplicationTargets& targets,
+                                                      double t_s) {
+  if (const std::string problems = targets.validate(); !problems.empty()) {
+    throw std::invalid_argument("invalid application targets:\n" + problems);
+  }
+  targets_ = targets;
+  recompute_eligibility();
+  std::vector<SwitchEvent> events;
+  if (none_eligible_) events.push_back(make_event(t_s, SwitchReason::kNoEligibleProfile, active_));
+  if (!forced_ && !eligible_[active_]) {
+    SwitchEvent e = make_event(t_s, SwitchReason::kTargetsChanged, best_for(statistic_));
+    apply_switch(e, t_s);
+    events.push_back(e);
+  }
+  return events;
+}
+
+std::optional<std::size_t> ProfileSwitcher::find(const std::string& name) const {
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    if (profiles_[i].name == name) return i;
+  }
+  return std::nullopt;
+}
+
+}  // namespace slamadapt::policies
