@@ -1,0 +1,487 @@
+// The fast divergence engine: signatures computed once per frame into reused buffers, divergences
+// as dot products of precomputed distributions, and sphere binning through a cube-map lookup.
+//
+// Lookup table: a unit normal n is mapped to the cube face of its largest component and to a cell
+// of a G x G grid on that face (gnomonic coordinates s, t in [-1, 1]). The cell is a spherical
+// quadrilateral bounded by great circles; every direction in it lies within r_cell of the cell's
+// centre direction c, where r_cell is the largest angle from c to a corner. So every bin within
+// alpha of n lies within alpha + r_cell of c: those bins are the cell's candidates, and the exact
+// weight (n.v - cos alpha)/(1 - cos alpha) is evaluated for them only (about 4 per normal by
+// default, instead of ~200). The result equals the brute-force loop up to summation order.
+#include "slamadapt/runtime/divergence.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "exposure_rebin.hpp"
+
+namespace slamadapt::runtime {
+
+namespace {
+
+constexpr int kGreyLevels = 256;
+
+// --- names ---
+constexpr std::array<std::string_view, kMeasureCount> kMeasureNames = {
+    "intensity_kl", "depth_kl", "emd", "windowed", "exposure"};
+
+// --- cube map ---
+struct FaceCoords {
+  int face;
+  double s;
+  double t;
+};
+
+inline FaceCoords face_coords(double x, double y, double z) {
+  const double ax = std::abs(x), ay = std::abs(y), az = std::abs(z);
+  if (ax >= ay && ax >= az) return {x > 0 ? 0 : 1, y / ax, z / ax};
+  if (ay >= az) return {y > 0 ? 2 : 3, x / ay, z / ay};
+  return {z > 0 ? 4 : 5, x / az, y / az};
+}
+
+Eigen::Vector3d face_direction(int face, double s, double t) {
+  Eigen::Vector3d d;
+  switch (face) {
+    case 0: d = {1.0, s, t}; break;
+    case 1: d = {-1.0, s, t}; break;
+    case 2: d = {s, 1.0, t}; break;
+    case 3: d = {s, -1.0, t}; break;
+    case 4: d = {s, t, 1.0}; break;
+    default: d = {s, t, -1.0}; break;
+  }
+  return d.normalized();
+}
+
+inline int cell_index(double s, int cells) {
+  return std::clamp(int((s + 1.0) * 0.5 * cells), 0, cells - 1);
+}
+
+/// Builds a smoothed distribution from raw counts: p = (h + s)/(n + B s); returns sum p log p.
+template <typename Count>
+void fill_distribution(const Count* h, int bins, double s, std::vector<double>& p,
+                       std::vector<double>& log_p, double& neg_entropy) {
+  double total = 0.0;
+  for (int u = 0; u < bins; ++u) total += double(h[u]);
+  const double inv = 1.0 / (total + bins * s);
+  double ne = 0.0;
+  for (int u = 0; u < bins; ++u) {
+    p[size_t(u)] = (double(h[u]) + s) * inv;
+    log_p[size_t(u)] = std::log(p[size_t(u)]);
+    ne += p[size_t(u)] * log_p[size_t(u)];
+  }
+  neg_entropy = ne;
+}
+
+/// KL(c || r) = sum p_c log p_c - sum p_c log p_r, clamped at 0 against rounding.
+inline double kl(const std::vector<double>& p_c, double neg_entropy_c,
+                 const std::vector<double>& log_p_r) {
+  double cross = 0.0;
+  const size_t n = p_c.size();
+  for (size_t u = 0; u < n; ++u) cross += p_c[u] * log_p_r[u];
+  return std::max(0.0, neg_entropy_c - cross);
+}
+
+/// Grey-level histogram of n bytes, four interleaved counters to avoid store-to-load stalls on
+/// runs of equal pixels.
+void histogram_u8(const std::uint8_t* px, size_t n, std::uint32_t* out) {
+  std::uint32_t h[4][kGreyLevels];
+  std::memset(h, 0, sizeof(h));
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, px + i, 8);
+    ++h[0][w & 0xff];
+    ++h[1][(w >> 8) & 0xff];
+    ++h[2][(w >> 16) & 0xff];
+    ++h[3][(w >> 24) & 0xff];
+    ++h[0][(w >> 32) & 0xff];
+    ++h[1][(w >> 40) & 0xff];
+    ++h[2][(w >> 48) & 0xff];
+    ++h[3][(w >> 56) & 0xff];
+  }
+  for (; i < n; ++i) ++h[0][px[i]];
+  for (int u = 0; u < kGreyLevels; ++u) out[u] += h[0][u] + h[1][u] + h[2][u] + h[3][u];
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+std::string_view to_string(Measure m) { return kMeasureNames[size_t(m)]; }
+
+std::optional<Measure> parse_measure(std::string_view name) {
+  for (int i = 0; i < kMeasureCount; ++i) {
+    if (kMeasureNames[size_t(i)] == name) return Measure(i);
+  }
+  return std::nullopt;
+}
+
+std::string_view describe(DivergenceStatus s) {
+  switch (s) {
+    case DivergenceStatus::kOk: return "ok";
+    case DivergenceStatus::kEmptyImage: return "the intensity image is empty";
+    case DivergenceStatus::kDepthSizeMismatch:
+      return "the depth image is not the size of the intensity image";
+    case DivergenceStatus::kFrameSizeMismatch:
+      return "current and reference frames have different image sizes";
+    case DivergenceStatus::kNotComputed: return "no signature was computed for a frame";
+    case DivergenceStatus::kOptionsMismatch:
+      return "the signatures were computed with different divergence options";
+  }
+  return "unknown divergence status";
+}
+
+std::optional<double> Divergence::value(Measure m) const {
+  if (!ok() || !computed.has(m)) return std::nullopt;
+  switch (m) {
+    case Measure::kIntensityKl: return intensity;
+    case Measure::kDepthKl:
+      if (!depth_valid) return std::nullopt;
+      return depth;
+    case Measure::kIntensityEmd: return intensity_emd;
+    case Measure::kIntensityWindowedKl: return intensity_windowed;
+    case Measure::kIntensityExposureKl: return intensity_exposure;
+  }
+  return std::nullopt;
+}
+
+double DivergenceOptions::influence_angle() const {
+  return influence_angle_rad > 0.0 ? influence_angle_rad : std::numbers::pi / sphere_rings;
+}
+
+void DivergenceOptions::validate() const {
+  auto fail = [](const std::string& field, const std::string& rule) {
+    throw std::invalid_argument("DivergenceOptions." + field + ": " + rule);
+  };
+  if (measures.bits == 0 || (measures.bits >> kMeasureCount) != 0) {
+    fail("measures", "must name at least one of the known measures");
+  }
+  if (!(intensity_smoothing > 0.0) || !std::isfinite(intensity_smoothing)) {
+    fail("intensity_smoothing", "must be finite and > 0 (got " + std::to_string(intensity_smoothing) + ")");
+  }
+  if (window_cols < 1 || window_cols > 64) fail("window_cols", "must be in 1..64");
+  if (window_rows < 1 || window_rows > 64) fail("window_rows", "must be in 1..64");
+  if (!(exposure_target_std > 0.0) || !std::isfinite(exposure_target_std)) {
+    fail("exposure_target_std", "must be finite and > 0");
+  }
+  if (!(exposure_max_gain >= 1.0) || !std::isfinite(exposure_max_gain)) {
+    fail("exposure_max_gain", "must be finite and >= 1");
+  }
+  if (sphere_rings < 2 || sphere_rings > 64) {
+    fail("sphere_rings", "must be in 2..64 (got " + std::to_string(sphere_rings) + ")");
+  }
+  if (!(influence_angle_rad >= 0.0) || influence_angle_rad > std::numbers::pi / 2) {
+    fail("influence_angle_rad", "must be 0 (= pi/N) or in (0, pi/2]");
+  }
+  if (!(depth_smoothing > 0.0) || !std::isfinite(depth_smoothing)) {
+    fail("depth_smoothing", "must be finite and > 0");
+  }
+  if (!(max_relative_depth_jump > 0.0)) fail("max_relative_depth_jump", "must be > 0");
+  if (difference_step_px < 1 || difference_step_px > 64) fail("difference_step_px", "must be in 1..64");
+  if (normal_stride_px < 1 || normal_stride_px > 64) fail("normal_stride_px", "must be in 1..64");
+  if (min_valid_normals < 1) fail("min_valid_normals", "must be >= 1");
+  if (lookup_cells_per_face < 4 || lookup_cells_per_face > 512) {
+    fail("lookup_cells_per_face", "must be in 4..512");
+  }
+}
+
+SphereBinLayout SphereBinLayout::make(int rings) {
+  SphereBinLayout l;
+  l.rings = rings;
+  for (int i = 1; i <= rings; ++i) {
+    const double theta = std::numbers::pi * i / rings;
+    const int m = int(std::floor(2.0 * rings * std::sin(theta) + 1e-9)) + 1;
+    l.bins_per_ring.push_back(m);
+    for (int j = 1; j <= m; ++j) {
+      const double phi = 2.0 * std::numbers::pi * j / m;
+      l.theta.push_back(theta);
+      l.phi.push_back(phi);
+      l.centres.emplace_back(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                             std::cos(theta));
+    }
+  }
+  return l;
+}
+
+// ------------------------------------------------------------------------------------------------
+DivergenceEngine::DivergenceEngine(const DivergenceOptions& options) : options_(options) {
+  options_.validate();
+  layout_ = SphereBinLayout::make(options_.sphere_rings);
+  const double alpha = options_.influence_angle();
+  cos_alpha_ = std::cos(alpha);
+  inv_one_minus_cos_alpha_ = 1.0 / (1.0 - cos_alpha_);
+  const int bins = layout_.size();
+  centres_xyz_.resize(size_t(bins) * 3);
+  for (int b = 0; b < bins; ++b) {
+    for (int k = 0; k < 3; ++k) centres_xyz_[size_t(b) * 3 + size_t(k)] = layout_.centres[size_t(b)][k];
+  }
+
+  const int g = options_.lookup_cells_per_face;
+  cell_offsets_.reserve(size_t(6) * size_t(g) * size_t(g) + 1);
+  cell_offsets_.push_back(0);
+  for (int face = 0; face < 6; ++face) {
+    for (int ti = 0; ti < g; ++ti) {
+      for (int si = 0; si < g; ++si) {
+        const double s0 = -1.0 + 2.0 * si / g, s1 = -1.0 + 2.0 * (si + 1) / g;
+        const double t0 = -1.0 + 2.0 * ti / g, t1 = -1.0 + 2.0 * (ti + 1) / g;
+        const Eigen::Vector3d c = face_direction(face, 0.5 * (s0 + s1), 0.5 * (t0 + t1));
+        double min_cos = 1.0;
+        for (const auto& [s, t] : {std::pair{s0, t0}, {s0, t1}, {s1, t0}, {s1, t1}}) {
+          min_cos = std::min(min_cos, c.dot(face_direction(face, s, t)));
+        }
+        // Margin 1e-6 rad covers rounding in the corner angles and in face_coords.
+        const double radius = std::acos(std::clamp(min_cos, -1.0, 1.0)) + 1e-6;
+        const double reach = alpha + radius;
+        const double cos_reach = reach >= std::numbers::pi ? -1.0 : std::cos(reach);
+        for (int b = 0; b < bins; ++b) {
+          if (c.dot(layout_.centres[size_t(b)]) >= cos_reach) {
+            cell_candidates_.push_back(std::uint16_t(b));
+          }
+        }
+        cell_offsets_.push_back(std::uint32_t(cell_candidates_.size()));
+      }
+    }
+  }
+}
+
+double DivergenceEngine::mean_candidates_per_cell() const {
+  return double(cell_candidates_.size()) / double(cell_offsets_.size() - 1);
+}
+
+void DivergenceEngine::accumulate_normal(const Eigen::Vector3d& n,
+                                         std::span<double> histogram) const {
+  assert(histogram.size() == size_t(layout_.size()));
+  const FaceCoords fc = face_coords(n.x(), n.y(), n.z());
+  const int g = options_.lookup_cells_per_face;
+  const size_t cell = (size_t(fc.face) * size_t(g) + size_t(cell_index(fc.t, g))) * size_t(g) +
+                      size_t(cell_index(fc.s, g));
+  const std::uint32_t begin = cell_offsets_[cell], end = cell_offsets_[cell + 1];
+  const double* v = centres_xyz_.data();
+  for (std::uint32_t k = begin; k < end; ++k) {
+    const size_t b = cell_candidates_[k];
+    const double d = n.x() * v[3 * b] + n.y() * v[3 * b + 1] + n.z() * v[3 * b + 2];
+    if (d > cos_alpha_) histogram[b] += (d - cos_alpha_) * inv_one_minus_cos_alpha_;
+  }
+}
+
+DivergenceStatus DivergenceEngine::compute_signature(const Frame& frame, FrameSignature& out) const {
+  return compute_signature(frame.intensity, frame.depth_m, frame.intrinsics, frame.t_s, out);
+}
+
+DivergenceStatus DivergenceEngine::compute_signature(const IntensityImage& intensity,
+                                                     const DepthImage& depth_m,
+                                                     const Intrinsics& intrinsics,
+                                                     double t_s,
+                                                     FrameSignature& out) const {
+  out.status_ = DivergenceStatus::kNotComputed;
+  if (intensity.empty() || intensity.size() != size_t(intensity.width) * size_t(intensity.height)) {
+    return out.status_ = DivergenceStatus::kEmptyImage;
+  }
+  const bool has_depth = !depth_m.empty();
+  if (has_depth && (depth_m.width != intensity.width || depth_m.height != intensity.height ||
+                    depth_m.size() != intensity.size())) {
+    return out.status_ = DivergenceStatus::kDepthSizeMismatch;
+  }
+  out.measures_ = options_.measures;
+  out.bin_count_ = layout_.size();
+  out.width_ = intensity.width;
+  out.height_ = intensity.height;
+  out.t_s_ = t_s;
+  out.normal_count_ = 0;
+  if (options_.measures.any_intensity()) compute_intensity(intensity, out);
+  if (options_.measures.has(Measure::kDepthKl)) {
+    out.depth_hist_.resize(size_t(layout_.size()));
+    std::fill(out.depth_hist_.begin(), out.depth_hist_.end(), 0.0);
+    if (has_depth) compute_depth(depth_m, intrinsics, out);
+    out.depth_.p.resize(out.depth_hist_.size());
+    out.depth_.log_p.resize(out.depth_hist_.size());
+    fill_distribution(out.depth_hist_.data(), layout_.size(), options_.depth_smoothing,
+                      out.depth_.p, out.depth_.log_p, out.depth_.neg_entropy);
+  }
+  return out.status_ = DivergenceStatus::kOk;
+}
+
+void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignature& out) const {
+  const MeasureSet m = options_.measures;
+  const double s = options_.intensity_smoothing;
+  out.counts_.resize(kGreyLevels);
+  std::fill(out.counts_.begin(), out.counts_.end(), 0u);
+
+  if (m.has(Measure::kIntensityWindowedKl)) {
+    // Windows partition the image, so the whole-image counts are the sum of the window counts.
+    const int cols = std::min(options_.window_cols, img.width);
+    const int rows = std::min(options_.window_rows, img.height);
+    const size_t windows = size_t(cols) * size_t(rows);
+    out.window_counts_.resize(windows * kGreyLevels);
+    std::fill(out.window_counts_.begin(), out.window_counts_.end(), 0u);
+    out.windows_.resize(windows);
+    for (int wy = 0; wy < rows; ++wy) {
+      const int y0 = int(std::int64_t(wy) * img.height / rows);
+      const int y1 = int(std::int64_t(wy + 1) * img.height / rows);
+      for (int wx = 0; wx < cols; ++wx) {
+        const int x0 = int(std::int64_t(wx) * img.width / cols);
+        const int x1 = int(std::int64_t(wx + 1) * img.width / cols);
+        std::uint32_t* h = out.window_counts_.data() + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
+        for (int y = y0; y < y1; ++y) histogram_u8(img.row(y) + x0, size_t(x1 - x0), h);
+      }
+    }
+    for (size_t w = 0; w < windows; ++w) {
+      const std::uint32_t* h = out.window_counts_.data() + w * kGreyLevels;
+      for (int u = 0; u < kGreyLevels; ++u) out.counts_[size_t(u)] += h[u];
+      FrameSignature::Distribution& d = out.windows_[w];
+      d.p.resize(kGreyLevels);
+      d.log_p.resize(kGreyLevels);
+      fill_distribution(h, kGreyLevels, s, d.p, d.log_p, d.neg_entropy);
+    }
+  } else {
+    histogram_u8(img.data(), img.size(), out.counts_.data());
+  }
+
+  if (m.has(Measure::kIntensityKl)) {
+    out.intensity_.p.resize(kGreyLevels);
+    out.intensity_.log_p.resize(kGreyLevels);
+    fill_distribution(out.counts_.data(), kGreyLevels, s, out.intensity_.p, out.intensity_.log_p,
+                      out.intensity_.neg_entropy);
+  }
+  if (m.has(Measure::kIntensityEmd)) {
+    out.cdf_.resize(kGreyLevels);
+    const double inv_n = 1.0 / double(img.size());
+    double c = 0.0;
+    for (int u = 0; u < kGreyLevels; ++u) {
+      c += double(out.counts_[size_t(u)]) * inv_n;
+      out.cdf_[size_t(u)] = c;
+    }
+  }
+  if (m.has(Measure::kIntensityExposureKl)) {
+    // Mean and variance from the counts are exact (integer sums below 2^53).
+    double sum = 0.0, sum_sq = 0.0;
+    for (int u = 0; u < kGreyLevels; ++u) {
+      const double c = double(out.counts_[size_t(u)]);
+      sum += c * u;
+      sum_sq += c * double(u) * double(u);
+    }
+    const double n = double(img.size());
+    const double mean = sum / n;
+    const double var = std::max(0.0, sum_sq / n - mean * mean);
+    const double gain = detail::exposure_gain(std::sqrt(var), options_);
+    out.exposure_hist_.resize(kGreyLevels);
+    std::fill(out.exposure_hist_.begin(), out.exposure_hist_.end(), 0.0);
+    for (int u = 0; u < kGreyLevels; ++u) {
+      if (out.counts_[size_t(u)] != 0) {
+        detail::rebin_grey_level(u, double(out.counts_[size_t(u)]), mean, gain,
+                                 out.exposure_hist_.data());
+      }
+    }
+    out.exposure_.p.resize(kGreyLevels);
+    out.exposure_.log_p.resize(kGreyLevels);
+    fill_distribution(out.exposure_hist_.data(), kGreyLevels, s, out.exposure_.p,
+                      out.exposure_.log_p, out.exposure_.neg_entropy);
+  }
+}
+
+void DivergenceEngine::compute_depth(const DepthImage& depth, const Intrinsics& k,
+                                     FrameSignature& out) const {
+  const int w = depth.width, h = depth.height;
+  const int step = options_.difference_step_px;
+  const int stride = options_.normal_stride_px;
+  if (w <= 2 * step || h <= 2 * step) return;
+  out.col_x_.resize(size_t(w));
+  out.row_y_.resize(size_t(h));
+  for (int u = 0; u < w; ++u) out.col_x_[size_t(u)] = (u - k.cx) / k.fx;
+  for (int v = 0; v < h; ++v) out.row_y_[size_t(v)] = (v - k.cy) / k.fy;
+  const double* xs = out.col_x_.data();
+  const double jump = options_.max_relative_depth_jump;
+  std::span<double> hist(out.depth_hist_);
+  int count = 0;
+  for (int v = step; v < h - step; v += stride) {
+    const float* up = depth.row(v - step);
+    const float* mid = depth.row(v);
+    const float* down = depth.row(v + step);
+    const double y = out.row_y_[size_t(v)];
+    const double yu = out.row_y_[size_t(v - step)];
+    const double yd = out.row_y_[size_t(v + step)];
+    for (int u = step; u < w - step; u += stride) {
+      const float zc_f = mid[u];
+      if (!valid_depth(zc_f)) continue;
+      const float zl_f = mid[u - step], zr_f = mid[u + step], zu_f = up[u], zd_f = down[u];
+      if (!valid_depth(zl_f) || !valid_depth(zr_f) || !valid_depth(zu_f) || !valid_depth(zd_f)) {
+        continue;
+      }
+      const double zc = zc_f, zl = zl_f, zr = zr_f, zu = zu_f, zd = zd_f;
+      const double limit = jump * zc;
+      if (std::abs(zl - zc) > limit || std::abs(zr - zc) > limit || std::abs(zu - zc) > limit ||
+          std::abs(zd - zc) > limit) {
+        continue;
+      }
+      const double x = xs[u];
+      // dx = P(u+step, v) - P(u-step, v), dy = P(u, v+step) - P(u, v-step); n = dx x dy.
+      const double ax = xs[u + step] * zr - xs[u - step] * zl, ay = y * (zr - zl), az = zr - zl;
+      const double bx = x * (zd - zu), by = yd * zd - yu * zu, bz = zd - zu;
+      double nx = ay * bz - az * by;
+      double ny = az * bx - ax * bz;
+      double nz = ax * by - ay * bx;
+      const double nn = nx * nx + ny * ny + nz * nz;
+      if (!(nn > 0.0)) continue;
+      // Towards the camera: n . P(u, v) < 0, with P = zc (x, y, 1) and zc > 0.
+      const double inv = (nx * x + ny * y + nz > 0.0 ? -1.0 : 1.0) / std::sqrt(nn);
+      nx *= inv;
+      ny *= inv;
+      nz *= inv;
+      accumulate_normal(Eigen::Vector3d(nx, ny, nz), hist);
+      ++count;
+    }
+  }
+  out.normal_count_ = count;
+}
+
+Divergence DivergenceEngine::divergence(const FrameSignature& c, const FrameSignature& r) const {
+  Divergence d;
+  if (!c.ok() || !r.ok()) {
+    d.status = !c.ok() ? c.status() : r.status();
+    return d;
+  }
+  if (c.measures_ != options_.measures || r.measures_ != options_.measures ||
+      c.bin_count_ != layout_.size() || r.bin_count_ != layout_.size()) {
+    d.status = DivergenceStatus::kOptionsMismatch;
+    return d;
+  }
+  if (c.width_ != r.width_ || c.height_ != r.height_) {
+    d.status = DivergenceStatus::kFrameSizeMismatch;
+    return d;
+  }
+  const MeasureSet m = options_.measures;
+  d.status = DivergenceStatus::kOk;
+  d.computed = m;
+  if (m.has(Measure::kIntensityKl)) {
+    d.intensity = kl(c.intensity_.p, c.intensity_.neg_entropy, r.intensity_.log_p);
+  }
+  if (m.has(Measure::kDepthKl)) {
+    d.depth_valid = c.normal_count_ >= options_.min_valid_normals &&
+                    r.normal_count_ >= options_.min_valid_normals;
+    if (d.depth_valid) d.depth = kl(c.depth_.p, c.depth_.neg_entropy, r.depth_.log_p);
+  }
+  if (m.has(Measure::kIntensityEmd)) {
+    double e = 0.0;
+    for (int u = 0; u + 1 < kGreyLevels; ++u) e += std::abs(c.cdf_[size_t(u)] - r.cdf_[size_t(u)]);
+    d.intensity_emd = e;
+  }
+  if (m.has(Measure::kIntensityWindowedKl)) {
+    const size_t windows = c.windows_.size();
+    double sum = 0.0;
+    for (size_t w = 0; w < windows; ++w) {
+      sum += kl(c.windows_[w].p, c.windows_[w].neg_entropy, r.windows_[w].log_p);
+    }
+    d.intensity_windowed = sum / double(windows);
+  }
+  if (m.has(Measure::kIntensityExposureKl)) {
+    d.intensity_exposure = kl(c.exposure_.p, c.exposure_.neg_entropy, r.exposure_.log_p);
+  }
+  return d;
+}
+
+}  // namespace slamadapt::runtime
