@@ -19,7 +19,8 @@ foreach(idl ${idl_files})
     OUTPUT ${gen_dir}/${stem}.c ${gen_dir}/${stem}.h
     COMMAND ${SLAMADAPT_IDLC} -Wno-implicit-extensibility -I ${CMAKE_CURRENT_SOURCE_DIR}
             -o ${gen_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}
-    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${idl}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${idl} ${SLAMADAPT_IDLC}
+            ${CMAKE_CURRENT_SOURCE_DIR}/builtin_interfaces.idl ${CMAKE_CURRENT_SOURCE_DIR}/std_msgs.idl
     COMMENT "idlc ${idl}")
   list(APPEND gen_sources ${gen_dir}/${stem}.c)
 endforeach()
