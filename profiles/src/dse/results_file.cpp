@@ -1,0 +1,350 @@
+// The DSE results file: CSV, one row per finished sample, append-only (an interrupted run resumes
+// from it), merged across shards.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "slamadapt/profiles/dse.hpp"
+
+namespace slamadapt::profiles {
+
+namespace {
+
+const std::vector<std::string>& fixed_columns() {
+  static const std::vector<std::string> columns = {
+      "id",        "origin",   "keep_every", "ok",        "error",
+      "ate_m",     "time_per_frame_ms",      "time_per_input_frame_ms",
+      "memory_mb", "cpu_s",    "energy_j_per_frame",     "frames_in",
+      "frames_processed",      "frames_lost",             "wall_s"};
+  return columns;
+}
+
+const std::vector<std::string>& ms_stats() {
+  static const std::vector<std::string> stats = {"max", "mean", "variance", "p50", "p95", "p99"};
+  return stats;
+}
+
+std::string format_double(double x) {
+  if (!std::isfinite(x)) return "";
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, result.ptr);
+}
+
+std::string quote(const std::string& field) {
+  if (field.find_first_of(",\"\n\r") == std::string::npos) return field;
+  std::string q = "\"";
+  for (char c : field) {
+    if (c == '"') q += "\"\"";
+    else if (c == '\n' || c == '\r') q += ' ';
+    else q += c;
+  }
+  return q + "\"";
+}
+
+// Splits one CSV line (RFC 4180 quoting, no embedded newlines). Returns false if a quote is open.
+bool split_csv(const std::string& line, std::vector<std::string>& fields) {
+  fields.clear();
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(std::move(field));
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  fields.push_back(std::move(field));
+  return !quoted;
+}
+
+std::string join_header(const std::vector<std::string>& header) {
+  std::string line;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (i > 0) line += ',';
+    line += header[i];
+  }
+  return line;
+}
+
+double parse_double(const std::string& text, const std::string& column) {
+  if (text.empty()) return SampleRecord::kNaN;
+  double v = 0.0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size()) {
+    throw DseError("column " + column + ": '" + text + "' is not a number");
+  }
+  return v;
+}
+
+std::int64_t parse_int(const std::string& text, const std::string& column) {
+  std::int64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size()) {
+    throw DseError("column " + column + ": '" + text + "' is not an integer");
+  }
+  return v;
+}
+
+SampleRecord parse_row(const std::vector<std::string>& fields,
+                       const std::vector<std::string>& header,
+                       const std::vector<slam::ParamDescription>& descriptions) {
+  if (fields.size() != header.size()) {
+    throw DseError("expected " + std::to_string(header.size()) + " fields, found " +
+                   std::to_string(fields.size()));
+  }
+  SampleRecord r;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    const std::string& c = header[i];
+    const std::string& f = fields[i];
+    if (c == "id") r.point.id = parse_int(f, c);
+    else if (c == "origin") r.point.origin = f;
+    else if (c == "keep_every") r.point.keep_every = static_cast<int>(parse_int(f, c));
+    else if (c == "ok") r.ok = parse_int(f, c) != 0;
+    else if (c == "error") r.error = f;
+    else if (c == "ate_m") r.ate_m = parse_double(f, c);
+    else if (c == "time_per_frame_ms") r.time_per_frame_ms = parse_double(f, c);
+    else if (c == "time_per_input_frame_ms") r.time_per_input_frame_ms = parse_double(f, c);
+    else if (c == "memory_mb") r.memory_mb = parse_double(f, c);
+    else if (c == "cpu_s") r.cpu_s = parse_double(f, c);
+    else if (c == "energy_j_per_frame") r.energy_j_per_frame = parse_double(f, c);
+    else if (c == "frames_in") r.frames_in = parse_int(f, c);
+    else if (c == "frames_processed") r.frames_processed = parse_int(f, c);
+    else if (c == "frames_lost") r.frames_lost = parse_int(f, c);
+    else if (c == "wall_s") r.wall_s = parse_double(f, c);
+    else if (c.rfind("param.", 0) == 0) {
+      const std::string name = c.substr(6);
+      const auto d = std::find_if(descriptions.begin(), descriptions.end(),
+                                  [&](const slam::ParamDescription& x) { return x.name == name; });
+      if (d == descriptions.end()) {
+        throw DseError("column " + c + ": the pipeline has no parameter " + name);
+      }
+      r.point.params[name] = parse_value(f, *d);
+    } else if (c.rfind("ms.", 0) == 0) {
+      const std::size_t dot = c.rfind('.');
+      const std::string measure = c.substr(3, dot - 3);
+      const std::string stat = c.substr(dot + 1);
+      SeriesStats& s = r.divergence[measure];
+      const double v = parse_double(f, c);
+      if (stat == "max") s.max = v;
+      else if (stat == "mean") s.mean = v;
+      else if (stat == "variance") s.variance = v;
+      else if (stat == "p50") s.p50 = v;
+      else if (stat == "p95") s.p95 = v;
+      else if (stat == "p99") s.p99 = v;
+      else throw DseError("unknown column " + c);
+    } else {
+      throw DseError("unknown column " + c);
+    }
+  }
+  return r;
+}
+
+std::vector<std::string> read_lines(const std::filesystem::path& path, std::string& raw) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DseError(path.string() + ": cannot read the results file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  raw = text.str();
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < raw.size()) {
+    const std::size_t end = raw.find('\n', start);
+    if (end == std::string::npos) break;  // an incomplete last line is not a row
+    lines.push_back(raw.substr(start, end - start));
+    start = end + 1;
+  }
+  return lines;
+}
+
+}  // namespace
+
+std::vector<std::string> results_header(const std::vector<slam::ParamDescription>& descriptions,
+                                        const std::vector<std::string>& measures) {
+  std::vector<std::string> header = fixed_columns();
+  for (const slam::ParamDescription& d : descriptions) header.push_back("param." + d.name);
+  for (const std::string& m : measures) {
+    for (const std::string& s : ms_stats()) header.push_back("ms." + m + "." + s);
+  }
+  return header;
+}
+
+std::string format_results_row(const SampleRecord& r, const std::vector<std::string>& header) {
+  std::string line;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    const std::string& c = header[i];
+    std::string f;
+    if (c == "id") f = std::to_string(r.point.id);
+    else if (c == "origin") f = r.point.origin;
+    else if (c == "keep_every") f = std::to_string(r.point.keep_every);
+    else if (c == "ok") f = r.ok ? "1" : "0";
+    else if (c == "error") f = r.error;
+    else if (c == "ate_m") f = format_double(r.ate_m);
+    else if (c == "time_per_frame_ms") f = format_double(r.time_per_frame_ms);
+    else if (c == "time_per_input_frame_ms") f = format_double(r.time_per_input_frame_ms);
+    else if (c == "memory_mb") f = format_double(r.memory_mb);
+    else if (c == "cpu_s") f = format_double(r.cpu_s);
+    else if (c == "energy_j_per_frame") f = format_double(r.energy_j_per_frame);
+    else if (c == "frames_in") f = std::to_string(r.frames_in);
+    else if (c == "frames_processed") f = std::to_string(r.frames_processed);
+    else if (c == "frames_lost") f = std::to_string(r.frames_lost);
+    else if (c == "wall_s") f = format_double(r.wall_s);
+    else if (c.rfind("param.", 0) == 0) {
+      const auto it = r.point.params.find(c.substr(6));
+      if (it != r.point.params.end()) f = format_value(it->second);
+    } else if (c.rfind("ms.", 0) == 0) {
+      const std::size_t dot = c.rfind('.');
+      const auto it = r.divergence.find(c.substr(3, dot - 3));
+      if (it != r.divergence.end()) f = format_double(statistic(it->second, c.substr(dot + 1)));
+    }
+    if (i > 0) line += ',';
+    line += quote(f);
+  }
+  return line;
+}
+
+ResultsFile::ResultsFile(std::filesystem::path path,
+                         const std::vector<slam::ParamDescription>& descriptions,
+                         const std::vector<std::string>& measures)
+    : path_(std::move(path)),
+      descriptions_(descriptions),
+      header_(results_header(descriptions, measures)) {
+  std::error_code ec;
+  if (std::filesystem::exists(path_, ec) && std::filesystem::file_size(path_, ec) > 0) {
+    std::string raw;
+    const std::vector<std::string> lines = read_lines(path_, raw);
+    if (lines.empty() || lines.front() != join_header(header_)) {
+      throw DseError(path_.string() +
+                     ": existing results file has a different header (another pipeline, space or "
+                     "divergence measures); use another --out folder or remove the file");
+    }
+    std::vector<std::string> fields;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      if (!split_csv(lines[i], fields)) {
+        throw DseError(path_.string() + ":" + std::to_string(i + 1) + ": unterminated quote");
+      }
+      try {
+        records_.push_back(parse_row(fields, header_, descriptions_));
+      } catch (const DseError& e) {
+        throw DseError(path_.string() + ":" + std::to_string(i + 1) + ": " + e.what());
+      }
+    }
+    // Cut off an incomplete last line (a run killed in the middle of a write).
+    std::size_t complete = 0;
+    for (const std::string& l : lines) complete += l.size() + 1;
+    if (complete < raw.size()) std::filesystem::resize_file(path_, complete);
+  } else {
+    std::FILE* f = std::fopen(path_.string().c_str(), "w");
+    if (f == nullptr) throw DseError(path_.string() + ": cannot create the results file");
+    const std::string line = join_header(header_) + "\n";
+    const bool ok = std::fputs(line.c_str(), f) >= 0 && std::fflush(f) == 0;
+    std::fclose(f);
+    if (!ok) throw DseError(path_.string() + ": cannot write the results file");
+  }
+}
+
+bool ResultsFile::has(std::int64_t id) const {
+  return std::any_of(records_.begin(), records_.end(),
+                     [id](const SampleRecord& r) { return r.point.id == id; });
+}
+
+void ResultsFile::append(const SampleRecord& record) {
+  const std::string line = format_results_row(record, header_) + "\n";
+  std::FILE* f = std::fopen(path_.string().c_str(), "a");
+  if (f == nullptr) throw DseError(path_.string() + ": cannot append to the results file");
+  // One write call per row, then flush: an interruption leaves at most one incomplete line.
+  const bool ok = std::fwrite(line.data(), 1, line.size(), f) == line.size() && std::fflush(f) == 0;
+  std::fclose(f);
+  if (!ok) throw DseError(path_.string() + ": cannot append to the results file");
+  records_.push_back(record);
+}
+
+std::vector<SampleRecord> read_results(const std::filesystem::path& path,
+                                       const std::vector<slam::ParamDescription>& descriptions) {
+  std::string raw;
+  const std::vector<std::string> lines = read_lines(path, raw);
+  if (lines.empty()) throw DseError(path.string() + ": empty results file (no header)");
+  std::vector<std::string> header;
+  split_csv(lines.front(), header);
+  if (header.size() < fixed_columns().size() ||
+      !std::equal(fixed_columns().begin(), fixed_columns().end(), header.begin())) {
+    throw DseError(path.string() + ":1: not a slamadapt DSE results file (header starts with '" +
+                   lines.front().substr(0, 40) + "')");
+  }
+  std::vector<SampleRecord> records;
+  std::vector<std::string> fields;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    try {
+      if (!split_csv(lines[i], fields)) throw DseError("unterminated quote");
+      records.push_back(parse_row(fields, header, descriptions));
+    } catch (const DseError& e) {
+      throw DseError(path.string() + ":" + std::to_string(i + 1) + ": " + e.what());
+    }
+  }
+  return records;
+}
+
+std::size_t merge_results(const std::vector<std::filesystem::path>& inputs,
+                          const std::filesystem::path& out) {
+  if (inputs.empty()) throw DseError("merge: no input results files");
+  std::string header;
+  std::map<std::int64_t, std::pair<std::string, std::string>> rows;  // id -> (line, where)
+  std::vector<std::string> fields;
+  for (const std::filesystem::path& in : inputs) {
+    std::string raw;
+    const std::vector<std::string> lines = read_lines(in, raw);
+    if (lines.empty()) throw DseError(in.string() + ": empty results file (no header)");
+    if (header.empty()) {
+      header = lines.front();
+      if (header.rfind("id,origin,", 0) != 0) {
+        throw DseError(in.string() + ":1: not a slamadapt DSE results file");
+      }
+    } else if (lines.front() != header) {
+      throw DseError(in.string() + ":1: header differs from " + inputs.front().string() +
+                     " (results of different spaces or pipelines cannot be merged)");
+    }
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const std::string where = in.string() + ":" + std::to_string(i + 1);
+      if (!split_csv(lines[i], fields) || fields.empty()) {
+        throw DseError(where + ": malformed row");
+      }
+      std::int64_t id = 0;
+      try {
+        id = parse_int(fields.front(), "id");
+      } catch (const DseError& e) {
+        throw DseError(where + ": " + e.what());
+      }
+      const auto [it, inserted] = rows.emplace(id, std::make_pair(lines[i], where));
+      if (!inserted && it->second.first != lines[i]) {
+        throw DseError(where + ": sample id " + std::to_string(id) + " also in " +
+                       it->second.second + " with different results");
+      }
+    }
+  }
+  std::ofstream o(out, std::ios::binary | std::ios::trunc);
+  if (!o) throw DseError(out.string() + ": cannot write the merged results file");
+  o << header << "\n";
+  for (const auto& [id, row] : rows) o << row.first << "\n";
+  o.flush();
+  if (!o) throw DseError(out.string() + ": cannot write the merged results file");
+  return rows.size();
+}
+
+}  // namespace slamadapt::profiles
