@@ -42,7 +42,9 @@ struct ParamDescription {
   ParamType type = ParamType::kReal;
   double min = 0.0;                  ///< inclusive bounds for kInt / kReal
   double max = 0.0;
-  std::vector<std::string> choices;  ///< for kChoice
+  /// kChoice: the allowed strings. kInt: when not empty, the only allowed values (decimal text,
+  /// e.g. {"1", "2", "4", "8"}); min/max then hold the smallest and largest of them.
+  std::vector<std::string> choices;
   ParamValue default_value;
   ApplyMode apply = ApplyMode::kLive;
   std::string unit;                  ///< e.g. "m", "frames", "" for none
