@@ -6,3 +6,6 @@ target_link_libraries(slamadapt_slam
 # PCL only in .cpp files (reconstruction metrics); its headers compile slowly.
 target_include_directories(slamadapt_slam SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(slamadapt_slam PRIVATE ${PCL_LIBRARIES} ${OpenCV_LIBS})
+
+# External SLAM systems as run-time plugins (plugin_abi.h).
+add_subdirectory(plugins)
