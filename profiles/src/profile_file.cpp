@@ -515,7 +515,19 @@ class Parser {
                                s.text + "'");
           return;
         }
-        if (static_cast<double>(s.i) < d.min || static_cast<double>(s.i) > d.max) {
+        if (!d.choices.empty()) {
+          // An integer parameter with a list of allowed values (e.g. {"1", "2", "4", "8"}).
+          const bool listed = std::any_of(d.choices.begin(), d.choices.end(), [&](const auto& c) {
+            std::int64_t allowed = 0;
+            return parse_int_text(c, allowed) && allowed == s.i;
+          });
+          if (!listed) {
+            std::string choices;
+            for (const auto& c : d.choices) choices += (choices.empty() ? "" : ", ") + c;
+            error(node, key, "value " + s.text + " is not one of: " + choices);
+            return;
+          }
+        } else if (static_cast<double>(s.i) < d.min || static_cast<double>(s.i) > d.max) {
           error(node, key, "value " + s.text + " out of range " + range.str());
           return;
         }
