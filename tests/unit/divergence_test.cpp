@@ -1,5 +1,7 @@
 // Divergence engine on synthetic frames: the fast engine against the brute-force oracle, the
 // properties of every measure, flagged results without depth, and bad input.
+#include "slamadapt/runtime/divergence.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -10,7 +12,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "slamadapt/runtime/divergence.hpp"
 #include "slamadapt/runtime/divergence_exact.hpp"
 
 namespace slamadapt::runtime {
@@ -21,9 +22,13 @@ constexpr int kH = 120;
 
 Intrinsics small_intrinsics() { return Intrinsics{}.scaled(double(kW) / 640.0); }
 
-/// Depth of the plane {P : n.P = n.P0} along each pixel ray, 0 where the plane is behind the camera.
-DepthImage plane_depth(const Eigen::Vector3d& normal, const Eigen::Vector3d& point, const Intrinsics& k,
-                       int w = kW, int h = kH) {
+/// Depth of the plane {P : n.P = n.P0} along each pixel ray, 0 where the plane is behind the
+/// camera.
+DepthImage plane_depth(const Eigen::Vector3d& normal,
+                       const Eigen::Vector3d& point,
+                       const Intrinsics& k,
+                       int w = kW,
+                       int h = kH) {
   DepthImage d(w, h, 0.0f);
   const double offset = normal.dot(point);
   for (int v = 0; v < h; ++v) {
@@ -74,13 +79,18 @@ Frame make_frame(IntensityImage intensity, DepthImage depth, double t_s = 0.0) {
 
 DivergenceOptions all_measures(int stride = 1) {
   DivergenceOptions o;
-  o.measures = {Measure::kIntensityKl, Measure::kDepthKl, Measure::kIntensityEmd,
-                Measure::kIntensityWindowedKl, Measure::kIntensityExposureKl};
+  o.measures = {Measure::kIntensityKl,
+                Measure::kDepthKl,
+                Measure::kIntensityEmd,
+                Measure::kIntensityWindowedKl,
+                Measure::kIntensityExposureKl};
   o.normal_stride_px = stride;
   return o;
 }
 
-Divergence fast_divergence(const Frame& current, const Frame& reference, const DivergenceOptions& o) {
+Divergence fast_divergence(const Frame& current,
+                           const Frame& reference,
+                           const DivergenceOptions& o) {
   const DivergenceEngine engine(o);
   FrameSignature sc, sr;
   (void)engine.compute_signature(current, sc);
@@ -118,9 +128,9 @@ TEST(SphereBinLayout, FollowsThePapersRingsAndBinCounts) {
     total += expected;
   }
   EXPECT_EQ(l.size(), total);
-  EXPECT_EQ(l.bins_per_ring[1], 13);   // theta = pi/6: 2N sin = 12 exactly, kept despite rounding
-  EXPECT_EQ(l.bins_per_ring[5], 25);   // equator
-  EXPECT_EQ(l.bins_per_ring[11], 1);   // south pole
+  EXPECT_EQ(l.bins_per_ring[1], 13);  // theta = pi/6: 2N sin = 12 exactly, kept despite rounding
+  EXPECT_EQ(l.bins_per_ring[5], 25);  // equator
+  EXPECT_EQ(l.bins_per_ring[11], 1);  // south pole
   for (int b = 0; b < l.size(); ++b) {
     EXPECT_NEAR(l.centres[size_t(b)].norm(), 1.0, 1e-12);
     EXPECT_NEAR(std::acos(l.centres[size_t(b)].z()), l.theta[size_t(b)], 1e-9);
@@ -158,7 +168,8 @@ TEST_P(LookupMatchesBruteForce, ForRandomAndBoundaryDirections) {
   std::vector<Eigen::Vector3d> dirs;
   std::mt19937 rng(11);
   std::normal_distribution<double> g;
-  for (int k = 0; k < 3000; ++k) dirs.push_back(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
+  for (int k = 0; k < 3000; ++k)
+    dirs.push_back(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
   // Face edges, cube corners, poles and bin centres: where a lookup bug would show first.
   for (double a : {-1.0, 0.0, 1.0}) {
     for (double b : {-1.0, 0.0, 1.0}) {
@@ -230,25 +241,37 @@ Frame noisy_sphere(double x, std::uint32_t seed) {
   return f;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    SyntheticDepth,
-    FastMatchesExact,
-    ::testing::Values(
-        SceneCase{"FrontoParallelVsTiltedPlane", [] { return tilted_plane(0.0, 0.0, 1); },
-                  [] { return tilted_plane(0.5, 0.3, 2); }, 1},
-        SceneCase{"TwoTiltedPlanes", [] { return tilted_plane(0.7, 1.0, 3); },
-                  [] { return tilted_plane(0.6, 1.2, 4); }, 1},
-        SceneCase{"SphereVsPlane", [] { return sphere(0.0, 0.6, 5); },
-                  [] { return tilted_plane(0.2, 0.0, 6); }, 1},
-        SceneCase{"MovingSphere", [] { return sphere(0.1, 0.6, 7); },
-                  [] { return sphere(-0.1, 0.5, 8); }, 1},
-        SceneCase{"NoisySpheresWithHoles", [] { return noisy_sphere(0.1, 9); },
-                  [] { return noisy_sphere(-0.2, 10); }, 1},
-        SceneCase{"NoisySpheresStride3", [] { return noisy_sphere(0.1, 11); },
-                  [] { return noisy_sphere(-0.2, 12); }, 3},
-        SceneCase{"SpheresStride4", [] { return sphere(0.1, 0.6, 13); },
-                  [] { return sphere(-0.1, 0.5, 14); }, 4}),
-    scene_name);
+INSTANTIATE_TEST_SUITE_P(SyntheticDepth,
+                         FastMatchesExact,
+                         ::testing::Values(SceneCase{"FrontoParallelVsTiltedPlane",
+                                                     [] { return tilted_plane(0.0, 0.0, 1); },
+                                                     [] { return tilted_plane(0.5, 0.3, 2); },
+                                                     1},
+                                           SceneCase{"TwoTiltedPlanes",
+                                                     [] { return tilted_plane(0.7, 1.0, 3); },
+                                                     [] { return tilted_plane(0.6, 1.2, 4); },
+                                                     1},
+                                           SceneCase{"SphereVsPlane",
+                                                     [] { return sphere(0.0, 0.6, 5); },
+                                                     [] { return tilted_plane(0.2, 0.0, 6); },
+                                                     1},
+                                           SceneCase{"MovingSphere",
+                                                     [] { return sphere(0.1, 0.6, 7); },
+                                                     [] { return sphere(-0.1, 0.5, 8); },
+                                                     1},
+                                           SceneCase{"NoisySpheresWithHoles",
+                                                     [] { return noisy_sphere(0.1, 9); },
+                                                     [] { return noisy_sphere(-0.2, 10); },
+                                                     1},
+                                           SceneCase{"NoisySpheresStride3",
+                                                     [] { return noisy_sphere(0.1, 11); },
+                                                     [] { return noisy_sphere(-0.2, 12); },
+                                                     3},
+                                           SceneCase{"SpheresStride4",
+                                                     [] { return sphere(0.1, 0.6, 13); },
+                                                     [] { return sphere(-0.1, 0.5, 14); },
+                                                     4}),
+                         scene_name);
 
 TEST(DepthSignature, PlaneGivesTheWeightsOfItsTrueNormalAtEveryPixel) {
   const Eigen::Vector3d n =
@@ -324,9 +347,10 @@ TEST_P(DivergenceProperties, InPlaneRotationKeepsIntensityButNotDepthOfATiltedPl
       for (int u = 0; u < 320; ++u) {
         const double r = std::hypot(u - k.cx, v - k.cy);
         const double angle = std::atan2(v - k.cy, u - k.cx) - roll;
-        img(u, v) = r < 115.0 ? std::uint8_t(128.0 + 60.0 * std::sin(r * 0.21) +
-                                              50.0 * std::cos(3.0 * angle))
-                              : 40;
+        img(u, v) =
+            r < 115.0
+                ? std::uint8_t(128.0 + 60.0 * std::sin(r * 0.21) + 50.0 * std::cos(3.0 * angle))
+                : 40;
       }
     }
     Frame f;
@@ -340,9 +364,9 @@ TEST_P(DivergenceProperties, InPlaneRotationKeepsIntensityButNotDepthOfATiltedPl
   const Divergence d = GetParam().run(b, a, all_measures(2));
   ASSERT_TRUE(d.ok());
   ASSERT_TRUE(d.depth_valid);
-  EXPECT_GT(d.intensity, 0.0);    // the pixels did change...
-  EXPECT_LT(d.intensity, 0.01);   // ...but not their histogram
-  EXPECT_GT(d.depth, 1.0);        // the normal moved to other bins: a large divergence
+  EXPECT_GT(d.intensity, 0.0);   // the pixels did change...
+  EXPECT_LT(d.intensity, 0.01);  // ...but not their histogram
+  EXPECT_GT(d.depth, 1.0);       // the normal moved to other bins: a large divergence
   EXPECT_GT(d.depth, 100.0 * d.intensity);
 }
 
@@ -409,7 +433,7 @@ TEST(DivergenceEngine, SignaturesFromDifferentOptionsAreRefused) {
   ASSERT_EQ(e8.compute_signature(f, b), DivergenceStatus::kOk);
   EXPECT_EQ(e12.divergence(a, b).status, DivergenceStatus::kOptionsMismatch);
   FrameSignature never;
-  EXPECT_EQ(e12.divergence(a, never).status, DivergenceStatus::kNotComputed);
+  EXPECT_EQ(e12.divergence(a, never).status, DivergenceStatus::kNoSignature);
 }
 
 TEST(DivergenceEngine, AFailedSignatureStaysInvalidUntilRecomputed) {
@@ -439,7 +463,8 @@ TEST(DivergenceOptions, ValidateNamesTheFieldThatIsWrong) {
             std::string::npos);
   EXPECT_NE(message([](auto& o) { o.normal_stride_px = 0; }).find("normal_stride_px"),
             std::string::npos);
-  EXPECT_NE(message([](auto& o) { o.measures = MeasureSet{}; }).find("measures"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.measures = MeasureSet{}; }).find("measures"),
+            std::string::npos);
   EXPECT_NE(message([](auto& o) { o.depth_smoothing = -1.0; }).find("depth_smoothing"),
             std::string::npos);
   EXPECT_EQ(message([](auto&) {}), "no error");

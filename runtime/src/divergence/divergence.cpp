@@ -26,6 +26,7 @@ namespace slamadapt::runtime {
 namespace {
 
 constexpr int kGreyLevels = 256;
+constexpr size_t kAccumulators = 4;
 
 // --- names ---
 constexpr std::array<std::string_view, kMeasureCount> kMeasureNames = {
@@ -48,12 +49,24 @@ inline FaceCoords face_coords(double x, double y, double z) {
 Eigen::Vector3d face_direction(int face, double s, double t) {
   Eigen::Vector3d d;
   switch (face) {
-    case 0: d = {1.0, s, t}; break;
-    case 1: d = {-1.0, s, t}; break;
-    case 2: d = {s, 1.0, t}; break;
-    case 3: d = {s, -1.0, t}; break;
-    case 4: d = {s, t, 1.0}; break;
-    default: d = {s, t, -1.0}; break;
+    case 0:
+      d = {1.0, s, t};
+      break;
+    case 1:
+      d = {-1.0, s, t};
+      break;
+    case 2:
+      d = {s, 1.0, t};
+      break;
+    case 3:
+      d = {s, -1.0, t};
+      break;
+    case 4:
+      d = {s, t, 1.0};
+      break;
+    default:
+      d = {s, t, -1.0};
+      break;
   }
   return d.normalized();
 }
@@ -64,8 +77,12 @@ inline int cell_index(double s, int cells) {
 
 /// Builds a smoothed distribution from raw counts: p = (h + s)/(n + B s); returns sum p log p.
 template <typename Count>
-void fill_distribution(const Count* h, int bins, double s, std::vector<double>& p,
-                       std::vector<double>& log_p, double& neg_entropy) {
+void fill_distribution(const Count* h,
+                       int bins,
+                       double s,
+                       std::vector<double>& p,
+                       std::vector<double>& log_p,
+                       double& neg_entropy) {
   double total = 0.0;
   for (int u = 0; u < bins; ++u) total += double(h[u]);
   const double inv = 1.0 / (total + bins * s);
@@ -79,7 +96,8 @@ void fill_distribution(const Count* h, int bins, double s, std::vector<double>& 
 }
 
 /// KL(c || r) = sum p_c log p_c - sum p_c log p_r, clamped at 0 against rounding.
-inline double kl(const std::vector<double>& p_c, double neg_entropy_c,
+inline double kl(const std::vector<double>& p_c,
+                 double neg_entropy_c,
                  const std::vector<double>& log_p_r) {
   double cross = 0.0;
   const size_t n = p_c.size();
@@ -123,13 +141,16 @@ std::optional<Measure> parse_measure(std::string_view name) {
 
 std::string_view describe(DivergenceStatus s) {
   switch (s) {
-    case DivergenceStatus::kOk: return "ok";
-    case DivergenceStatus::kEmptyImage: return "the intensity image is empty";
+    case DivergenceStatus::kOk:
+      return "ok";
+    case DivergenceStatus::kEmptyImage:
+      return "the intensity image is empty";
     case DivergenceStatus::kDepthSizeMismatch:
       return "the depth image is not the size of the intensity image";
     case DivergenceStatus::kFrameSizeMismatch:
       return "current and reference frames have different image sizes";
-    case DivergenceStatus::kNotComputed: return "no signature was computed for a frame";
+    case DivergenceStatus::kNoSignature:
+      return "no signature was computed for a frame";
     case DivergenceStatus::kOptionsMismatch:
       return "the signatures were computed with different divergence options";
   }
@@ -139,13 +160,17 @@ std::string_view describe(DivergenceStatus s) {
 std::optional<double> Divergence::value(Measure m) const {
   if (!ok() || !computed.has(m)) return std::nullopt;
   switch (m) {
-    case Measure::kIntensityKl: return intensity;
+    case Measure::kIntensityKl:
+      return intensity;
     case Measure::kDepthKl:
       if (!depth_valid) return std::nullopt;
       return depth;
-    case Measure::kIntensityEmd: return intensity_emd;
-    case Measure::kIntensityWindowedKl: return intensity_windowed;
-    case Measure::kIntensityExposureKl: return intensity_exposure;
+    case Measure::kIntensityEmd:
+      return intensity_emd;
+    case Measure::kIntensityWindowedKl:
+      return intensity_windowed;
+    case Measure::kIntensityExposureKl:
+      return intensity_exposure;
   }
   return std::nullopt;
 }
@@ -162,7 +187,8 @@ void DivergenceOptions::validate() const {
     fail("measures", "must name at least one of the known measures");
   }
   if (!(intensity_smoothing > 0.0) || !std::isfinite(intensity_smoothing)) {
-    fail("intensity_smoothing", "must be finite and > 0 (got " + std::to_string(intensity_smoothing) + ")");
+    fail("intensity_smoothing",
+         "must be finite and > 0 (got " + std::to_string(intensity_smoothing) + ")");
   }
   if (window_cols < 1 || window_cols > 64) fail("window_cols", "must be in 1..64");
   if (window_rows < 1 || window_rows > 64) fail("window_rows", "must be in 1..64");
@@ -182,7 +208,8 @@ void DivergenceOptions::validate() const {
     fail("depth_smoothing", "must be finite and > 0");
   }
   if (!(max_relative_depth_jump > 0.0)) fail("max_relative_depth_jump", "must be > 0");
-  if (difference_step_px < 1 || difference_step_px > 64) fail("difference_step_px", "must be in 1..64");
+  if (difference_step_px < 1 || difference_step_px > 64)
+    fail("difference_step_px", "must be in 1..64");
   if (normal_stride_px < 1 || normal_stride_px > 64) fail("normal_stride_px", "must be in 1..64");
   if (min_valid_normals < 1) fail("min_valid_normals", "must be >= 1");
   if (lookup_cells_per_face < 4 || lookup_cells_per_face > 512) {
@@ -201,8 +228,8 @@ SphereBinLayout SphereBinLayout::make(int rings) {
       const double phi = 2.0 * std::numbers::pi * j / m;
       l.theta.push_back(theta);
       l.phi.push_back(phi);
-      l.centres.emplace_back(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
-                             std::cos(theta));
+      l.centres.emplace_back(
+          std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
     }
   }
   return l;
@@ -218,7 +245,8 @@ DivergenceEngine::DivergenceEngine(const DivergenceOptions& options) : options_(
   const int bins = layout_.size();
   centres_xyz_.resize(size_t(bins) * 3);
   for (int b = 0; b < bins; ++b) {
-    for (int k = 0; k < 3; ++k) centres_xyz_[size_t(b) * 3 + size_t(k)] = layout_.centres[size_t(b)][k];
+    for (int k = 0; k < 3; ++k)
+      centres_xyz_[size_t(b) * 3 + size_t(k)] = layout_.centres[size_t(b)][k];
   }
 
   const int g = options_.lookup_cells_per_face;
@@ -253,10 +281,8 @@ double DivergenceEngine::mean_candidates_per_cell() const {
   return double(cell_candidates_.size()) / double(cell_offsets_.size() - 1);
 }
 
-void DivergenceEngine::accumulate_normal(const Eigen::Vector3d& n,
-                                         std::span<double> histogram) const {
-  assert(histogram.size() == size_t(layout_.size()));
-  const FaceCoords fc = face_coords(n.x(), n.y(), n.z());
+inline void DivergenceEngine::bin_normal(double nx, double ny, double nz, double* histogram) const {
+  const FaceCoords fc = face_coords(nx, ny, nz);
   const int g = options_.lookup_cells_per_face;
   const size_t cell = (size_t(fc.face) * size_t(g) + size_t(cell_index(fc.t, g))) * size_t(g) +
                       size_t(cell_index(fc.s, g));
@@ -264,12 +290,20 @@ void DivergenceEngine::accumulate_normal(const Eigen::Vector3d& n,
   const double* v = centres_xyz_.data();
   for (std::uint32_t k = begin; k < end; ++k) {
     const size_t b = cell_candidates_[k];
-    const double d = n.x() * v[3 * b] + n.y() * v[3 * b + 1] + n.z() * v[3 * b + 2];
-    if (d > cos_alpha_) histogram[b] += (d - cos_alpha_) * inv_one_minus_cos_alpha_;
+    const double d = nx * v[3 * b] + ny * v[3 * b + 1] + nz * v[3 * b + 2];
+    // Branch-free: whether a candidate is within alpha is unpredictable; adding 0 is cheaper.
+    histogram[b] += std::max(0.0, d - cos_alpha_) * inv_one_minus_cos_alpha_;
   }
 }
 
-DivergenceStatus DivergenceEngine::compute_signature(const Frame& frame, FrameSignature& out) const {
+void DivergenceEngine::accumulate_normal(const Eigen::Vector3d& n,
+                                         std::span<double> histogram) const {
+  assert(histogram.size() == size_t(layout_.size()));
+  bin_normal(n.x(), n.y(), n.z(), histogram.data());
+}
+
+DivergenceStatus DivergenceEngine::compute_signature(const Frame& frame,
+                                                     FrameSignature& out) const {
   return compute_signature(frame.intensity, frame.depth_m, frame.intrinsics, frame.t_s, out);
 }
 
@@ -278,7 +312,7 @@ DivergenceStatus DivergenceEngine::compute_signature(const IntensityImage& inten
                                                      const Intrinsics& intrinsics,
                                                      double t_s,
                                                      FrameSignature& out) const {
-  out.status_ = DivergenceStatus::kNotComputed;
+  out.status_ = DivergenceStatus::kNoSignature;
   if (intensity.empty() || intensity.size() != size_t(intensity.width) * size_t(intensity.height)) {
     return out.status_ = DivergenceStatus::kEmptyImage;
   }
@@ -300,8 +334,12 @@ DivergenceStatus DivergenceEngine::compute_signature(const IntensityImage& inten
     if (has_depth) compute_depth(depth_m, intrinsics, out);
     out.depth_.p.resize(out.depth_hist_.size());
     out.depth_.log_p.resize(out.depth_hist_.size());
-    fill_distribution(out.depth_hist_.data(), layout_.size(), options_.depth_smoothing,
-                      out.depth_.p, out.depth_.log_p, out.depth_.neg_entropy);
+    fill_distribution(out.depth_hist_.data(),
+                      layout_.size(),
+                      options_.depth_smoothing,
+                      out.depth_.p,
+                      out.depth_.log_p,
+                      out.depth_.neg_entropy);
   }
   return out.status_ = DivergenceStatus::kOk;
 }
@@ -326,7 +364,8 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
       for (int wx = 0; wx < cols; ++wx) {
         const int x0 = int(std::int64_t(wx) * img.width / cols);
         const int x1 = int(std::int64_t(wx + 1) * img.width / cols);
-        std::uint32_t* h = out.window_counts_.data() + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
+        std::uint32_t* h =
+            out.window_counts_.data() + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
         for (int y = y0; y < y1; ++y) histogram_u8(img.row(y) + x0, size_t(x1 - x0), h);
       }
     }
@@ -345,7 +384,11 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
   if (m.has(Measure::kIntensityKl)) {
     out.intensity_.p.resize(kGreyLevels);
     out.intensity_.log_p.resize(kGreyLevels);
-    fill_distribution(out.counts_.data(), kGreyLevels, s, out.intensity_.p, out.intensity_.log_p,
+    fill_distribution(out.counts_.data(),
+                      kGreyLevels,
+                      s,
+                      out.intensity_.p,
+                      out.intensity_.log_p,
                       out.intensity_.neg_entropy);
   }
   if (m.has(Measure::kIntensityEmd)) {
@@ -373,18 +416,23 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
     std::fill(out.exposure_hist_.begin(), out.exposure_hist_.end(), 0.0);
     for (int u = 0; u < kGreyLevels; ++u) {
       if (out.counts_[size_t(u)] != 0) {
-        detail::rebin_grey_level(u, double(out.counts_[size_t(u)]), mean, gain,
-                                 out.exposure_hist_.data());
+        detail::rebin_grey_level(
+            u, double(out.counts_[size_t(u)]), mean, gain, out.exposure_hist_.data());
       }
     }
     out.exposure_.p.resize(kGreyLevels);
     out.exposure_.log_p.resize(kGreyLevels);
-    fill_distribution(out.exposure_hist_.data(), kGreyLevels, s, out.exposure_.p,
-                      out.exposure_.log_p, out.exposure_.neg_entropy);
+    fill_distribution(out.exposure_hist_.data(),
+                      kGreyLevels,
+                      s,
+                      out.exposure_.p,
+                      out.exposure_.log_p,
+                      out.exposure_.neg_entropy);
   }
 }
 
-void DivergenceEngine::compute_depth(const DepthImage& depth, const Intrinsics& k,
+void DivergenceEngine::compute_depth(const DepthImage& depth,
+                                     const Intrinsics& k,
                                      FrameSignature& out) const {
   const int w = depth.width, h = depth.height;
   const int step = options_.difference_step_px;
@@ -396,7 +444,12 @@ void DivergenceEngine::compute_depth(const DepthImage& depth, const Intrinsics& 
   for (int v = 0; v < h; ++v) out.row_y_[size_t(v)] = (v - k.cy) / k.fy;
   const double* xs = out.col_x_.data();
   const double jump = options_.max_relative_depth_jump;
-  std::span<double> hist(out.depth_hist_);
+  // Neighbouring pixels mostly have the same normal, so consecutive normals add to the same bins;
+  // rotating over kAccumulators copies of the histogram breaks that store-to-load dependency chain.
+  const size_t bins = out.depth_hist_.size();
+  out.depth_scratch_.resize(bins * kAccumulators);
+  std::fill(out.depth_scratch_.begin(), out.depth_scratch_.end(), 0.0);
+  double* const scratch = out.depth_scratch_.data();
   int count = 0;
   for (int v = step; v < h - step; v += stride) {
     const float* up = depth.row(v - step);
@@ -432,9 +485,12 @@ void DivergenceEngine::compute_depth(const DepthImage& depth, const Intrinsics& 
       nx *= inv;
       ny *= inv;
       nz *= inv;
-      accumulate_normal(Eigen::Vector3d(nx, ny, nz), hist);
+      bin_normal(nx, ny, nz, scratch + (size_t(count) % kAccumulators) * bins);
       ++count;
     }
+  }
+  for (size_t a = 0; a < kAccumulators; ++a) {
+    for (size_t b = 0; b < bins; ++b) out.depth_hist_[b] += scratch[a * bins + b];
   }
   out.normal_count_ = count;
 }

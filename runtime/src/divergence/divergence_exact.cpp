@@ -31,7 +31,8 @@ DivergenceStatus check_frame(const Frame& f) {
 
 }  // namespace
 
-std::vector<double> intensity_histogram(const IntensityImage& image, int x0, int y0, int x1, int y1) {
+std::vector<double> intensity_histogram(
+    const IntensityImage& image, int x0, int y0, int x1, int y1) {
   std::vector<double> h(kGreyLevels, 0.0);
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) h[image(x, y)] += 1.0;
@@ -54,7 +55,8 @@ std::vector<double> exposure_histogram(const IntensityImage& image, const Diverg
   return h;
 }
 
-std::vector<Eigen::Vector3d> depth_normals(const DepthImage& depth, const Intrinsics& k,
+std::vector<Eigen::Vector3d> depth_normals(const DepthImage& depth,
+                                           const Intrinsics& k,
                                            const DivergenceOptions& o) {
   std::vector<Eigen::Vector3d> normals;
   const int step = o.difference_step_px;
@@ -67,7 +69,8 @@ std::vector<Eigen::Vector3d> depth_normals(const DepthImage& depth, const Intrin
       bool usable = true;
       for (const auto& [x, y] : nb) {
         const float z = depth(x, y);
-        usable = usable && valid_depth(z) && std::abs(double(z) - zc) <= o.max_relative_depth_jump * zc;
+        usable =
+            usable && valid_depth(z) && std::abs(double(z) - zc) <= o.max_relative_depth_jump * zc;
       }
       if (!usable) continue;
       const Eigen::Vector3d dx = back_project(k, u + step, v, depth(u + step, v)) -
@@ -85,7 +88,8 @@ std::vector<Eigen::Vector3d> depth_normals(const DepthImage& depth, const Intrin
 }
 
 std::vector<double> sphere_histogram(std::span<const Eigen::Vector3d> normals,
-                                     const SphereBinLayout& layout, double alpha) {
+                                     const SphereBinLayout& layout,
+                                     double alpha) {
   const double cos_a = std::cos(alpha);
   std::vector<double> h(size_t(layout.size()), 0.0);
   for (const Eigen::Vector3d& n : normals) {
@@ -161,7 +165,8 @@ Divergence divergence(const Frame& current, const Frame& reference, const Diverg
         const int x0 = int(std::int64_t(wx) * w / cols), x1 = int(std::int64_t(wx + 1) * w / cols);
         const int y0 = int(std::int64_t(wy) * h / rows), y1 = int(std::int64_t(wy + 1) * h / rows);
         sum += smoothed_kl(intensity_histogram(ic, x0, y0, x1, y1),
-                           intensity_histogram(ir, x0, y0, x1, y1), o.intensity_smoothing);
+                           intensity_histogram(ir, x0, y0, x1, y1),
+                           o.intensity_smoothing);
       }
     }
     d.intensity_windowed = sum / double(cols * rows);
@@ -173,15 +178,15 @@ Divergence divergence(const Frame& current, const Frame& reference, const Diverg
   if (m.has(Measure::kDepthKl)) {
     const SphereBinLayout layout = SphereBinLayout::make(o.sphere_rings);
     const double alpha = o.influence_angle();
-    const auto nc = current.depth_m.empty()
-                        ? std::vector<Eigen::Vector3d>{}
-                        : depth_normals(current.depth_m, current.intrinsics, o);
+    const auto nc = current.depth_m.empty() ? std::vector<Eigen::Vector3d>{}
+                                            : depth_normals(current.depth_m, current.intrinsics, o);
     const auto nr = reference.depth_m.empty()
                         ? std::vector<Eigen::Vector3d>{}
                         : depth_normals(reference.depth_m, reference.intrinsics, o);
     d.depth_valid = int(nc.size()) >= o.min_valid_normals && int(nr.size()) >= o.min_valid_normals;
     if (d.depth_valid) {
-      d.depth = smoothed_kl(sphere_histogram(nc, layout, alpha), sphere_histogram(nr, layout, alpha),
+      d.depth = smoothed_kl(sphere_histogram(nc, layout, alpha),
+                            sphere_histogram(nr, layout, alpha),
                             o.depth_smoothing);
     }
   }

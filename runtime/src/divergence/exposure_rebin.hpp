@@ -1,5 +1,5 @@
-// Internal: the exposure-normalising map of grey levels, shared by the fast engine and the oracle so
-// that both use one definition.
+// Internal: the exposure-normalising map of grey levels, shared by the fast engine and the oracle
+// so that both use one definition.
 //
 // A pixel of grey level g is taken as spread uniformly over [g - 0.5, g + 0.5]. The map
 // x -> (x - mean) * gain + 127.5 sends that interval to [a, a + gain]; its mass is split over the
@@ -19,7 +19,8 @@ namespace slamadapt::runtime::detail {
 inline double exposure_gain(double std_dev, const DivergenceOptions& o) {
   if (o.exposure_mode == ExposureNormalisation::kMean) return 1.0;
   if (!(std_dev > 0.0)) return 1.0;
-  return std::clamp(o.exposure_target_std / std_dev, 1.0 / o.exposure_max_gain, o.exposure_max_gain);
+  return std::clamp(
+      o.exposure_target_std / std_dev, 1.0 / o.exposure_max_gain, o.exposure_max_gain);
 }
 
 /// Adds `mass` of grey level g to `out` (256 bins).

@@ -2,7 +2,8 @@
 // a reference frame (Saeedi et al., ICRA 2017, eq. 5-10), plus the variants that real data needs.
 //
 // Measures (all KL divergences are KL(current || reference) in nats):
-//  - intensity KL (eq. 5): 256-bin grey-level histograms, each smoothed with a pseudo-count s per bin.
+//  - intensity KL (eq. 5): 256-bin grey-level histograms, each smoothed with a pseudo-count s per
+//  bin.
 //  - depth KL (eq. 6-10): surface normals from the back-projected depth image, binned on the unit
 //    sphere (rings theta_i = pi i/N, i = 1..N; M_i = floor(2N sin theta_i) + 1 bins at phi_j = 2 pi
 //    j/M_i, j = 1..M_i); a normal n adds w = (n.v - cos a)/(1 - cos a) to every bin centre v within
@@ -11,16 +12,18 @@
 //    levels (1-D EMD = L1 distance of the cumulative histograms).
 //  - windowed intensity KL: the image is cut into a grid of windows; the mean of the per-window
 //    smoothed KL divergences.
-//  - exposure-normalised intensity KL: each histogram is re-binned so that its mean (and, by default,
+//  - exposure-normalised intensity KL: each histogram is re-binned so that its mean (and, by
+//  default,
 //    its standard deviation) are fixed before the smoothed KL, which removes auto-exposure steps.
 //
 // Use on the frame path: a DivergenceEngine (immutable after construction, so one engine may serve
-// several threads) computes a FrameSignature (all histograms, normalised, with their logarithms) once
-// per frame into the signature's own buffers; the divergence of two signatures is then a few dot
-// products. Keep the reference frame's signature while it is the reference; swap signatures (std::swap,
-// no allocation) when the current frame becomes the reference. After the first frame of a given size
-// neither call allocates. Failures on this path are values (DivergenceStatus), never exceptions.
-// The exact brute-force reference implementation (the test oracle) is in divergence_exact.hpp.
+// several threads) computes a FrameSignature (all histograms, normalised, with their logarithms)
+// once per frame into the signature's own buffers; the divergence of two signatures is then a few
+// dot products. Keep the reference frame's signature while it is the reference; swap signatures
+// (std::swap, no allocation) when the current frame becomes the reference. After the first frame of
+// a given size neither call allocates. Failures on this path are values (DivergenceStatus), never
+// exceptions. The exact brute-force reference implementation (the test oracle) is in
+// divergence_exact.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,7 +39,8 @@
 
 namespace slamadapt::runtime {
 
-/// One selectable divergence measure. Names (to_string / parse_measure) are for configs and the CLI.
+/// One selectable divergence measure. Names (to_string / parse_measure) are for configs and the
+/// CLI.
 enum class Measure : std::uint8_t {
   kIntensityKl = 0,          ///< "intensity_kl": eq. 5, nats
   kDepthKl = 1,              ///< "depth_kl": eq. 6-10, nats
@@ -63,7 +67,9 @@ struct MeasureSet {
     return *this;
   }
   [[nodiscard]] bool has(Measure m) const { return (bits >> unsigned(m)) & 1u; }
-  [[nodiscard]] bool any_intensity() const { return (bits & ~(1u << unsigned(Measure::kDepthKl))) != 0; }
+  [[nodiscard]] bool any_intensity() const {
+    return (bits & ~(1u << unsigned(Measure::kDepthKl))) != 0;
+  }
   friend bool operator==(const MeasureSet&, const MeasureSet&) = default;
 };
 
@@ -90,9 +96,9 @@ struct DivergenceOptions {
   double exposure_max_gain = 8.0;     ///< scale clamped to [1/g, g]; >= 1 (flat images stay sane)
 
   // --- depth ---
-  int sphere_rings = 12;               ///< N in eq. 6-9; 2..64
-  double influence_angle_rad = 0.0;    ///< alpha; 0 means pi/N; else in (0, pi/2]
-  double depth_smoothing = 1.0;        ///< pseudo-weight per sphere bin; > 0
+  int sphere_rings = 12;             ///< N in eq. 6-9; 2..64
+  double influence_angle_rad = 0.0;  ///< alpha; 0 means pi/N; else in (0, pi/2]
+  double depth_smoothing = 1.0;      ///< pseudo-weight per sphere bin; > 0
   /// A pixel gets no normal when a neighbour's depth differs from its own by more than this
   /// fraction of its own depth (a depth jump: object boundary). > 0.
   double max_relative_depth_jump = 0.05;
@@ -117,11 +123,11 @@ struct DivergenceOptions {
 /// Per-frame outcome. Everything but kOk means the divergence fields are 0 and must not be used.
 enum class DivergenceStatus : std::uint8_t {
   kOk = 0,
-  kEmptyImage,          ///< the intensity image has no pixels
-  kDepthSizeMismatch,   ///< depth is neither empty nor the size of the intensity image
-  kFrameSizeMismatch,   ///< current and reference frames have different image sizes
-  kNotComputed,         ///< a signature was never computed successfully
-  kOptionsMismatch,     ///< signatures come from engines with different bin layouts / measures
+  kEmptyImage,         ///< the intensity image has no pixels
+  kDepthSizeMismatch,  ///< depth is neither empty nor the size of the intensity image
+  kFrameSizeMismatch,  ///< current and reference frames have different image sizes
+  kNoSignature,        ///< a signature was never computed successfully
+  kOptionsMismatch,    ///< signatures come from engines with different bin layouts / measures
 };
 [[nodiscard]] std::string_view describe(DivergenceStatus s);
 
@@ -129,14 +135,14 @@ enum class DivergenceStatus : std::uint8_t {
 /// (see `computed`) are 0. A frame pair without enough depth normals has depth_valid == false and
 /// depth == 0 (not NaN): depth gives no evidence either way.
 struct Divergence {
-  DivergenceStatus status = DivergenceStatus::kNotComputed;
-  MeasureSet computed;             ///< measures that hold a value
-  double intensity = 0.0;          ///< delta_I, KL nats (>= 0)
-  double depth = 0.0;              ///< delta_D, KL nats (>= 0); 0 when !depth_valid
-  bool depth_valid = false;        ///< both frames had >= min_valid_normals normals
-  double intensity_emd = 0.0;      ///< grey levels, in [0, 255]
-  double intensity_windowed = 0.0; ///< nats
-  double intensity_exposure = 0.0; ///< nats
+  DivergenceStatus status = DivergenceStatus::kNoSignature;
+  MeasureSet computed;              ///< measures that hold a value
+  double intensity = 0.0;           ///< delta_I, KL nats (>= 0)
+  double depth = 0.0;               ///< delta_D, KL nats (>= 0); 0 when !depth_valid
+  bool depth_valid = false;         ///< both frames had >= min_valid_normals normals
+  double intensity_emd = 0.0;       ///< grey levels, in [0, 255]
+  double intensity_windowed = 0.0;  ///< nats
+  double intensity_exposure = 0.0;  ///< nats
 
   [[nodiscard]] bool ok() const { return status == DivergenceStatus::kOk; }
   /// The value of one measure; nullopt when not ok, not computed, or depth not valid.
@@ -145,11 +151,11 @@ struct Divergence {
 
 /// The sphere bins of eq. 6-9 in a flat order (ring i = 1..N, then j = 1..M_i).
 struct SphereBinLayout {
-  int rings = 0;                          ///< N
-  std::vector<int> bins_per_ring;         ///< M_i, i = 1..N
-  std::vector<Eigen::Vector3d> centres;   ///< unit vectors v_ij
-  std::vector<double> theta;              ///< polar angle of each bin
-  std::vector<double> phi;                ///< azimuth of each bin
+  int rings = 0;                         ///< N
+  std::vector<int> bins_per_ring;        ///< M_i, i = 1..N
+  std::vector<Eigen::Vector3d> centres;  ///< unit vectors v_ij
+  std::vector<double> theta;             ///< polar angle of each bin
+  std::vector<double> phi;               ///< azimuth of each bin
 
   /// The layout for N rings. M_i uses floor(2N sin(theta_i) + 1e-9) so that values that are
   /// integers in exact arithmetic (N sin = 0.5 N...) are not lost to rounding.
@@ -188,7 +194,7 @@ class FrameSignature {
     double neg_entropy = 0.0;
   };
 
-  DivergenceStatus status_ = DivergenceStatus::kNotComputed;
+  DivergenceStatus status_ = DivergenceStatus::kNoSignature;
   MeasureSet measures_;
   int bin_count_ = 0;
   int width_ = 0;
@@ -198,14 +204,15 @@ class FrameSignature {
   std::vector<std::uint32_t> counts_;         // 256
   std::vector<std::uint32_t> window_counts_;  // windows * 256
   Distribution intensity_;
-  std::vector<double> cdf_;                   // 256, unsmoothed
+  std::vector<double> cdf_;  // 256, unsmoothed
   std::vector<Distribution> windows_;
-  std::vector<double> exposure_hist_;         // 256, re-binned counts
+  std::vector<double> exposure_hist_;  // 256, re-binned counts
   Distribution exposure_;
   std::vector<double> depth_hist_;
+  std::vector<double> depth_scratch_;  // partial histograms of the depth pass
   Distribution depth_;
-  std::vector<double> col_x_;                 // (u - cx)/fx per column
-  std::vector<double> row_y_;                 // (v - cy)/fy per row
+  std::vector<double> col_x_;  // (u - cx)/fx per column
+  std::vector<double> row_y_;  // (v - cy)/fy per row
 };
 
 /// Computes signatures and divergences (the fast implementation).
@@ -214,8 +221,8 @@ class DivergenceEngine {
   /// Validates `options` (throws std::invalid_argument) and builds the bin layout and lookup table.
   explicit DivergenceEngine(const DivergenceOptions& options = {});
 
-  /// Fills `out` with the signature of one frame. Allocates only when `out` is new or the image size
-  /// changes. Empty depth (a source without depth) is allowed: the signature has no normals.
+  /// Fills `out` with the signature of one frame. Allocates only when `out` is new or the image
+  /// size changes. Empty depth (a source without depth) is allowed: the signature has no normals.
   [[nodiscard]] DivergenceStatus compute_signature(const Frame& frame, FrameSignature& out) const;
   [[nodiscard]] DivergenceStatus compute_signature(const IntensityImage& intensity,
                                                    const DepthImage& depth_m,
@@ -238,15 +245,16 @@ class DivergenceEngine {
 
  private:
   void compute_intensity(const IntensityImage& intensity, FrameSignature& out) const;
+  void bin_normal(double nx, double ny, double nz, double* histogram) const;
   void compute_depth(const DepthImage& depth_m, const Intrinsics& k, FrameSignature& out) const;
 
   DivergenceOptions options_;
   SphereBinLayout layout_;
   double cos_alpha_ = 0.0;
   double inv_one_minus_cos_alpha_ = 0.0;
-  std::vector<double> centres_xyz_;               // 3 per bin, contiguous
-  std::vector<std::uint32_t> cell_offsets_;       // 6 * cells^2 + 1
-  std::vector<std::uint16_t> cell_candidates_;    // bin indices
+  std::vector<double> centres_xyz_;             // 3 per bin, contiguous
+  std::vector<std::uint32_t> cell_offsets_;     // 6 * cells^2 + 1
+  std::vector<std::uint16_t> cell_candidates_;  // bin indices
 };
 
 }  // namespace slamadapt::runtime

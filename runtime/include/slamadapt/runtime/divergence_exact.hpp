@@ -23,8 +23,8 @@ namespace slamadapt::runtime::exact {
                                     const DivergenceOptions& options);
 
 /// Grey-level counts (256) of the pixels with x0 <= x < x1, y0 <= y < y1.
-[[nodiscard]] std::vector<double> intensity_histogram(const IntensityImage& image,
-                                                      int x0, int y0, int x1, int y1);
+[[nodiscard]] std::vector<double> intensity_histogram(
+    const IntensityImage& image, int x0, int y0, int x1, int y1);
 
 /// The exposure-normalised histogram (256 bins, fractional counts) of the whole image.
 [[nodiscard]] std::vector<double> exposure_histogram(const IntensityImage& image,
