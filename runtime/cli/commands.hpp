@@ -7,6 +7,8 @@
 
 namespace slamadapt::cli {
 
+/// `slamadapt divergence`: per-frame divergence CSV (cmd_divergence.cpp).
+void add_divergence_command(CLI::App& app);
 
 
 }  // namespace slamadapt::cli

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"slamadapt: run-time adaptation middleware for embedded RGB-D SLAM"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "slamadapt 0.1.0");
+  slamadapt::cli::add_divergence_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
