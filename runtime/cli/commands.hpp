@@ -10,5 +10,8 @@ namespace slamadapt::cli {
 /// `slamadapt divergence`: per-frame divergence CSV (cmd_divergence.cpp).
 void add_divergence_command(CLI::App& app);
 
+/// `slamadapt echo`: subscribe to a runtime's DDS topics, print JSON lines (cmd_echo.cpp).
+void add_echo_command(CLI::App& app);
+
 
 }  // namespace slamadapt::cli

@@ -1,0 +1,33 @@
+# slamadapt runtime state (topic /<ns>/slamadapt/state; reliable, transient-local, keep-last 1).
+# Field order and types match idl/slamadapt_msgs.idl State_ exactly.
+std_msgs/Header header
+float64 t_s
+string active_profile
+string forced_profile
+float64 tau_intensity
+float64 tau_depth
+float64 battery_soc
+bool battery_fallback
+float64 energy_used_j
+float64 ate_target_m
+bool out_of_envelope
+bool slam_stalled
+bool gating_paused
+bool running
+uint64 frames_in
+uint64 kept_by_gate
+uint64 processed
+uint64 dropped_below_threshold
+uint64 dropped_input_queue_full
+uint64 dropped_slam_queue_full
+uint64 dropped_invalid
+uint64 dropped_fixed_rate
+uint64 dropped_runtime_stopped
+uint64 source_skipped
+uint64 slam_failures
+uint64 tracking_lost
+uint64 profile_switches
+uint32 input_queue_depth
+uint32 input_queue_capacity
+uint32 slam_queue_depth
+uint32 slam_queue_capacity
