@@ -1,0 +1,468 @@
+// `slamadapt run`: the product. A frame source goes through the runtime (divergence, battery-aware
+// frame gate, profile switching) into a SLAM pipeline; a short summary is printed and, with --out,
+// the run's files are written (see runtime/outputs.hpp and docs/runtime.md).
+//
+//   slamadapt run                                     synthetic scene, shipped profiles, sim battery
+//   slamadapt run --source tum:/data/fr1_rpy --realtime --out run1
+//   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of docs/results-fr1_rpy.md
+//
+// SIGINT (Ctrl-C) ends the run cleanly: the source stops, queued frames are drained, every output is
+// written. A second Ctrl-C kills the program.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.hpp"
+#include "slamadapt/profiles/profile_file.hpp"
+#include "slamadapt/runtime/battery_reader.hpp"
+#include "slamadapt/runtime/outputs.hpp"
+#include "slamadapt/runtime/runtime.hpp"
+#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/slam/factory.hpp"
+#include "slamadapt/slam/params.hpp"
+
+namespace slamadapt::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using runtime::RuntimeOptions;
+using runtime::RuntimeProfile;
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void on_sigint(int) {
+  g_interrupted.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+}
+
+struct RunArgs {
+  std::string source;
+  std::string profiles;
+  std::string pipeline = std::string(slam::kDefaultPipeline);
+  std::string battery = "sim";
+  double target_ate_m = 0.0;
+  double frame_budget_ms = 0.0;
+  bool realtime = false;
+  double speed = 1.0;
+  std::string out;
+  std::int64_t max_frames = 0;
+  std::string gate = "divergence";
+  std::string tau_i, tau_d;
+  double gamma = 0.0, kappa = 0.0, max_gap_s = 0.0, backlog_weight = -1.0;
+  std::string law;
+  bool no_switching = false;
+  std::string statistic;
+  double min_dwell_s = -1.0, down_dwell_s = -1.0, down_margin = 0.0;
+  std::string initial_profile;
+  std::string intensity_measure;
+  double watchdog_s = 0.0;
+  std::string on_fault = "restart";
+  int input_queue = 0, slam_queue = 0;
+  std::vector<std::string> set;
+  bool quiet = false;
+  bool no_plot = false;
+};
+
+/// "MIN" or "MIN:MAX" for a threshold range.
+void parse_range(const std::string& text, const char* option, double& lo, double& hi) {
+  if (text.empty()) return;
+  const auto colon = text.find(':');
+  try {
+    std::size_t used = 0;
+    lo = std::stod(text.substr(0, colon), &used);
+    hi = colon == std::string::npos ? lo : std::stod(text.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw std::invalid_argument(std::string(option) + " '" + text +
+                                "': expected MIN or MIN:MAX (nats)");
+  }
+}
+
+/// Where shipped profile files are: $SLAMADAPT_PROFILES_DIR, <prefix>/share/slamadapt/profiles
+/// next to the installed program, or profiles/shipped of the source tree the program was built in
+/// (found by walking up from the program's folder).
+std::vector<fs::path> shipped_profile_dirs() {
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("SLAMADAPT_PROFILES_DIR"); env && *env) dirs.emplace_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    dirs.push_back(exe.parent_path().parent_path() / "share" / "slamadapt" / "profiles");
+    fs::path p = exe.parent_path();
+    for (int i = 0; i < 6 && !p.empty() && p != p.root_path(); ++i, p = p.parent_path()) {
+      dirs.push_back(p / "profiles" / "shipped");
+    }
+  }
+  dirs.push_back(fs::current_path(ec) / "profiles" / "shipped");
+  return dirs;
+}
+
+struct LoadedProfiles {
+  std::vector<RuntimeProfile> profiles;
+  std::string from;  ///< file loaded, or why none was
+};
+
+std::vector<RuntimeProfile> to_runtime_profiles(const profiles::ProfileFile& file) {
+  std::vector<RuntimeProfile> out;
+  for (const auto& p : file.profiles) {
+    RuntimeProfile r;
+    r.name = p.name;
+    r.params = p.params;
+    r.ms_bound = {p.ms_bound.intensity, p.ms_bound.depth};
+    r.metrics.ate_m = p.metrics.ate_m;
+    r.metrics.time_per_frame_ms = p.metrics.time_per_frame_ms;
+    r.metrics.memory_mb = p.metrics.memory_mb;
+    r.metrics.energy_j_per_frame = p.metrics.energy_j_per_frame;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+LoadedProfiles load_profiles(const std::string& spec, const slam::Pipeline& pipeline) {
+  const profiles::PipelineInfo info{pipeline.name(), pipeline.describe_params()};
+  LoadedProfiles out;
+  if (spec == "none") {
+    out.from = "none (--profiles none)";
+    return out;
+  }
+  if (!spec.empty() && !fs::is_directory(spec)) {
+    std::vector<profiles::Diagnostic> warnings;
+    const profiles::ProfileFile f = profiles::load_profile_file_or_throw(spec, &info, &warnings);
+    for (const auto& w : warnings) std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
+    out.profiles = to_runtime_profiles(f);
+    out.from = spec;
+    return out;
+  }
+  std::vector<fs::path> dirs = spec.empty() ? shipped_profile_dirs() : std::vector<fs::path>{spec};
+  for (const auto& dir : dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      if (e.path().extension() == ".yaml" || e.path().extension() == ".yml") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      const profiles::LoadResult r = profiles::load_profile_file(f.string(), &info);
+      if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
+      out.profiles = to_runtime_profiles(*r.file);
+      out.from = f.string();
+      return out;
+    }
+    if (!spec.empty()) break;
+  }
+  out.from = "none found for pipeline '" + pipeline.name() +
+             "' (looked in $SLAMADAPT_PROFILES_DIR, share/slamadapt/profiles, profiles/shipped)";
+  return out;
+}
+
+RuntimeOptions make_options(const RunArgs& a) {
+  RuntimeOptions o;
+  o.block_when_full = !a.realtime;
+  if (a.gate == "divergence") {
+    o.gate_mode = runtime::GateMode::kDivergence;
+  } else if (a.gate == "every") {
+    o.gate_mode = runtime::GateMode::kEveryFrame;
+  } else if (a.gate.rfind("fixed:", 0) == 0) {
+    o.gate_mode = runtime::GateMode::kFixedRate;
+    try {
+      o.fixed_rate_keep_every = std::stoi(a.gate.substr(6));
+    } catch (const std::exception&) {
+      throw std::invalid_argument("--gate '" + a.gate + "': expected fixed:K with K >= 1");
+    }
+  } else {
+    throw std::invalid_argument("--gate '" + a.gate + "': expected divergence, every or fixed:K");
+  }
+  parse_range(a.tau_i, "--tau-i", o.gate.tau_min_intensity, o.gate.tau_max_intensity);
+  parse_range(a.tau_d, "--tau-d", o.gate.tau_min_depth, o.gate.tau_max_depth);
+  if (a.gamma > 0) o.gate.gamma = a.gamma;
+  if (a.kappa > 0) o.gate.kappa = a.kappa;
+  if (a.max_gap_s > 0) o.gate.max_gap_s = a.max_gap_s;
+  if (a.backlog_weight >= 0) o.gate.backlog_weight = a.backlog_weight;
+  if (!a.law.empty()) {
+    if (a.law == "power") o.gate.law = policies::ThresholdLaw::kPower;
+    else if (a.law == "linear") o.gate.law = policies::ThresholdLaw::kLinear;
+    else if (a.law == "constant") o.gate.law = policies::ThresholdLaw::kConstant;
+    else throw std::invalid_argument("--law '" + a.law + "': expected power, linear or constant");
+  }
+  o.switching = !a.no_switching;
+  if (a.statistic == "raw") {
+    o.switcher.statistic = policies::DivergenceStatistic::kRaw;
+  } else if (a.statistic == "quantile" || a.statistic.empty()) {
+    o.switcher.statistic = policies::DivergenceStatistic::kWindowQuantile;
+  } else {
+    throw std::invalid_argument("--switch-statistic '" + a.statistic + "': expected raw or quantile");
+  }
+  if (a.min_dwell_s >= 0) o.switcher.min_dwell_s = a.min_dwell_s;
+  if (a.down_dwell_s >= 0) o.switcher.down_dwell_s = a.down_dwell_s;
+  if (a.down_margin > 0) o.switcher.down_margin = a.down_margin;
+  if (a.target_ate_m > 0) o.targets.max_ate_m = a.target_ate_m;
+  if (a.frame_budget_ms > 0) o.targets.frame_budget_ms = a.frame_budget_ms;
+  o.initial_profile = a.initial_profile;
+  if (!a.intensity_measure.empty()) {
+    const auto m = runtime::parse_measure(a.intensity_measure);
+    if (!m || *m == runtime::Measure::kDepthKl) {
+      throw std::invalid_argument("--intensity-measure '" + a.intensity_measure +
+                                  "': expected intensity_kl, emd, windowed or exposure");
+    }
+    o.intensity_measure = *m;
+    o.divergence.measures.add(*m);
+  }
+  if (a.watchdog_s > 0) o.slam_watchdog_timeout_s = a.watchdog_s;
+  if (a.on_fault == "restart") {
+    o.on_slam_fault = runtime::FaultPolicy::kRestartPipeline;
+  } else if (a.on_fault == "stop") {
+    o.on_slam_fault = runtime::FaultPolicy::kStop;
+  } else {
+    throw std::invalid_argument("--on-fault '" + a.on_fault + "': expected restart or stop");
+  }
+  if (a.input_queue > 0) o.input_queue_capacity = std::size_t(a.input_queue);
+  if (a.slam_queue > 0) o.slam_queue_capacity = std::size_t(a.slam_queue);
+  o.validate();
+  return o;
+}
+
+/// The simulated battery's options from a "sim[:k=v,...]" spec, so that the energy model charged
+/// per frame is the battery's own; defaults otherwise.
+policies::SimulatedBatteryOptions energy_model_of(const std::string& spec) {
+  policies::SimulatedBatteryOptions o;
+  if (spec.rfind("sim", 0) != 0) return o;
+  const auto colon = spec.find(':');
+  if (colon == std::string::npos) return o;
+  std::stringstream ss(spec.substr(colon + 1));
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = item.substr(0, eq);
+    const double v = std::atof(item.c_str() + eq + 1);
+    if (key == "capacity_j") o.capacity_j = v;
+    if (key == "initial") o.initial_state_of_charge = v;
+    if (key == "idle_w") o.idle_power_w = v;
+    if (key == "processing_w") o.processing_power_w = v;
+  }
+  return o;
+}
+
+void print_summary(const RunArgs& a, const runtime::RunSummary& s,
+                   const runtime::AccuracyResult& acc, const std::vector<RuntimeProfile>& profs,
+                   const std::string& profiles_from, bool default_profile) {
+  const auto& c = s.counters;
+  auto pct = [&](std::uint64_t n) { return c.frames_in ? 100.0 * double(n) / double(c.frames_in) : 0.0; };
+  std::printf("slamadapt run: %s — %s%s\n", a.source.c_str(), std::string(to_string(s.stop_reason)).c_str(),
+              s.stop_detail.empty() ? "" : (" (" + s.stop_detail + ")").c_str());
+  std::printf("  frames: %llu in, %llu kept (%.1f%%), %llu processed; dropped: %llu below threshold, "
+              "%llu input queue full, %llu SLAM queue full, %llu invalid, %llu fixed rate\n",
+              (unsigned long long)c.frames_in, (unsigned long long)c.kept_by_gate,
+              pct(c.kept_by_gate), (unsigned long long)c.processed,
+              (unsigned long long)c.dropped_below_threshold,
+              (unsigned long long)c.dropped_input_queue_full,
+              (unsigned long long)c.dropped_slam_queue_full, (unsigned long long)c.dropped_invalid,
+              (unsigned long long)c.dropped_fixed_rate);
+  std::printf("  profiles (%s)%s:", profiles_from.c_str(),
+              default_profile ? " — single profile 'default' = the pipeline's default parameters" : "");
+  for (std::size_t i = 0; i < profs.size(); ++i) {
+    std::printf(" %s %llu", profs[i].name.c_str(),
+                (unsigned long long)(i < s.frames_per_profile.size() ? s.frames_per_profile[i] : 0));
+  }
+  std::printf(" frames; %llu switches; final %s\n", (unsigned long long)c.profile_switches,
+              s.final_profile.c_str());
+  std::printf("  time: %.2f s stream, %.2f s wall; SLAM %.1f ms/frame (p99 %.1f, total %.2f s); "
+              "runtime gate work p50 %.3f ms, p99 %.3f ms\n",
+              s.stream_duration_s, s.wall_duration_s, s.slam_ms.mean_ms, s.slam_ms.p99_ms,
+              s.slam_ms.total_ms * 1e-3, s.gate_work_ms.p50_ms, s.gate_work_ms.p99_ms);
+  const double used = std::isfinite(s.energy_used_j) ? s.energy_used_j : s.frame_energy_j;
+  std::printf("  battery %s: %.1f J used (%.2f W over the stream), state of charge %.3f\n",
+              s.battery.c_str(), used, s.stream_duration_s > 0 ? used / s.stream_duration_s : 0.0,
+              s.final_state_of_charge);
+  if (acc.available) {
+    std::printf("  accuracy: ATE %.4f m RMSE over %zu poses", acc.ate_rmse_m, acc.ate_pairs);
+    if (acc.rpe_pairs) std::printf(", RPE %.4f m / %.3f deg RMSE", acc.rpe_rmse_m, acc.rpe_rot_rmse_deg);
+    std::printf("\n");
+  } else if (!a.out.empty()) {
+    std::printf("  accuracy: not available (%s)\n", acc.why_not.c_str());
+  }
+  if (c.slam_failures) {
+    std::printf("  SLAM faults: %llu (%llu pipeline restarts)\n",
+                (unsigned long long)c.slam_failures, (unsigned long long)s.pipeline_restarts);
+  }
+  if (!a.out.empty()) {
+    std::printf("  outputs: %s/{trajectory.txt,groundtruth.txt,frames.csv,events.jsonl,summary.json%s}\n",
+                a.out.c_str(), a.no_plot ? "" : ",plot.png");
+  } else {
+    std::printf("  (use --out DIR for the trajectory, per-frame CSV, events, summary and plot)\n");
+  }
+}
+
+/// Throttled progress line on stderr, only when stderr is a terminal.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO) == 1) {}
+  void update(const runtime::RuntimeState& s) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(250)) return;
+    last_ = now;
+    std::fprintf(stderr, "\r  t %.1f s | in %llu kept %llu processed %llu | profile %s | tau_I %.3f | "
+                 "battery %.2f%s   ",
+                 std::isfinite(s.t_s) ? s.t_s : 0.0, (unsigned long long)s.counters.frames_in,
+                 (unsigned long long)s.counters.kept_by_gate,
+                 (unsigned long long)s.counters.processed, s.active_profile.c_str(),
+                 std::isfinite(s.tau_I) ? s.tau_I : 0.0,
+                 std::isfinite(s.battery_soc) ? s.battery_soc : 0.0, s.paused ? " | paused" : "");
+    dirty_ = true;
+  }
+  void done() {
+    if (dirty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_;
+  bool dirty_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+void run(RunArgs a) {
+  if (a.source.empty()) a.source = std::string(runtime::kDefaultSourceUri);
+  const RuntimeOptions options = make_options(a);
+
+  runtime::SourceOptions so;
+  so.playback = a.realtime ? runtime::PlaybackMode::kRealTime : runtime::PlaybackMode::kAsFastAsConsumed;
+  so.speed = a.speed;
+  so.load_colour = false;  // the runtime and the built-in SLAM use intensity and depth only
+  if (a.max_frames > 0) so.max_frames = a.max_frames;
+  std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
+
+  std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
+  LoadedProfiles loaded = load_profiles(a.profiles, *pipeline);
+  if (!a.set.empty()) {
+    const auto desc = pipeline->describe_params();
+    if (loaded.profiles.empty()) {
+      RuntimeProfile p;
+      p.name = "default";
+      loaded.profiles.push_back(p);
+    }
+    for (const auto& assignment : a.set) {
+      const auto [name, value] = slam::parse_param_assignment(desc, assignment);
+      for (auto& p : loaded.profiles) p.params[name] = value;
+    }
+  }
+  std::unique_ptr<runtime::BatteryReader> battery = runtime::make_battery_reader(a.battery);
+  RuntimeOptions opts = options;
+  opts.energy_model = energy_model_of(a.battery);
+
+  auto runtime_ptr = std::make_unique<runtime::Runtime>(opts, std::move(pipeline),
+                                                        std::move(loaded.profiles), std::move(battery));
+  runtime::Runtime& rt = *runtime_ptr;
+  std::shared_ptr<runtime::RunRecorder> recorder;
+  if (!a.out.empty()) {
+    recorder = std::make_shared<runtime::RunRecorder>(runtime::RunOutputPaths::in(a.out));
+    rt.add_observer(recorder);
+  }
+  Progress progress(!a.quiet);
+  auto progress_observer = std::make_shared<runtime::CallbackObserver>();
+  progress_observer->state = [&progress](const runtime::RuntimeState& s) { progress.update(s); };
+  rt.add_observer(progress_observer);
+
+  g_interrupted = false;
+  std::signal(SIGINT, on_sigint);
+  const runtime::RunSummary summary = rt.run_source(*source, &g_interrupted);
+  std::signal(SIGINT, SIG_DFL);
+  progress.done();
+
+  runtime::AccuracyResult accuracy;
+  accuracy.why_not = "no --out folder (ground truth is evaluated from the written trajectories)";
+  if (recorder) {
+    recorder->finish();
+    const auto& paths = recorder->paths();
+    accuracy = runtime::evaluate_accuracy(paths);
+    nlohmann::json extra = {{"source", a.source},
+                            {"pipeline", a.pipeline},
+                            {"profiles_file", loaded.from},
+                            {"default_profile", rt.using_default_profile()},
+                            {"realtime", a.realtime},
+                            {"gate", a.gate},
+                            {"switching", !a.no_switching},
+                            {"interrupted", g_interrupted.load()},
+                            {"source_untaken", source->counters().untaken},
+                            {"rows_written", recorder->rows_written()}};
+    runtime::write_summary_json(paths.summary_json, summary, accuracy, rt.profiles(), extra.dump());
+    if (!a.no_plot) {
+      runtime::PlotOptions po;
+      po.title = a.source;
+      runtime::write_divergence_plot(paths.frames_csv, paths.plot_png, po);
+    }
+  }
+  print_summary(a, summary, accuracy, rt.profiles(), loaded.from, rt.using_default_profile());
+  if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
+      summary.stop_reason == runtime::StopReason::kSlamFault) {
+    throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +
+                             ": " + summary.stop_detail + " (outputs and summary were written)");
+  }
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Run a frame source through the runtime (divergence, battery-aware gate, profile switching) "
+      "into SLAM; with no arguments: the synthetic scene, shipped profiles, simulated battery");
+  cmd->add_option("--source", args->source,
+                  "Frame source: tum:PATH, icl:PATH, synthetic:PRESET?seed=N, openni2:DEVICE "
+                  "(default " + std::string(runtime::kDefaultSourceUri) + ")");
+  cmd->add_option("--profiles", args->profiles,
+                  "Profile file or folder (default: the shipped profiles for the pipeline; 'none': "
+                  "one profile with the pipeline's defaults)");
+  cmd->add_option("--pipeline", args->pipeline, "SLAM pipeline name (default kinfu)");
+  cmd->add_option("--battery", args->battery,
+                  "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
+                  "sysfs[:FOLDER] | script:FILE.csv (default sim)");
+  cmd->add_option("--target-ate", args->target_ate_m, "Application's maximum ATE, metres");
+  cmd->add_option("--frame-budget-ms", args->frame_budget_ms, "Maximum SLAM time per frame, ms");
+  cmd->add_flag("--realtime", args->realtime,
+                "Play recorded data at its recorded rate; frames the runtime cannot take are dropped "
+                "(default: as fast as consumed, nothing dropped for lack of room)");
+  cmd->add_option("--speed", args->speed, "Real-time playback speed factor (default 1)");
+  cmd->add_option("--out", args->out, "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png");
+  cmd->add_option("--max-frames", args->max_frames, "Stop after this many source frames");
+  cmd->add_option("--gate", args->gate, "divergence (default) | every | fixed:K (keep 1 in K)");
+  cmd->add_option("--tau-i", args->tau_i, "Intensity threshold range MIN[:MAX], nats");
+  cmd->add_option("--tau-d", args->tau_d, "Depth threshold range MIN[:MAX], nats");
+  cmd->add_option("--law", args->law, "Threshold law of the battery: power (default) | linear | constant");
+  cmd->add_option("--gamma", args->gamma, "Exponent of the power law (default 2)");
+  cmd->add_option("--kappa", args->kappa, "Cap: tau <= kappa * active profile's MS bound (default 0.5)");
+  cmd->add_option("--max-gap", args->max_gap_s, "Keep a frame when this long passed since the last kept one, s");
+  cmd->add_option("--backlog-weight", args->backlog_weight, "Threshold pressure per unit of SLAM backlog");
+  cmd->add_flag("--no-switching", args->no_switching, "Keep the initial profile (commands still apply)");
+  cmd->add_option("--switch-statistic", args->statistic, "raw | quantile (default)");
+  cmd->add_option("--min-dwell", args->min_dwell_s, "Minimum time between switches, s");
+  cmd->add_option("--down-dwell", args->down_dwell_s, "Calm time before switching down, s");
+  cmd->add_option("--down-margin", args->down_margin, "Calm means s <= margin * cheaper bound");
+  cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with");
+  cmd->add_option("--intensity-measure", args->intensity_measure,
+                  "Intensity divergence for gate and switcher: intensity_kl (default), exposure, emd, windowed");
+  cmd->add_option("--watchdog", args->watchdog_s, "SLAM stall timeout, s (default 5)");
+  cmd->add_option("--on-fault", args->on_fault, "restart (default) | stop");
+  cmd->add_option("--input-queue", args->input_queue, "Input queue capacity (default 4)");
+  cmd->add_option("--slam-queue", args->slam_queue, "SLAM queue capacity (default 2)");
+  cmd->add_option("--set", args->set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");
+  cmd->add_flag("--quiet", args->quiet, "No progress line");
+  cmd->add_flag("--no-plot", args->no_plot, "Do not draw plot.png");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace slamadapt::cli
