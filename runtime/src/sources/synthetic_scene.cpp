@@ -493,9 +493,10 @@ inline float uniform01(std::uint64_t h) { return float(h >> 40) * (1.0f / 167772
 
 inline std::uint8_t to_u8(float v) { return std::uint8_t(std::clamp(v, 0.0f, 255.0f) + 0.5f); }
 
-// OpenCV's fixed-point COLOR_RGB2GRAY (BT.601), so that a saved-and-reloaded frame has the same grey.
+// OpenCV 4's fixed-point COLOR_RGB2GRAY for 8-bit (BT.601 in 15-bit fixed point; checked equal on all
+// 2^24 colours), so that a saved-and-reloaded frame has exactly the same grey.
 inline std::uint8_t grey_of(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
-  return std::uint8_t((r * 4899 + g * 9617 + b * 1868 + (1 << 13)) >> 14);
+  return std::uint8_t((r * 9798 + g * 19235 + b * 3735 + (1 << 14)) >> 15);
 }
 
 }  // namespace

@@ -133,6 +133,9 @@ class TumSource final : public FrameSource {
       reason = path.string() + ": empty image file";
       return false;
     }
+    // imdecode leaves `out` untouched when it fails: release it first so that a bad file can never
+    // come back as the previous frame's image.
+    out.release();
     try {
       cv::imdecode(file_buffer_, cv::IMREAD_UNCHANGED, &out);
     } catch (const cv::Exception& e) {

@@ -102,6 +102,9 @@ struct SourceOptions {
 [[nodiscard]] std::unique_ptr<FrameSource> make_realtime(std::unique_ptr<FrameSource> inner,
                                                          const SourceOptions& options);
 
+/// True when this build can open `openni2:` sources (libopenni2 was found at configure time).
+[[nodiscard]] bool openni2_supported();
+
 /// The source string `slamadapt run` uses when given none.
 inline constexpr std::string_view kDefaultSourceUri = "synthetic:handheld";
 
