@@ -13,6 +13,9 @@ void add_divergence_command(CLI::App& app);
 /// `slamadapt echo`: subscribe to a runtime's DDS topics, print JSON lines (cmd_echo.cpp).
 void add_echo_command(CLI::App& app);
 
+/// `slamadapt eval`: ATE and RPE of a TUM trajectory against ground truth (cmd_eval.cpp).
+void add_eval_command(CLI::App& app);
+
 /// `slamadapt run`: a source through the runtime into SLAM, with outputs (cmd_run.cpp).
 void add_run_command(CLI::App& app);
 
