@@ -128,6 +128,43 @@ std::string format_double(double v) {
   return text;
 }
 
+// Offset of the first byte that does not start or continue a valid UTF-8 sequence (overlong forms,
+// surrogates and code points above U+10FFFF are invalid), or nullopt.
+std::optional<std::size_t> first_invalid_utf8(std::string_view text) {
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  std::size_t i = 0;
+  while (i < n) {
+    const unsigned char c = s[i];
+    std::size_t len = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      len = 2;
+      cp = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      len = 3;
+      cp = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      len = 4;
+      cp = c & 0x07;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    for (std::size_t k = 1; k < len; ++k) {
+      if ((s[i + k] & 0xC0) != 0x80) return i;
+      cp = (cp << 6) | (s[i + k] & 0x3F);
+    }
+    const bool overlong = (len == 2 && cp < 0x80) || (len == 3 && cp < 0x800) || (len == 4 && cp < 0x10000);
+    if (overlong || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return i;
+    i += len;
+  }
+  return std::nullopt;
+}
+
 class Parser {
  public:
   Parser(std::string file, const PipelineInfo* pipeline)
@@ -135,6 +172,16 @@ class Parser {
 
   LoadResult run(std::string_view text) {
     LoadResult result;
+    // YAML is Unicode text; bytes that are not UTF-8 would not survive a write/read round trip.
+    if (const std::optional<std::size_t> bad = first_invalid_utf8(text)) {
+      YAML::Mark mark;
+      mark.pos = static_cast<int>(*bad);
+      mark.line = static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n'));
+      const std::size_t line_start = text.rfind('\n', *bad == 0 ? 0 : *bad - 1);
+      mark.column = static_cast<int>(line_start == std::string_view::npos || *bad == 0 ? *bad : *bad - line_start - 1);
+      add(Severity::kError, mark, "", "the file is not valid UTF-8 text (byte " + std::to_string(*bad) + ")");
+      return finish(std::move(result), std::nullopt);
+    }
     YAML::Node root;
     try {
       root = YAML::Load(std::string(text));
@@ -459,7 +506,9 @@ class Parser {
     std::vector<std::pair<std::string, YAML::Node>> fields;
     if (node.IsNull()) return;  // "params:" with nothing: all defaults
     if (!read_map(node, path, {}, fields)) return;
-    for (const auto& [name, value] : fields) {
+    for (const auto& field_pair : fields) {
+      const std::string& name = field_pair.first;
+      const YAML::Node& value = field_pair.second;
       const std::string key = path + "." + name;
       if (!value.IsScalar()) {
         error(value, key, std::string("a parameter value must be a scalar, got ") + kind_name(value));
@@ -701,9 +750,9 @@ ProfileFile load_profile_file_or_throw(const std::string& path, const PipelineIn
                                        std::vector<Diagnostic>* warnings) {
   LoadResult result = load_profile_file(path, pipeline);
   if (!result.ok()) {
-    throw ProfileFileError(path + ": " + std::to_string(result.error_count()) +
-                               " error(s) in profile file:\n" + result.report(),
-                           std::move(result.diagnostics));
+    std::string what = path + ": " + std::to_string(result.error_count()) +
+                       " error(s) in profile file:\n" + result.report();
+    throw ProfileFileError(what, std::move(result.diagnostics));
   }
   if (warnings != nullptr) *warnings = result.diagnostics;
   return std::move(*result.file);

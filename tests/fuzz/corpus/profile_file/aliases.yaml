@@ -1,0 +1,3 @@
+a: &x [*x, *x]
+b: *x
+format: *y

@@ -1,0 +1,2 @@
+format: slamadapt-profiles/1
+pipeline: [kinfu

@@ -1,0 +1,4 @@
+? [complex, key]
+: value
+format: {a: b}
+profiles: {x: y}
