@@ -1,0 +1,130 @@
+// The runtime's steady state allocates nothing: push(), the gate thread (divergence, battery, gate,
+// switcher, notices), the SLAM thread around Pipeline::process, and the notifier thread. This binary
+// replaces the global operator new and counts every allocation of every thread during a window of
+// 200 frames of 640x480 after a warm-up (the frame pool and the signatures are sized by then).
+// gcc 12 warns (wrongly) that std::free in our operator delete mismatches operator new when both are
+// inlined at one site; the pair is consistent (malloc/free), so the warning is silenced here.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include "runtime_test_fakes.hpp"
+#include "slamadapt/runtime/battery_reader.hpp"
+#include "slamadapt/runtime/runtime.hpp"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace slamadapt::runtime {
+namespace {
+
+/// A pipeline whose process() allocates nothing, so that any allocation counted is the runtime's.
+class QuietPipeline final : public slam::Pipeline {
+ public:
+  std::string name() const override { return "quiet"; }
+  std::vector<slam::ParamDescription> describe_params() const override {
+    slam::ParamDescription q;
+    q.name = "quality";
+    q.type = slam::ParamType::kInt;
+    q.min = 1;
+    q.max = 3;
+    q.default_value = std::int64_t{1};
+    return {q};
+  }
+  void start(const slam::ParamSet&, const Eigen::Isometry3d& T) override { pose_ = T; }
+  slam::TrackResult process(const slam::Frame& frame) override {
+    slam::TrackResult r;
+    r.T_world_cam = frame.T_world_cam_gt ? *frame.T_world_cam_gt : pose_;
+    return r;
+  }
+  slam::ApplyResult apply_params(const slam::ParamSet&) override { return {}; }
+  slam::ParamSet params() const override { return {}; }
+  double render(const Eigen::Isometry3d&, const slam::Intrinsics&, slam::IntensityImage&,
+                slam::DepthImage&) const override {
+    return 0.0;
+  }
+  void export_map(const std::string&) const override {}
+
+ private:
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+};
+
+struct CountingObserver final : RuntimeObserver {
+  std::atomic<long> decisions{0}, poses{0};
+  void on_decision(const FrameDecision&) override { decisions.fetch_add(1); }
+  void on_pose(const FramePose&) override { poses.fetch_add(1); }
+};
+
+TEST(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
+  RuntimeOptions o;
+  o.block_when_full = true;  // deterministic: no frame is lost while counting
+  RuntimeProfile a, b;
+  a.name = "fast";
+  a.ms_bound = {50.0, 50.0};  // never exceeded: the switcher runs but never switches (no events)
+  a.metrics.time_per_frame_ms = 5;
+  b.name = "robust";
+  b.ms_bound = {100.0, 100.0};
+  b.metrics.time_per_frame_ms = 10;
+  policies::SimulatedBatteryOptions battery;
+  o.energy_model = battery;
+  Runtime rt(o, std::make_unique<QuietPipeline>(), {a, b}, make_simulated_battery(battery));
+  auto observer = std::make_shared<CountingObserver>();
+  rt.add_observer(observer);
+  rt.start();
+
+  Frame f;
+  auto push = [&](int i) {
+    // Slow drift plus a brightness step every 10 frames: some frames kept, most dropped.
+    test::fill_frame(f, i, i / 30.0, 0.002 * (i % 200), (i % 10 == 0) ? 6 : 0, 640, 480);
+    ASSERT_NE(rt.push(std::move(f)), PushResult::kRefused);
+  };
+  for (int i = 0; i < 60; ++i) push(i);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+
+  // The counter sees allocations (so a zero below means something).
+  g_allocations = 0;
+  g_counting = true;
+  delete new int(1);
+  g_counting = false;
+  ASSERT_EQ(g_allocations.load(), 1);
+
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 60; i < 260; ++i) push(i);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let every thread finish the window
+  g_counting = false;
+  const long allocations = g_allocations.load();
+
+  const RunSummary s = rt.stop();
+  EXPECT_EQ(allocations, 0) << "heap allocations during 200 steady-state frames";
+  EXPECT_EQ(s.counters.frames_in, 260u);
+  EXPECT_GT(s.counters.kept_by_gate, 20u);            // the window had kept frames...
+  EXPECT_GT(s.counters.dropped_below_threshold, 20u);  // ...and dropped ones
+  EXPECT_EQ(observer->decisions.load(), 260);
+}
+
+}  // namespace
+}  // namespace slamadapt::runtime
