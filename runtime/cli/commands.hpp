@@ -20,4 +20,7 @@ void add_eval_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 
 
+/// `slamadapt record`: save any source as a TUM RGB-D folder (cmd_record.cpp).
+void add_record_command(CLI::App& app);
+
 }  // namespace slamadapt::cli

@@ -7,8 +7,8 @@
 // closed form. An optional Kinect-like noise model perturbs it (see NoiseModel).
 //
 // Camera trajectories come from presets named after the users in the paper (Saeedi et al. 2017):
-//   handheld     slow hand-held sweep (~0.2 m/s, ~17 deg/s, with hand tremor), textured office
-//   drone        fast flight through clutter (~1.5 m/s, yaw following the velocity, banking)
+//   handheld     slow hand-held sweep (~0.1 m/s, yaw rate up to ~0.4 rad/s, hand tremor), textured office
+//   drone        fast flight through clutter (up to ~1.4 m/s, yaw following the velocity, banking)
 //   vacuum       ground robot 0.1 m above the floor, straight drives and turns on the spot, large
 //                room with plain walls: distant, textureless views (far walls beyond Kinect range)
 //   alternating  the handheld path with a time warp: slow for 4 s, then 5x faster for 2 s, repeating

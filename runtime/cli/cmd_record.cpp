@@ -1,0 +1,50 @@
+// `slamadapt record SOURCE OUT_DIR [--frames N] [--overwrite]`: saves any source as a TUM RGB-D
+// folder (rgb/, depth/ 16-bit PNG x5000, rgb.txt, depth.txt, groundtruth.txt), readable back with
+// `tum:OUT_DIR` and by TUM's and evo's tools. See docs/sources.md.
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/tum_writer.hpp"
+
+namespace slamadapt::cli {
+
+void add_record_command(CLI::App& app) {
+  struct Args {
+    std::string source;
+    std::string out_dir;
+    long long frames = -1;
+    bool overwrite = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "record", "Save a source (synthetic scene, dataset, camera) as a TUM RGB-D folder");
+  cmd->add_option("source", args->source,
+                  "Source string, e.g. synthetic:drone?seed=2, tum:PATH, openni2: (see docs/sources.md)")
+      ->required();
+  cmd->add_option("out_dir", args->out_dir, "Folder to write (created)")->required();
+  cmd->add_option("--frames", args->frames, "Stop after N frames (default: the whole source)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--overwrite", args->overwrite, "Write into a folder that already holds rgb.txt");
+  cmd->callback([args] {
+    auto source = runtime::open_source(args->source);
+    for (const std::string& warning : source->info().warnings) {
+      std::fprintf(stderr, "slamadapt record: warning: %s\n", warning.c_str());
+    }
+    const runtime::RecordResult result =
+        runtime::record_to_tum(*source, args->out_dir, args->frames, args->overwrite);
+    std::printf("%s\nwrote %lld frames to %s", source->info().description.c_str(),
+                static_cast<long long>(result.frames_written), args->out_dir.c_str());
+    if (result.frames_skipped > 0) {
+      std::printf(", skipped %lld bad frames (last: %s)", static_cast<long long>(result.frames_skipped),
+                  result.last_skip_reason.c_str());
+    }
+    std::printf("\n");
+    if (result.source_failed) throw std::runtime_error("source failed: " + result.failure);
+  });
+}
+
+}  // namespace slamadapt::cli
