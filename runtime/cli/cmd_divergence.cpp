@@ -152,8 +152,6 @@ void run(DivergenceArgs& a) {
     if (!file) throw std::runtime_error(a.output + ": cannot open for writing");
     out = file.get();
   }
-  print_header(out, variants);
-
   auto check = [](DivergenceStatus s, const std::string& what) {
     if (s != DivergenceStatus::kOk) {
       throw std::runtime_error(what + ": " + std::string(runtime::describe(s)));
@@ -170,6 +168,7 @@ void run(DivergenceArgs& a) {
     }
     const Frame reference = load_pair(a.pair[0], a.pair[1], a.depth_scale, k);
     const Frame current = load_pair(a.pair[2], a.pair[3], a.depth_scale, k);
+    print_header(out, variants);
     FrameSignature sr, sc;
     check(engine.compute_signature(reference, sr), a.pair[0]);
     check(engine.compute_signature(current, sc), a.pair[2]);
@@ -187,6 +186,7 @@ void run(DivergenceArgs& a) {
     so.intrinsics = *preset;
   }
   auto source = runtime::open_source(source_uri(a.source), so);
+  print_header(out, variants);
   // Ring of the last skip + 1 signatures: slot i % (skip + 1) holds frame i.
   std::vector<FrameSignature> ring(size_t(a.skip) + 1);
   Frame frame;

@@ -195,6 +195,7 @@ void DivergenceOptions::validate() const {
   if (!(exposure_target_std > 0.0) || !std::isfinite(exposure_target_std)) {
     fail("exposure_target_std", "must be finite and > 0");
   }
+  if (exposure_bins < 2 || exposure_bins > 256) fail("exposure_bins", "must be in 2..256");
   if (!(exposure_max_gain >= 1.0) || !std::isfinite(exposure_max_gain)) {
     fail("exposure_max_gain", "must be finite and >= 1");
   }
@@ -412,18 +413,19 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
     const double mean = sum / n;
     const double var = std::max(0.0, sum_sq / n - mean * mean);
     const double gain = detail::exposure_gain(std::sqrt(var), options_);
-    out.exposure_hist_.resize(kGreyLevels);
+    const int bins = options_.exposure_bins;
+    out.exposure_hist_.resize(size_t(bins));
     std::fill(out.exposure_hist_.begin(), out.exposure_hist_.end(), 0.0);
     for (int u = 0; u < kGreyLevels; ++u) {
       if (out.counts_[size_t(u)] != 0) {
         detail::rebin_grey_level(
-            u, double(out.counts_[size_t(u)]), mean, gain, out.exposure_hist_.data());
+            u, double(out.counts_[size_t(u)]), mean, gain, bins, out.exposure_hist_.data());
       }
     }
-    out.exposure_.p.resize(kGreyLevels);
-    out.exposure_.log_p.resize(kGreyLevels);
+    out.exposure_.p.resize(size_t(bins));
+    out.exposure_.log_p.resize(size_t(bins));
     fill_distribution(out.exposure_hist_.data(),
-                      kGreyLevels,
+                      bins,
                       s,
                       out.exposure_.p,
                       out.exposure_.log_p,

@@ -50,8 +50,10 @@ std::vector<double> exposure_histogram(const IntensityImage& image, const Diverg
   const double mean = sum / n;
   const double var = std::max(0.0, sum_sq / n - mean * mean);
   const double gain = detail::exposure_gain(std::sqrt(var), o);
-  std::vector<double> h(kGreyLevels, 0.0);
-  for (std::uint8_t g : image.pixels) detail::rebin_grey_level(g, 1.0, mean, gain, h.data());
+  std::vector<double> h(size_t(o.exposure_bins), 0.0);
+  for (std::uint8_t g : image.pixels) {
+    detail::rebin_grey_level(g, 1.0, mean, gain, o.exposure_bins, h.data());
+  }
   return h;
 }
 

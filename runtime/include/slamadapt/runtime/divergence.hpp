@@ -94,6 +94,10 @@ struct DivergenceOptions {
   ExposureNormalisation exposure_mode = ExposureNormalisation::kMeanStd;
   double exposure_target_std = 48.0;  ///< grey levels (kMeanStd); > 0
   double exposure_max_gain = 8.0;     ///< scale clamped to [1/g, g]; >= 1 (flat images stay sane)
+  /// Bins of the exposure-normalised histogram (equal width over the grey range), 2..256. Coarser
+  /// than 256 because re-binning a histogram with the comb-like gaps of 8-bit camera images by a
+  /// fractional shift makes every bin change (docs/divergence.md).
+  int exposure_bins = 64;
 
   // --- depth ---
   int sphere_rings = 12;             ///< N in eq. 6-9; 2..64

@@ -1,0 +1,192 @@
+// Divergence benchmarks on real 640x480 TUM fr1_rpy frames (see docs/BENCHMARKS.md, "Divergence").
+//
+// Each iteration is one frame on the frame path: compute the current frame's signature and its
+// divergence against a reference signature computed beforehand (the reference is kept while it is
+// the reference, so its cost is not per frame). The exact reference works from both images, as the
+// oracle does. The naive pipeline is what one would write with PCL: an organised cloud, PCL's
+// integral-image normals at every pixel, and brute-force soft binning over all sphere bins.
+//
+//   bench_divergence --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// Data folder: $SLAMADAPT_DATA_DIR/tum_fr1_rpy (default ../shared/data beside the checkout).
+#include <benchmark/benchmark.h>
+#include <pcl/features/integral_image_normal.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "slamadapt/runtime/divergence.hpp"
+#include "slamadapt/runtime/divergence_exact.hpp"
+#include "slamadapt/runtime/sources.hpp"
+
+namespace {
+
+using namespace slamadapt::runtime;
+
+constexpr int kFrames = 16;
+
+std::filesystem::path data_dir() {
+  if (const char* env = std::getenv("SLAMADAPT_DATA_DIR"); env != nullptr && *env != '\0')
+    return env;
+  return std::filesystem::path(SLAMADAPT_DEFAULT_DATA_DIR);
+}
+
+/// Frames 100.. of fr1_rpy (fast rotation), loaded once.
+const std::vector<Frame>& frames() {
+  static const std::vector<Frame> loaded = [] {
+    SourceOptions so;
+    so.load_colour = false;
+    auto source = open_source("tum:" + (data_dir() / "tum_fr1_rpy").string(), so);
+    std::vector<Frame> out;
+    Frame f;
+    int index = 0;
+    while (int(out.size()) < kFrames + 1 && source->next(f).status == PullStatus::kFrame) {
+      if (index++ >= 100) out.push_back(f);
+    }
+    if (int(out.size()) < kFrames + 1) throw std::runtime_error("fr1_rpy: not enough frames");
+    return out;
+  }();
+  return loaded;
+}
+
+DivergenceOptions options_for(MeasureSet measures, int stride = 4) {
+  DivergenceOptions o;
+  o.measures = measures;
+  o.normal_stride_px = stride;
+  return o;
+}
+
+/// Fast path: signature of frame i + divergence against the reference (frame 0).
+void run_fast(benchmark::State& state, const DivergenceOptions& o) {
+  const auto& fs = frames();
+  const DivergenceEngine engine(o);
+  FrameSignature reference, current;
+  if (engine.compute_signature(fs[0], reference) != DivergenceStatus::kOk) {
+    state.SkipWithError("reference signature failed");
+    return;
+  }
+  size_t i = 1;
+  for (auto _ : state) {
+    (void)engine.compute_signature(fs[i], current);
+    const Divergence d = engine.divergence(current, reference);
+    benchmark::DoNotOptimize(d);
+    i = i % kFrames + 1;
+  }
+  state.counters["normals"] = current.normal_count();
+}
+
+void BM_IntensityFast(benchmark::State& state) {
+  run_fast(state, options_for({Measure::kIntensityKl}));
+}
+void BM_DepthFast(benchmark::State& state) {
+  run_fast(state, options_for({Measure::kDepthKl}, int(state.range(0))));
+}
+void BM_BothFast(benchmark::State& state) {
+  run_fast(state, options_for({Measure::kIntensityKl, Measure::kDepthKl}));
+}
+void BM_AllMeasuresFast(benchmark::State& state) {
+  run_fast(state,
+           options_for({Measure::kIntensityKl,
+                        Measure::kDepthKl,
+                        Measure::kIntensityEmd,
+                        Measure::kIntensityWindowedKl,
+                        Measure::kIntensityExposureKl}));
+}
+
+void run_exact(benchmark::State& state, const DivergenceOptions& o) {
+  const auto& fs = frames();
+  size_t i = 1;
+  for (auto _ : state) {
+    const Divergence d = exact::divergence(fs[i], fs[0], o);
+    benchmark::DoNotOptimize(d);
+    i = i % kFrames + 1;
+  }
+}
+void BM_IntensityExact(benchmark::State& state) {
+  run_exact(state, options_for({Measure::kIntensityKl}));
+}
+void BM_DepthExact(benchmark::State& state) {
+  run_exact(state, options_for({Measure::kDepthKl}, int(state.range(0))));
+}
+
+/// Naive: PCL integral-image normals at every pixel + brute-force binning of the current frame; the
+/// reference histogram is computed once beforehand, like the fast path's reference signature.
+std::vector<double> naive_histogram(const Frame& f,
+                                    const SphereBinLayout& layout,
+                                    double alpha,
+                                    pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
+                                    pcl::PointCloud<pcl::Normal>& normals) {
+  const Intrinsics& k = f.intrinsics;
+  cloud->width = std::uint32_t(f.depth_m.width);
+  cloud->height = std::uint32_t(f.depth_m.height);
+  cloud->is_dense = false;
+  cloud->points.resize(f.depth_m.size());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < f.depth_m.height; ++v) {
+    for (int u = 0; u < f.depth_m.width; ++u) {
+      const float z = f.depth_m(u, v);
+      pcl::PointXYZ& p = cloud->points[size_t(v) * size_t(f.depth_m.width) + size_t(u)];
+      if (valid_depth(z)) {
+        p.x = float((u - k.cx) / k.fx) * z;
+        p.y = float((v - k.cy) / k.fy) * z;
+        p.z = z;
+      } else {
+        p.x = p.y = p.z = nan;
+      }
+    }
+  }
+  pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+  ne.setMaxDepthChangeFactor(0.02f);
+  ne.setNormalSmoothingSize(10.0f);
+  ne.setInputCloud(cloud);
+  ne.compute(normals);
+  std::vector<Eigen::Vector3d> ns;
+  ns.reserve(normals.size());
+  for (size_t idx = 0; idx < normals.size(); ++idx) {
+    const pcl::Normal& n = normals[idx];
+    if (!std::isfinite(n.normal_x)) continue;
+    Eigen::Vector3d d(n.normal_x, n.normal_y, n.normal_z);
+    const pcl::PointXYZ& p = cloud->points[idx];
+    if (d.dot(Eigen::Vector3d(p.x, p.y, p.z)) > 0) d = -d;  // towards the camera
+    ns.push_back(d.normalized());
+  }
+  return exact::sphere_histogram(ns, layout, alpha);
+}
+
+void BM_DepthNaivePcl(benchmark::State& state) {
+  const auto& fs = frames();
+  const DivergenceOptions o;
+  const SphereBinLayout layout = SphereBinLayout::make(o.sphere_rings);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::Normal> normals;
+  const std::vector<double> reference =
+      naive_histogram(fs[0], layout, o.influence_angle(), cloud, normals);
+  size_t i = 1;
+  for (auto _ : state) {
+    const std::vector<double> h =
+        naive_histogram(fs[i], layout, o.influence_angle(), cloud, normals);
+    const double kl = exact::smoothed_kl(h, reference, o.depth_smoothing);
+    benchmark::DoNotOptimize(kl);
+    i = i % kFrames + 1;
+  }
+}
+
+BENCHMARK(BM_IntensityFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntensityExact)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthFast)->Arg(4)->Arg(2)->Arg(1)->ArgName("stride")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthExact)->Arg(4)->Arg(1)->ArgName("stride")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthNaivePcl)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BothFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AllMeasuresFast)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
