@@ -87,7 +87,7 @@ struct DivergenceOptions {
   /// Pseudo-count s added to every grey-level bin before normalising: p_u = (h_u + s)/(n + 256 s).
   /// Must be > 0 (without it KL is infinite where a reference bin is empty). Also used per window.
   double intensity_smoothing = 1.0;
-  /// Window grid of the windowed measure (columns x rows), each >= 1 and at most the image size.
+  /// Window grid of the windowed measure (columns x rows), each 1..64 (clamped to the image size).
   int window_cols = 4;
   int window_rows = 4;
   /// Exposure normalisation mode and its parameters.
@@ -109,8 +109,9 @@ struct DivergenceOptions {
   /// Central differences use neighbours this many pixels away (1 = the immediate neighbours). >= 1.
   int difference_step_px = 1;
   /// Normals are computed on every stride-th pixel in x and in y (1 = every pixel). >= 1.
-  /// The default keeps delta_D within the 1 ms budget at 640x480; docs/divergence.md measures
-  /// what it does to delta_D against stride 1. The exact reference uses the same sampling.
+  /// The default is what brings delta_D near the 1 ms budget at 640x480 (docs/BENCHMARKS.md);
+  /// docs/divergence.md measures what it does to delta_D against stride 1 (same ordering of
+  /// frame pairs, a positive offset). The exact reference uses the same sampling.
   int normal_stride_px = 4;
   /// Depth KL is reported (depth_valid) only when both frames have at least this many normals.
   int min_valid_normals = 50;
