@@ -8,12 +8,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 #include "slamadapt/slam/trajectory.hpp"
@@ -90,6 +93,7 @@ inline SequenceRun run_sequence(slam::Pipeline& pipeline, const slam::ParamSet& 
                                 const std::vector<runtime::Frame>& frames) {
   SequenceRun run;
   if (frames.empty()) return run;
+  const bool verbose = std::getenv("SLAMADAPT_KINFU_VERBOSE") != nullptr;
   pipeline.start(params, frames.front().T_world_cam_gt.value_or(Eigen::Isometry3d::Identity()));
   for (const auto& frame : frames) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -104,6 +108,21 @@ inline SequenceRun run_sequence(slam::Pipeline& pipeline, const slam::ParamSet& 
     run.degraded += r.status == slam::TrackingStatus::kDegraded ? 1 : 0;
     run.lost += r.status == slam::TrackingStatus::kLost ? 1 : 0;
     run.restarts += r.map_restarted ? 1 : 0;
+    if (verbose) {
+      double inliers = 0.0, coverage = 0.0;
+      if (const auto* kinfu = dynamic_cast<const slam::KinfuPipeline*>(&pipeline)) {
+        const auto stats = kinfu->stats();
+        inliers = stats.last_inlier_ratio;
+        coverage = stats.last_model_coverage;
+      }
+      const double err =
+          frame.T_world_cam_gt
+              ? (frame.T_world_cam_gt->translation() - r.T_world_cam.translation()).norm()
+              : -1.0;
+      std::fprintf(stderr, "frame %lld status=%d inl=%.3f cov=%.3f err=%.3f %.1fms %s\n",
+                   static_cast<long long>(frame.index), static_cast<int>(r.status), inliers,
+                   coverage, err, r.timings.total_ms, r.note.c_str());
+    }
   }
   if (run.ground_truth.size() >= 3) {
     run.ate_rmse_m = slam::compute_ate(run.ground_truth, run.estimate).translation_m.rmse;

@@ -111,6 +111,7 @@ struct Accumulator {
   int icp_count = 0;
   int rgb_count = 0;
   int valid = 0;
+  int projected = 0;  ///< live pixels that land on a model pixel with a surface
 
   void join(const Accumulator& o) {
     A_icp += o.A_icp;
@@ -121,6 +122,7 @@ struct Accumulator {
     icp_count += o.icp_count;
     rgb_count += o.rgb_count;
     valid += o.valid;
+    projected += o.projected;
   }
 };
 
@@ -183,7 +185,7 @@ std::vector<ParamDescription> kinfu_param_descriptions() {
                        "cap of the TSDF fusion weight (lower adapts faster to change)"));
   d.push_back(make_int("threads", 0, 0, 64, kLive, "threads", "worker threads (0 = all cores)"));
   d.push_back(make_real("degraded_inlier_ratio", 0.3, 0.0, 1.0, kLive, "",
-                        "below this ICP inlier ratio a frame is kDegraded (not fused)"));
+                        "below this ICP inlier ratio a frame is kDegraded (still fused)"));
   d.push_back(make_real("lost_inlier_ratio", 0.1, 0.0, 1.0, kLive, "",
                         "below this ICP inlier ratio a frame is kLost (pose kept)"));
   d.push_back(make_real("max_pose_jump", 0.15, 0.01, 10.0, kLive, "m",
@@ -303,6 +305,7 @@ struct KinfuPipeline::Impl {
               const auto j = std::size_t(v) * std::size_t(mc.width) + std::size_t(u);
               const Eigen::Vector3f& m = md.point_vol[j];
               if (std::isnan(m.x())) continue;
+              ++acc.projected;
               if ((wp - m).squaredNorm() > dist2) continue;
               const Eigen::Vector3f& nm = md.normal_vol[j];
               if ((T.linear() * n).dot(nm) < kNormalCosThreshold) continue;
@@ -367,6 +370,7 @@ struct KinfuPipeline::Impl {
     Eigen::Isometry3f T;
     double inlier_ratio = 0.0;
     double rms_m = 0.0;
+    double coverage = 0.0;
     bool solved = true;
   };
 
@@ -381,6 +385,7 @@ struct KinfuPipeline::Impl {
         if (l == 0) {
           out.inlier_ratio = acc.valid > 0 ? double(acc.icp_count) / double(acc.valid) : 0.0;
           out.rms_m = acc.icp_count > 0 ? std::sqrt(acc.icp_sq / acc.icp_count) : 0.0;
+          out.coverage = acc.valid > 0 ? double(acc.projected) / double(acc.valid) : 0.0;
         }
         if (acc.icp_count < 6) {
           out.solved = false;
@@ -536,6 +541,7 @@ struct KinfuPipeline::Impl {
     res.timings.track_ms = ms_since(t_track);
     stats.last_inlier_ratio = tr.inlier_ratio;
     stats.last_icp_rms_m = tr.rms_m;
+    stats.last_model_coverage = tr.coverage;
 
     const Eigen::Isometry3f delta = T_vol_cam.inverse() * tr.T;
     const double jump_m = delta.translation().norm();
@@ -582,11 +588,11 @@ struct KinfuPipeline::Impl {
       std::ostringstream d;
       d.precision(3);
       d << "ICP inlier ratio " << tr.inlier_ratio << " < degraded_inlier_ratio "
-        << config.degraded_inlier_ratio << " (rms " << tr.rms_m << " m); not fused";
+        << config.degraded_inlier_ratio << " (rms " << tr.rms_m << " m, model coverage "
+        << tr.coverage << ")";
       res.note = d.str();
     }
-    const bool fuse = res.status == TrackingStatus::kOk &&
-                      (tracked_counter % config.integration_rate) == 0;
+    const bool fuse = (tracked_counter % config.integration_rate) == 0;
     if (fuse) {
       const auto t_int = Clock::now();
       integrate(T_vol_cam);

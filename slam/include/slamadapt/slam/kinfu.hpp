@@ -37,6 +37,7 @@ struct KinfuStats {
   std::int64_t observed_voxels = 0;  ///< voxels with weight > 0 (computed on request)
   double last_inlier_ratio = 0.0;    ///< ICP inliers / valid pixels at the finest level
   double last_icp_rms_m = 0.0;       ///< RMS point-to-plane residual of the inliers
+  double last_model_coverage = 0.0;  ///< fraction of valid live pixels landing on the model
 };
 
 class KinfuPipeline final : public Pipeline {
