@@ -85,6 +85,10 @@ std::string SwitcherOptions::validate() const {
   if (!finite_non_negative(down_dwell_s)) {
     out << "SwitcherOptions.down_dwell_s = " << down_dwell_s << ": must be finite and >= 0\n";
   }
+  if (!(finite_non_negative(down_dwell_reinit_s) && down_dwell_reinit_s >= down_dwell_s)) {
+    out << "SwitcherOptions.down_dwell_reinit_s = " << down_dwell_reinit_s
+        << ": must be finite and >= down_dwell_s\n";
+  }
   if (!finite_non_negative(min_dwell_s)) {
     out << "SwitcherOptions.min_dwell_s = " << min_dwell_s << ": must be finite and >= 0\n";
   }
@@ -213,7 +217,7 @@ SwitchEvent ProfileSwitcher::make_event(double t_s, SwitchReason reason, std::si
   e.statistic = statistic_;
   e.from_bound = profiles_[active_].ms_bound;
   e.to_bound = profiles_[to].ms_bound;
-  e.time_in_from_s = has_switched_ ? t_s - last_switch_t_s_ : 0.0;
+  e.time_in_from_s = has_switched_ ? t_s - last_switch_t_s_ : (has_time_ ? t_s - first_t_s_ : 0.0);
   return e;
 }
 
@@ -256,6 +260,10 @@ SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_
   auto emit = [&](const SwitchEvent& e) {
     if (out.event_count < static_cast<int>(out.events.size())) out.events[out.event_count++] = e;
   };
+  if (!has_time_) {
+    has_time_ = true;
+    first_t_s_ = t_s;
+  }
   // Time running backwards (a restarted source) restarts the dwell clocks.
   if (has_switched_ && t_s < last_switch_t_s_) last_switch_t_s_ = t_s;
   for (double& since : calm_since_s_) {
@@ -315,7 +323,10 @@ SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_
           continue;
         }
         if (std::isnan(calm_since_s_[i])) calm_since_s_[i] = t_s;
-        if (t_s - calm_since_s_[i] >= options_.down_dwell_s && (!down || cheaper(i, *down))) {
+        const double dwell = costs_[active_ * profiles_.size() + i] == SwitchCost::kReinit
+                                 ? options_.down_dwell_reinit_s
+                                 : options_.down_dwell_s;
+        if (t_s - calm_since_s_[i] >= dwell && (!down || cheaper(i, *down))) {
           down = i;
         }
       }

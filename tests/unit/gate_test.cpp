@@ -166,6 +166,15 @@ TEST(FrameGate, CapAtKappaTimesActiveBoundWinsEvenOverTauMin) {
   EXPECT_DOUBLE_EQ(d.uncapped.intensity, 0.5);
 }
 
+TEST(FrameGate, InputWithoutActiveBoundIsNotCapped) {
+  FrameGate gate(simple_options());
+  GateInput in;
+  in.state_of_charge = 0.0;
+  const GateDecision d = gate.decide(in);
+  EXPECT_FALSE(d.capped_intensity);
+  EXPECT_DOUBLE_EQ(d.thresholds.intensity, 0.5);
+}
+
 TEST(FrameGate, UnreadableBatteryAndBacklogCountAsWorstCase) {
   const GateOptions o = simple_options();
   const GateDecision d = compute_thresholds(o, kNaN, kNaN, {kInf, kInf});

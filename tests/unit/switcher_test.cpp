@@ -276,6 +276,34 @@ TEST(ProfileSwitcher, SwitchCostComesFromTheGivenPairs) {
   EXPECT_THROW(s.set_switch_costs(std::vector<SwitchCost>(3)), std::invalid_argument);
 }
 
+TEST(ProfileSwitcher, SwitchDownThatCostsAReinitWaitsLonger) {
+  SwitcherOptions o = raw_options();
+  o.down_dwell_s = 2.0;
+  o.down_dwell_reinit_s = 6.0;
+  ProfileSwitcher s(front(), budget_50ms(), o);
+  std::vector<SwitchCost> costs(16, SwitchCost::kLive);
+  costs[kRobust * 4 + kFast] = SwitchCost::kReinit;  // robust -> fast loses the map
+  s.set_switch_costs(costs);
+  ASSERT_EQ(s.update(0.0, both(0.8)).active, kRobust);
+  // Calm for fast (reinit, 6 s) and for mid (live, 2 s) from t = 1: mid comes first.
+  SwitchDecision d;
+  double t = 1.0;
+  for (; t < 3.0 - 1e-9; t += 0.1) ASSERT_FALSE(s.update(t, both(0.05)).switched);
+  d = s.update(3.0, both(0.05));
+  ASSERT_TRUE(d.switched);
+  EXPECT_EQ(d.active, kMid);
+  EXPECT_EQ(d.cost, SwitchCost::kLive);
+  // Up again and calm: with only the reinit path cheaper than robust, it waits the longer dwell.
+  ProfileSwitcher r(front(), budget_50ms(), o, kRobust);
+  std::vector<SwitchCost> costs2(16, SwitchCost::kReinit);
+  r.set_switch_costs(costs2);
+  for (t = 0.0; t < 6.0 - 1e-9; t += 0.1) ASSERT_FALSE(r.update(t, both(0.05)).switched) << t;
+  d = r.update(6.0, both(0.05));
+  ASSERT_TRUE(d.switched);
+  EXPECT_EQ(d.active, kFast);
+  EXPECT_EQ(d.cost, SwitchCost::kReinit);
+}
+
 TEST(ProfileSwitcher, EnergyCostMetricOrdersByEnergyPerFrame) {
   std::vector<ProfilePoint> p = {point("a", 0.5, 10.0, 0.05), point("b", 0.5, 20.0, 0.05)};
   p[0].metrics.energy_j_per_frame = 0.9;

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "slamadapt/policies/types.hpp"
@@ -79,7 +80,9 @@ struct GateInput {
   Divergence divergence;   ///< against the last frame passed to SLAM
   double state_of_charge = 1.0;  ///< b; clamped to [0, 1], NaN treated as 0 (empty)
   double backlog = 0.0;          ///< SLAM queue fill fraction; clamped to [0, 1], NaN as 1 (full)
-  MsBound active_bound;          ///< MS bound of the active profile (inf: no cap)
+  /// MS bound of the active profile; the default (inf) means no cap.
+  MsBound active_bound{std::numeric_limits<double>::infinity(),
+                       std::numeric_limits<double>::infinity()};
 };
 
 struct GateDecision {

@@ -85,6 +85,9 @@ struct SwitcherOptions {
   double down_margin = 0.5;
   /// How long s must stay well inside a cheaper profile's bound before switching down (s, >= 0).
   double down_dwell_s = 3.0;
+  /// The same for a switch down that costs a re-initialisation (SwitchCost::kReinit: the map is
+  /// lost), >= down_dwell_s. Switching up is never delayed by its cost: tracking needs it.
+  double down_dwell_reinit_s = 10.0;
   /// Minimum time between two switches (anti-thrashing), seconds >= 0. Commands (force, release,
   /// target change) are not held by it, but they restart it.
   double min_dwell_s = 1.0;
@@ -119,7 +122,8 @@ struct SwitchEvent {
   Divergence statistic;      ///< s at the time (NaN components when no frame was seen yet)
   MsBound from_bound;
   MsBound to_bound;
-  double time_in_from_s = 0.0;  ///< how long `from` was active (since the last switch)
+  double time_in_from_s = 0.0;  ///< how long `from` was active (since the last switch or the
+                                ///< first update)
   double calm_s = 0.0;          ///< kCalm: how long s was well inside `to`'s shrunk bound
 };
 
@@ -202,6 +206,8 @@ class ProfileSwitcher {
   bool out_of_envelope_ = false;
   bool has_switched_ = false;
   double last_switch_t_s_ = 0.0;
+  bool has_time_ = false;
+  double first_t_s_ = 0.0;
   long switch_count_ = 0;
   Divergence statistic_;
   std::vector<double> calm_since_s_;  ///< per profile; NaN: not calm
