@@ -19,8 +19,14 @@ void add_eval_command(CLI::App& app);
 /// `slamadapt run`: a source through the runtime into SLAM, with outputs (cmd_run.cpp).
 void add_run_command(CLI::App& app);
 
+/// `slamadapt difficulty`: divergence statistics of a sequence, Table I (cmd_difficulty.cpp).
+void add_difficulty_command(CLI::App& app);
+
+/// `slamadapt dse`, `dse-merge`, `dse-report` (+ internal `dse-worker`) (cmd_dse.cpp).
+void add_dse_command(CLI::App& app);
 
 /// `slamadapt record`: save any source as a TUM RGB-D folder (cmd_record.cpp).
 void add_record_command(CLI::App& app);
+
 
 }  // namespace slamadapt::cli

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   slamadapt::cli::add_echo_command(app);
   slamadapt::cli::add_eval_command(app);
   slamadapt::cli::add_run_command(app);
+  slamadapt::cli::add_difficulty_command(app);
+  slamadapt::cli::add_dse_command(app);
   slamadapt::cli::add_record_command(app);
   try {
     app.parse(argc, argv);

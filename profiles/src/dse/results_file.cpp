@@ -18,7 +18,7 @@ const std::vector<std::string>& fixed_columns() {
   static const std::vector<std::string> columns = {
       "id",        "origin",   "keep_every", "ok",        "error",
       "ate_m",     "time_per_frame_ms",      "time_per_input_frame_ms",
-      "memory_mb", "cpu_s",    "energy_j_per_frame",     "frames_in",
+      "wall_per_frame_ms", "memory_mb", "cpu_s",    "energy_j_per_frame",     "frames_in",
       "frames_processed",      "frames_lost",             "wall_s"};
   return columns;
 }
@@ -123,6 +123,7 @@ SampleRecord parse_row(const std::vector<std::string>& fields,
     else if (c == "time_per_frame_ms") r.time_per_frame_ms = parse_double(f, c);
     else if (c == "time_per_input_frame_ms") r.time_per_input_frame_ms = parse_double(f, c);
     else if (c == "memory_mb") r.memory_mb = parse_double(f, c);
+    else if (c == "wall_per_frame_ms") r.wall_per_frame_ms = parse_double(f, c);
     else if (c == "cpu_s") r.cpu_s = parse_double(f, c);
     else if (c == "energy_j_per_frame") r.energy_j_per_frame = parse_double(f, c);
     else if (c == "frames_in") r.frames_in = parse_int(f, c);
@@ -200,6 +201,7 @@ std::string format_results_row(const SampleRecord& r, const std::vector<std::str
     else if (c == "time_per_frame_ms") f = format_double(r.time_per_frame_ms);
     else if (c == "time_per_input_frame_ms") f = format_double(r.time_per_input_frame_ms);
     else if (c == "memory_mb") f = format_double(r.memory_mb);
+    else if (c == "wall_per_frame_ms") f = format_double(r.wall_per_frame_ms);
     else if (c == "cpu_s") f = format_double(r.cpu_s);
     else if (c == "energy_j_per_frame") f = format_double(r.energy_j_per_frame);
     else if (c == "frames_in") f = std::to_string(r.frames_in);
@@ -218,6 +220,13 @@ std::string format_results_row(const SampleRecord& r, const std::vector<std::str
     line += quote(f);
   }
   return line;
+}
+
+SampleRecord parse_results_row(const std::string& line, const std::vector<std::string>& header,
+                               const std::vector<slam::ParamDescription>& descriptions) {
+  std::vector<std::string> fields;
+  if (!split_csv(line, fields)) throw DseError("unterminated quote in a results row");
+  return parse_row(fields, header, descriptions);
 }
 
 ResultsFile::ResultsFile(std::filesystem::path path,

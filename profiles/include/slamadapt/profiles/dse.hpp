@@ -104,8 +104,11 @@ struct SampleRecord {
   bool ok = false;
   std::string error;                      ///< why the sample failed ("" when ok)
   double ate_m = kNaN;                    ///< ATE RMSE over the frames SLAM got (rigid alignment)
-  double time_per_frame_ms = kNaN;        ///< mean wall time of Pipeline::process per frame SLAM got
-  double time_per_input_frame_ms = kNaN;  ///< total SLAM wall time / frames of the stream
+  /// Mean time of Pipeline::process per frame SLAM got, by the run's clock: CPU time of the
+  /// process (default; robust on a shared machine) or wall time (see runtime::SampleRunOptions).
+  double time_per_frame_ms = kNaN;
+  double time_per_input_frame_ms = kNaN;  ///< total SLAM time (same clock) / frames of the stream
+  double wall_per_frame_ms = kNaN;        ///< mean wall time of Pipeline::process per frame got
   double memory_mb = kNaN;                ///< peak resident memory above the pre-run level, MiB
   double cpu_s = kNaN;                    ///< CPU time (user + system, all threads) of the run
   double energy_j_per_frame = kNaN;      ///< modelled: cpu_s x power / frames of the stream, J
@@ -195,6 +198,10 @@ struct Shard {
     const std::vector<std::string>& measures);
 [[nodiscard]] std::string format_results_row(const SampleRecord& record,
                                              const std::vector<std::string>& header);
+/// Parses one row written by format_results_row with the same header (DseError on a bad row).
+[[nodiscard]] SampleRecord parse_results_row(const std::string& line,
+                                             const std::vector<std::string>& header,
+                                             const std::vector<slam::ParamDescription>& descriptions);
 
 /// A results file being appended to. Opening an existing file checks that its header is the
 /// expected one (DseError otherwise: a different space or pipeline), reads its rows (the resume

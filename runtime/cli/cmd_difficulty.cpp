@@ -1,0 +1,89 @@
+// `slamadapt difficulty SOURCE`: how hard a sequence is for SLAM, as statistics of information
+// divergence (the paper's Table I: max, mean, variance; plus p50/p95/p99) for every divergence
+// measure, between consecutive frames and at frame skips. See docs/difficulty.md.
+//
+//   slamadapt difficulty tum:/data/fr1_rpy [--skips 1,2,4,8] [--csv F] [--json F] [--max-frames N]
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "slamadapt/runtime/difficulty.hpp"
+#include "slamadapt/runtime/sources.hpp"
+
+namespace slamadapt::cli {
+namespace {
+
+struct DifficultyArgs {
+  std::string source;
+  std::string skips = "1,2,4,8";
+  std::string csv;
+  std::string json;
+  std::int64_t max_frames = 0;
+};
+
+std::vector<int> parse_skips(const std::string& text) {
+  std::vector<int> skips;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    int k = 0;
+    try {
+      k = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || k < 1) {
+      throw std::invalid_argument("--skips '" + text + "': '" + item +
+                                  "' is not an integer >= 1 (expected e.g. 1,2,4,8)");
+    }
+    skips.push_back(k);
+  }
+  if (skips.empty()) throw std::invalid_argument("--skips: empty list");
+  return skips;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error(path + ": cannot write");
+}
+
+void run(const DifficultyArgs& args) {
+  runtime::DifficultyOptions options;
+  options.skips = parse_skips(args.skips);
+  if (args.max_frames > 0) options.max_frames = args.max_frames;
+  options.validate();
+  runtime::SourceOptions source_options;
+  source_options.load_colour = false;
+  std::unique_ptr<runtime::FrameSource> source = runtime::open_source(args.source, source_options);
+  const runtime::DifficultyReport report =
+      runtime::compute_difficulty(*source, args.source, options);
+  std::cout << runtime::format_difficulty_table(report);
+  if (!args.csv.empty()) write_text(args.csv, runtime::format_difficulty_csv(report));
+  if (!args.json.empty()) write_text(args.json, runtime::format_difficulty_json(report));
+}
+
+}  // namespace
+
+void add_difficulty_command(CLI::App& app) {
+  auto args = std::make_shared<DifficultyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "difficulty",
+      "Dataset difficulty: max/mean/variance/percentiles of every divergence measure, for "
+      "consecutive frames and frame skips (Table I of the paper)");
+  cmd->add_option("source", args->source, "source string, e.g. tum:PATH or synthetic:handheld")
+      ->required();
+  cmd->add_option("--skips", args->skips, "frame skips k, comparing frame t with t-k")
+      ->default_val("1,2,4,8");
+  cmd->add_option("--csv", args->csv, "also write the table as CSV to this file");
+  cmd->add_option("--json", args->json, "also write the table as JSON to this file");
+  cmd->add_option("--max-frames", args->max_frames, "use only the first N frames (0 = all)");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace slamadapt::cli

@@ -1,0 +1,369 @@
+// `slamadapt dse`: design space exploration of a SLAM pipeline on a dataset, writing every sample
+// (CSV, append-only: an interrupted run resumes), the Pareto front as a profile file, PNG plots
+// (figures 3 and 6 of the paper) and an analysis report. Also `dse-merge` (shard results into one
+// file), `dse-report` (front, plots and report from an existing results file) and the internal
+// `dse-worker` (one worker process). See docs/dse.md.
+//
+//   slamadapt dse --space SPACE.yaml --source SRC --budget N --out DIR
+//                 [--objectives ate,time,memory,energy] [--sampler random|refine] [--workers W]
+//                 [--shard i/n] [--seed S] [--max-frames N] [--bound-statistic max|p95|...]
+//   slamadapt dse-merge --out ALL.csv A.csv B.csv ...
+//   slamadapt dse-report --results ALL.csv --out DIR [--objectives ...] [--dataset TEXT]
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "slamadapt/profiles/dse.hpp"
+#include "slamadapt/profiles/dse_front.hpp"
+#include "slamadapt/profiles/profile_file.hpp"
+#include "slamadapt/runtime/dse_runner.hpp"
+#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/slam/factory.hpp"
+
+namespace slamadapt::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using profiles::DseError;
+
+struct OutputArgs {
+  std::string objectives = "ate,time";
+  std::string bound_statistic = "max";
+  std::string bound_intensity = "intensity_kl";
+  std::string bound_depth = "depth_kl";
+  std::string pipeline = std::string(slam::kDefaultPipeline);
+};
+
+struct DseArgs {
+  std::string space;
+  std::string source;
+  std::int64_t budget = 0;
+  std::string sampler = "random";
+  int workers = 1;
+  std::string out;
+  std::string shard = "0/1";
+  std::uint64_t seed = 1;
+  std::int64_t max_frames = 0;
+  double cpu_power_w = 2.0;
+  double max_lost_fraction = 0.5;
+  double sample_timeout_s = 0.0;
+  double initial_fraction = 0.3;
+  double step = 0.15;
+  bool in_process = false;
+  bool no_progress = false;
+  std::string time_clock = "cpu";
+  OutputArgs output;
+};
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+std::vector<std::string> measures_in(const std::vector<profiles::SampleRecord>& records) {
+  std::vector<std::string> names;
+  for (const auto& r : records) {
+    for (const auto& [name, stats] : r.divergence) {
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    }
+  }
+  return names;
+}
+
+/// Front (profile file), plots and report from the records.
+void write_outputs(const std::vector<profiles::SampleRecord>& records, const OutputArgs& args,
+                   const profiles::Provenance& provenance, const fs::path& out,
+                   const std::vector<slam::ParamDescription>& descriptions) {
+  const std::vector<profiles::Objective> objectives = profiles::parse_objectives(args.objectives);
+  std::vector<std::string> measures = runtime::dse_measure_names(
+      runtime::SampleRunOptions::all_divergence_measures());
+  const std::vector<std::string> present = measures_in(records);
+  std::erase_if(measures, [&](const std::string& m) {
+    return std::find(present.begin(), present.end(), m) == present.end();
+  });
+  const std::string report = runtime::dse_report(records, objectives, measures);
+  write_text(out / "report.md", report);
+  std::cout << report;
+  runtime::plot_ate_vs_time(records, objectives, (out / "fig6_ate_vs_time.png").string(),
+                            "ATE vs time per frame: " + provenance.dataset);
+  runtime::plot_ate_vs_divergence(records, measures, "max",
+                                  (out / "fig3_ate_vs_divergence_max.png").string(),
+                                  "ATE vs max divergence across drop rates (default config): " +
+                                      provenance.dataset);
+  runtime::plot_ate_vs_divergence(records, measures, "p95",
+                                  (out / "fig3_ate_vs_divergence_p95.png").string(),
+                                  "ATE vs p95 divergence across drop rates (default config): " +
+                                      provenance.dataset);
+  profiles::FrontOptions front;
+  front.pipeline = args.pipeline;
+  front.objectives = objectives;
+  front.statistic = args.bound_statistic;
+  front.intensity_measure = args.bound_intensity;
+  front.depth_measure = args.bound_depth;
+  front.provenance = provenance;
+  bool any_ok = false;
+  for (const auto& r : records) any_ok = any_ok || r.ok;
+  if (!any_ok) {
+    std::cerr << "slamadapt dse: no sample succeeded: no front written (see " << out.string()
+              << "/samples.csv, column error)\n";
+    return;
+  }
+  const profiles::ProfileFile file = profiles::front_profile_file(records, front);
+  // What the runtime will load must load: validate what we write against the pipeline.
+  const profiles::PipelineInfo info{args.pipeline, descriptions};
+  const profiles::LoadResult check =
+      profiles::parse_profile_text(profiles::write_profile_text(file), "front.yaml", &info);
+  if (!check.ok()) throw std::runtime_error("the front does not validate:\n" + check.report());
+  profiles::write_profile_file((out / "front.yaml").string(), file);
+  std::cerr << "front: " << file.profiles.size() << " profiles -> " << (out / "front.yaml").string()
+            << "\n";
+}
+
+std::string canonical_command(const DseArgs& a) {
+  std::ostringstream c;
+  c << "slamadapt dse --space " << a.space << " --source " << a.source << " --budget " << a.budget
+    << " --sampler " << a.sampler << " --seed " << a.seed << " --objectives "
+    << a.output.objectives << " --workers " << a.workers << " --shard " << a.shard;
+  if (a.max_frames > 0) c << " --max-frames " << a.max_frames;
+  c << " --bound-statistic " << a.output.bound_statistic << " --bound-intensity "
+    << a.output.bound_intensity << " --cpu-power-w " << a.cpu_power_w << " --time-clock "
+    << a.time_clock << " --out " << a.out;
+  return c.str();
+}
+
+void run_dse_command(const DseArgs& a) {
+  // Everything that can be wrong is checked before any sample runs.
+  const std::vector<profiles::Objective> objectives = profiles::parse_objectives(a.output.objectives);
+  runtime::DseOptions options;
+  options.budget = a.budget;
+  options.workers = a.workers;
+  options.shard = profiles::Shard::parse(a.shard);
+  options.sampler.kind = profiles::parse_sampler(a.sampler);
+  options.sampler.seed = a.seed;
+  options.sampler.objectives = objectives;
+  options.sampler.initial_fraction = a.initial_fraction;
+  options.sampler.step = a.step;
+  options.run.pipeline = a.output.pipeline;
+  options.run.cpu_power_w = a.cpu_power_w;
+  options.run.max_lost_fraction = a.max_lost_fraction;
+  if (a.time_clock != "cpu" && a.time_clock != "wall") {
+    throw DseError("--time-clock must be cpu or wall (got '" + a.time_clock + "')");
+  }
+  options.run.time_clock =
+      a.time_clock == "cpu" ? runtime::SampleRunOptions::Clock::kCpu : runtime::SampleRunOptions::Clock::kWall;
+  options.sample_timeout_s = a.sample_timeout_s;
+  options.progress = !a.no_progress;
+  if (a.max_frames > 0) options.max_frames = a.max_frames;
+  if (a.max_frames < 0) throw DseError("--max-frames must be >= 0");
+  if (!a.in_process) {
+    options.worker_command = {fs::read_symlink("/proc/self/exe").string(), "dse-worker"};
+  } else if (a.workers != 1) {
+    throw DseError("--in-process runs one sample at a time: use --workers 1");
+  }
+  options.validate();
+  profiles::FrontOptions probe;
+  probe.pipeline = a.output.pipeline;
+  probe.statistic = a.output.bound_statistic;
+  probe.validate();
+  const std::vector<std::string> measures = runtime::dse_measure_names(options.run.divergence);
+  for (const std::string& m : {a.output.bound_intensity, a.output.bound_depth}) {
+    if (std::find(measures.begin(), measures.end(), m) == measures.end()) {
+      throw DseError("--bound-intensity/--bound-depth: unknown measure '" + m + "'");
+    }
+  }
+  const auto pipeline = slam::make_pipeline(a.output.pipeline);
+  const auto descriptions = pipeline->describe_params();
+  const profiles::ParamSpace space =
+      profiles::load_param_space(a.space, descriptions, pipeline->name());
+  // The dataset must open and give a frame (with ground truth when ATE is an objective).
+  runtime::SourceOptions source_options;
+  source_options.load_colour = false;
+  source_options.max_frames = 2;
+  std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(a.source, source_options);
+  runtime::Frame first;
+  const runtime::PullResult pulled = probe_source->next(first);
+  if (pulled.status != runtime::PullStatus::kFrame) {
+    throw DseError(a.source + ": cannot read a first frame" +
+                   (pulled.reason.empty() ? std::string() : ": " + pulled.reason));
+  }
+  if (!first.T_world_cam_gt) {
+    throw DseError(a.source + ": the source has no ground truth, so ATE cannot be measured");
+  }
+  const std::string description = probe_source->info().description;
+  probe_source.reset();
+
+  fs::create_directories(a.out);
+  profiles::ResultsFile results(fs::path(a.out) / "samples.csv", descriptions, measures);
+  if (!results.records().empty()) {
+    std::cerr << "resuming: " << results.records().size() << " samples already in "
+              << results.path().string() << "\n";
+  }
+  std::optional<runtime::LoadedStream> stream;
+  if (a.in_process) stream = runtime::load_stream(a.source, options.max_frames);
+  const runtime::DseSummary summary =
+      runtime::run_dse(space, a.source, options, results, stream ? &*stream : nullptr);
+  std::cerr << "dse: " << summary.ran << " samples run (" << summary.failed << " failed), "
+            << summary.resumed << " resumed, " << summary.wall_s << " s\n";
+
+  profiles::Provenance provenance;
+  provenance.dataset = a.source + " (" + description +
+                       (a.max_frames > 0 ? ", first " + std::to_string(a.max_frames) + " frames"
+                                         : std::string()) +
+                       ")";
+  std::ostringstream method;
+  method << "slamadapt dse: sampler " << a.sampler << ", budget " << a.budget << " (shard "
+         << a.shard << "), seed " << a.seed << ", drop rates keep_every [";
+  for (std::size_t i = 0; i < space.keep_every.size(); ++i) {
+    method << (i ? ", " : "") << space.keep_every[i];
+  }
+  method << "], objectives " << a.output.objectives << " (time = " << a.time_clock
+         << " time per frame)" << ", MS bound " << a.output.bound_statistic
+         << " of " << a.output.bound_intensity << "/" << a.output.bound_depth
+         << ", energy modelled as CPU-seconds x " << a.cpu_power_w << " W";
+  provenance.method = method.str();
+  provenance.date = utc_now();
+  provenance.command = canonical_command(a);
+  write_outputs(results.records(), a.output, provenance, a.out, descriptions);
+}
+
+void add_output_options(CLI::App* cmd, OutputArgs& o) {
+  cmd->add_option("--objectives", o.objectives, "minimised: any of ate,time,memory,energy")
+      ->default_val("ate,time");
+  cmd->add_option("--bound-statistic", o.bound_statistic,
+                  "statistic of the stream's divergence used as MS bound: max|mean|p50|p95|p99")
+      ->default_val("max");
+  cmd->add_option("--bound-intensity", o.bound_intensity,
+                  "intensity measure of the MS bound: intensity_kl|emd|windowed|exposure")
+      ->default_val("intensity_kl");
+  cmd->add_option("--bound-depth", o.bound_depth, "depth measure of the MS bound")
+      ->default_val("depth_kl");
+  cmd->add_option("--pipeline", o.pipeline, "SLAM pipeline (slamadapt::slam::make_pipeline name)")
+      ->default_val(std::string(slam::kDefaultPipeline));
+}
+
+}  // namespace
+
+void add_dse_command(CLI::App& app) {
+  auto a = std::make_shared<DseArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "dse", "Design space exploration: sample SLAM parameters x frame-drop rates, measure ATE, "
+             "time, memory, energy and MS parameters; write the Pareto front as a profile file");
+  cmd->add_option("--space", a->space, "parameter-space YAML (docs/dse.md)")->required();
+  cmd->add_option("--source", a->source, "dataset source string, e.g. tum:PATH")->required();
+  cmd->add_option("--budget", a->budget, "total number of samples (over all shards)")->required();
+  cmd->add_option("--out", a->out, "output folder (samples.csv is resumed if present)")->required();
+  cmd->add_option("--sampler", a->sampler, "random (the paper) or refine (local search on the front)")
+      ->default_val("random");
+  cmd->add_option("--workers", a->workers, "parallel worker processes")->default_val(1);
+  cmd->add_option("--shard", a->shard, "run only ids with id % n == i")->default_val("0/1");
+  cmd->add_option("--seed", a->seed, "sampler seed")->default_val(1);
+  cmd->add_option("--max-frames", a->max_frames, "use the first N frames (0 = all)");
+  cmd->add_option("--cpu-power-w", a->cpu_power_w, "energy model: watts per busy core")
+      ->default_val(2.0);
+  cmd->add_option("--max-lost-fraction", a->max_lost_fraction,
+                  "a sample losing track on more of its frames fails")
+      ->default_val(0.5);
+  cmd->add_option("--sample-timeout", a->sample_timeout_s, "seconds before a sample is killed (0 = none)");
+  cmd->add_option("--refine-initial", a->initial_fraction,
+                  "refine: fraction of the budget sampled at random first")
+      ->default_val(0.3);
+  cmd->add_option("--refine-step", a->step, "refine: perturbation, fraction of a range")
+      ->default_val(0.15);
+  cmd->add_option("--time-clock", a->time_clock,
+                  "clock of the time objective: cpu (process CPU time; default) or wall")
+      ->default_val("cpu");
+  cmd->add_flag("--in-process", a->in_process, "run samples in this process (no workers)");
+  cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
+  add_output_options(cmd, a->output);
+  cmd->callback([a] { run_dse_command(*a); });
+
+  auto merge_out = std::make_shared<std::string>();
+  auto merge_in = std::make_shared<std::vector<std::string>>();
+  CLI::App* merge = app.add_subcommand(
+      "dse-merge", "Merge the samples.csv of several DSE shards into one results file");
+  merge->add_option("--out", *merge_out, "merged results file")->required();
+  merge->add_option("inputs", *merge_in, "shard results files")->required();
+  merge->callback([merge_out, merge_in] {
+    std::vector<fs::path> inputs(merge_in->begin(), merge_in->end());
+    const std::size_t rows = profiles::merge_results(inputs, *merge_out);
+    std::cerr << "dse-merge: " << rows << " samples -> " << *merge_out << "\n";
+  });
+
+  struct ReportArgs {
+    std::string results;
+    std::string out;
+    std::string dataset = "unknown";
+    OutputArgs output;
+  };
+  auto r = std::make_shared<ReportArgs>();
+  CLI::App* report = app.add_subcommand(
+      "dse-report", "Front (profile file), plots and analysis from an existing results file");
+  report->add_option("--results", r->results, "results file (samples.csv or a merge)")->required();
+  report->add_option("--out", r->out, "output folder")->required();
+  report->add_option("--dataset", r->dataset, "dataset description for the provenance");
+  add_output_options(report, r->output);
+  report->callback([r] {
+    const auto pipeline = slam::make_pipeline(r->output.pipeline);
+    const auto descriptions = pipeline->describe_params();
+    const auto records = profiles::read_results(r->results, descriptions);
+    fs::create_directories(r->out);
+    profiles::Provenance provenance;
+    provenance.dataset = r->dataset;
+    provenance.method = "slamadapt dse-report of " + r->results + " (" +
+                        std::to_string(records.size()) + " samples)";
+    provenance.date = utc_now();
+    provenance.command = "slamadapt dse-report --results " + r->results + " --out " + r->out +
+                         " --objectives " + r->output.objectives + " --bound-statistic " +
+                         r->output.bound_statistic + " --dataset '" + r->dataset + "'";
+    write_outputs(records, r->output, provenance, r->out, descriptions);
+  });
+
+  struct WorkerArgs {
+    std::string source;
+    std::string pipeline = std::string(slam::kDefaultPipeline);
+    std::int64_t max_frames = 0;
+    double cpu_power_w = 2.0;
+    double max_lost_fraction = 0.5;
+    std::string time_clock = "cpu";
+  };
+  auto w = std::make_shared<WorkerArgs>();
+  CLI::App* worker = app.add_subcommand("dse-worker", "internal: one DSE worker process");
+  worker->group("");  // hidden from --help
+  worker->add_option("--source", w->source)->required();
+  worker->add_option("--pipeline", w->pipeline);
+  worker->add_option("--max-frames", w->max_frames);
+  worker->add_option("--cpu-power-w", w->cpu_power_w);
+  worker->add_option("--max-lost-fraction", w->max_lost_fraction);
+  worker->add_option("--time-clock", w->time_clock);
+  worker->callback([w] {
+    runtime::SampleRunOptions options;
+    options.pipeline = w->pipeline;
+    options.cpu_power_w = w->cpu_power_w;
+    options.max_lost_fraction = w->max_lost_fraction;
+    options.time_clock = w->time_clock == "wall" ? runtime::SampleRunOptions::Clock::kWall
+                                                 : runtime::SampleRunOptions::Clock::kCpu;
+    std::optional<std::int64_t> max_frames;
+    if (w->max_frames > 0) max_frames = w->max_frames;
+    const int code = runtime::run_dse_worker(w->source, max_frames, options);
+    if (code != 0) std::exit(code);
+  });
+}
+
+}  // namespace slamadapt::cli
