@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -14,6 +15,7 @@
 #include "slamadapt/policies/frame_gate.hpp"
 #include "slamadapt/runtime/dds_bridge.hpp"
 #include "slamadapt/runtime/dds_clients.hpp"
+#include "test_data.hpp"
 
 namespace {
 
@@ -157,6 +159,8 @@ int battery_role() {
     return 1;
   }
   std::string values = env_or("DDS_VALUES", "");
+  const std::string step_file = env_or("DDS_STEP_FILE", "");
+  int step = 0;
   std::size_t pos = 0;
   while (pos <= values.size()) {
     const auto comma = values.find(',', pos);
@@ -170,8 +174,21 @@ int battery_role() {
     } else {
       pub.publish(s, std::stof(v));  // on the wire as given (nan, 0.37, 57)
     }
-    std::this_thread::sleep_for(100ms);  // the bridge keeps the latest; let each one be seen
     emit({{"sent", v}});
+    ++step;
+    // The bridge keeps only the latest sample: with DDS_STEP_FILE, wait until the test has seen
+    // this one (it writes the step number into the file), else give it 100 ms.
+    if (step_file.empty()) {
+      std::this_thread::sleep_for(100ms);
+    } else {
+      const auto until = std::chrono::steady_clock::now() + 10s;
+      while (std::chrono::steady_clock::now() < until) {
+        std::ifstream in(step_file);
+        int seen = 0;
+        if (in >> seen && seen >= step) break;
+        std::this_thread::sleep_for(5ms);
+      }
+    }
     if (comma == std::string::npos) break;
     pos = comma + 1;
   }
@@ -396,15 +413,20 @@ void expect_battery_moves_gate(int domain, const char* layout) {
                                             : BatteryInput::kRos2BatteryState;
   DdsBridge bridge(bo);
   // full, then low; the out-of-range 57 (a 0..100 percentage) must be refused, keeping 0.15.
+  const std::string step_file = (slamadapt::test::scratch_dir("battery") / "step").string();
+  const auto seen = [&](int step) { std::ofstream(step_file) << step; };
   ChildProcess child("battery", {{"DDS_DOMAIN", std::to_string(domain)},
                                  {"DDS_LAYOUT", layout},
-                                 {"DDS_VALUES", "0.95,0.15,57"}});
+                                 {"DDS_VALUES", "0.95,0.15,57"},
+                                 {"DDS_STEP_FILE", step_file}});
   slamadapt::policies::GateOptions gate_options;
   const slamadapt::policies::MsBound bound{1.0, 1.0};
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.95");
   ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 3s));
+  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 3s))
+      << "soc " << bridge.latest_battery()->soc;
   const BatteryReading full = *bridge.latest_battery();
-  EXPECT_NEAR(full.soc, 0.95, 1e-6);
+  seen(1);
   const double tau_full =
       slamadapt::policies::compute_thresholds(gate_options, full.soc, 0.0, bound).thresholds.intensity;
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.15");
@@ -413,10 +435,12 @@ void expect_battery_moves_gate(int domain, const char* layout) {
                                                                  bridge.latest_battery()->soc, 0.0,
                                                                  bound).thresholds.intensity;
   EXPECT_GT(tau_low, tau_full) << "a drained battery must raise the gate's threshold";
+  seen(2);
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "57");
   ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_invalid >= 1; }, 3s));
   EXPECT_NEAR(bridge.latest_battery()->soc, 0.15, 1e-6) << "an invalid sample changed the value";
   EXPECT_NE(bridge.stats().last_battery_problem.find("57"), std::string::npos);
+  seen(3);
   EXPECT_EQ(child.wait(5s), 0);
 }
 
