@@ -117,10 +117,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--max-diff", args->max_diff_s,
                   "largest timestamp difference of an association, seconds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-6, 3600.0));
   cmd->add_option("--rpe-delta", args->rpe_delta_frames, "RPE over this many estimate frames")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--offset", args->offset_s,
                   "time offset added to the estimate's stamps, seconds")
       ->capture_default_str();
