@@ -425,7 +425,7 @@ void expect_battery_moves_gate(int domain, const char* layout) {
   ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 3s));
   ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 3s))
       << "soc " << bridge.latest_battery()->soc;
-  const BatteryReading full = *bridge.latest_battery();
+  const DdsBatteryReading full = *bridge.latest_battery();
   seen(1);
   const double tau_full =
       slamadapt::policies::compute_thresholds(gate_options, full.soc, 0.0, bound).thresholds.intensity;

@@ -202,7 +202,7 @@ class DdsBridge::Impl {
     dds_set_guardcondition(wake_.get(), true);
   }
 
-  std::optional<BatteryReading> latest_battery() const {
+  std::optional<DdsBatteryReading> latest_battery() const {
     const std::lock_guard lock(in_mutex_);
     return battery_;
   }
@@ -398,7 +398,7 @@ class DdsBridge::Impl {
       if (n <= 0) break;
       for (int i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
-        BatteryReading reading;
+        DdsBatteryReading reading;
         std::string problem;
         const bool ok = to_reading(*static_cast<const Sample*>(samples[i]), reading, problem);
         reading.received_wall_ns = wall_now_ns();
@@ -441,7 +441,7 @@ class DdsBridge::Impl {
 
   // DDS -> runtime (guarded by in_mutex_).
   mutable std::mutex in_mutex_;
-  std::optional<BatteryReading> battery_;
+  std::optional<DdsBatteryReading> battery_;
   std::deque<Command> commands_;
   DdsBridgeStats in_stats_;
 
@@ -457,7 +457,7 @@ void DdsBridge::post_event(const AdaptationEvent& event) { impl_->post_event(eve
 void DdsBridge::post_decision(const FrameDecision& decision) noexcept {
   impl_->post_decision(decision);
 }
-std::optional<BatteryReading> DdsBridge::latest_battery() const { return impl_->latest_battery(); }
+std::optional<DdsBatteryReading> DdsBridge::latest_battery() const { return impl_->latest_battery(); }
 bool DdsBridge::pop_command(Command& out) { return impl_->pop_command(out); }
 void DdsBridge::set_profile_names(std::vector<std::string> names) {
   impl_->set_profile_names(std::move(names));

@@ -197,8 +197,8 @@ void to_sample(const Command& c, CommandSample& out) {
   out.origin = dds_str(c.origin);
 }
 
-bool to_reading(const Ros2BatterySample& in, BatteryReading& out, std::string& problem) {
-  out = BatteryReading{};
+bool to_reading(const Ros2BatterySample& in, DdsBatteryReading& out, std::string& problem) {
+  out = DdsBatteryReading{};
   out.layout = BatteryInput::kRos2BatteryState;
   out.stamp_s = stamp_seconds(in.header.stamp.sec, in.header.stamp.nanosec);
   out.voltage_v = std::isfinite(in.voltage) ? double(in.voltage) : kNotComputed;
@@ -220,8 +220,8 @@ bool to_reading(const Ros2BatterySample& in, BatteryReading& out, std::string& p
   return true;
 }
 
-bool to_reading(const Px4BatterySample& in, BatteryReading& out, std::string& problem) {
-  out = BatteryReading{};
+bool to_reading(const Px4BatterySample& in, DdsBatteryReading& out, std::string& problem) {
+  out = DdsBatteryReading{};
   out.layout = BatteryInput::kPx4BatteryStatus;
   out.stamp_s = double(in.timestamp) * 1e-6;
   out.voltage_v = (std::isfinite(in.voltage_v) && in.voltage_v > 0.0f) ? double(in.voltage_v)

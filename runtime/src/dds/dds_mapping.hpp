@@ -45,7 +45,7 @@ void from_sample(const CommandSample& in, ParsedCommand& out);
 void to_sample(const Command& c, CommandSample& out);
 
 /// Converts a battery sample; false with `problem` set when a value is out of range.
-bool to_reading(const Ros2BatterySample& in, BatteryReading& out, std::string& problem);
-bool to_reading(const Px4BatterySample& in, BatteryReading& out, std::string& problem);
+bool to_reading(const Ros2BatterySample& in, DdsBatteryReading& out, std::string& problem);
+bool to_reading(const Px4BatterySample& in, DdsBatteryReading& out, std::string& problem);
 
 }  // namespace slamadapt::runtime::dds_detail

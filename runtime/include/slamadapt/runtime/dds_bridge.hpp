@@ -44,7 +44,7 @@ enum class BatteryInput {
 /// known and positive, soc = charge / capacity); `present == false` means unknown. PX4 `remaining`
 /// is 0..1 with -1 = unknown; `connected == false` means unknown. Values outside [0, 1] (e.g. a
 /// driver publishing 0..100) are rejected, not guessed at: the sample counts as invalid.
-struct BatteryReading {
+struct DdsBatteryReading {
   double soc = kNotComputed;        ///< state of charge in [0, 1]; NaN when unknown
   double voltage_v = kNotComputed;  ///< NaN when unknown
   double stamp_s = kNotComputed;    ///< the sample's own time stamp, seconds (its clock)
@@ -121,7 +121,7 @@ class DdsBridge {
   void post_decision(const FrameDecision& decision) noexcept;
 
   /// The latest valid battery reading, if any arrived. Non-blocking.
-  [[nodiscard]] std::optional<BatteryReading> latest_battery() const;
+  [[nodiscard]] std::optional<DdsBatteryReading> latest_battery() const;
   /// Takes the oldest accepted command; false when there is none. Non-blocking.
   [[nodiscard]] bool pop_command(Command& out);
   /// Replaces the profile names force_profile is checked against (e.g. after a profile reload).
