@@ -337,7 +337,7 @@ class Runtime::Impl {
     if (r && !commands_.try_push(Command(c))) {
       r = {false, "command queue full (64 pending); try again"};
     }
-    if (!r) emit_command_answer(c, r);
+    if (!r) emit_command_answer(c, r, kNotComputed);  // not the gate thread: no frame time
     return r;
   }
 
@@ -508,10 +508,10 @@ class Runtime::Impl {
     return validate(c, names_);
   }
 
-  void emit_command_answer(const Command& c, const CommandResult& r) {
+  void emit_command_answer(const Command& c, const CommandResult& r, double t_s) {
     AdaptationEvent e;
     e.kind = r.accepted ? EventKind::kCommandAccepted : EventKind::kCommandRejected;
-    e.t_s = last_t_s_;
+    e.t_s = t_s;
     e.from_profile = names_[active_.load()];
     e.reason = r.accepted ? std::string(to_string(c.kind)) : r.reason;
     e.command = c.kind;
@@ -595,7 +595,7 @@ class Runtime::Impl {
       while (inbox->pop(c)) {
         const CommandResult r = check_command(c);
         if (!r) {
-          emit_command_answer(c, r);
+          emit_command_answer(c, r, last_t_s_);
           continue;
         }
         apply_command(c);
@@ -604,7 +604,7 @@ class Runtime::Impl {
   }
 
   void apply_command(const Command& c) {
-    emit_command_answer(c, {true, {}});
+    emit_command_answer(c, {true, {}}, last_t_s_);
     switch (c.kind) {
       case CommandKind::kForceProfile: {
         const auto index = switcher_->find(c.profile);
@@ -863,8 +863,7 @@ class Runtime::Impl {
     n.decision.sequence = se.sequence;
     n.decision.kept = false;
     n.decision.reason = reason;
-    n.decision.active_profile = names_[se.profile];
-    n.decision.battery_soc = last_soc_;
+    n.decision.active_profile = names_[se.profile];  // battery_soc stays NaN: not this thread's
     n.decision.wall_ns = wall_ns();
     emit_notice(std::move(n));
   }
