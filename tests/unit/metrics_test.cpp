@@ -255,10 +255,11 @@ TEST(PeakMemory, GrowsWhenTheProcessTouchesMoreMemory) {
   const std::int64_t before = peak_memory_bytes();
   ASSERT_GT(before, 0);
   std::vector<char> block(std::size_t(64) << 20, 1);  // 64 MiB, touched
-  const std::int64_t after = peak_memory_bytes();
+  const std::int64_t current = current_memory_bytes();
+  const std::int64_t after = peak_memory_bytes();  // read second: the peak is at least `current`
   EXPECT_GE(after, before);
   EXPECT_GE(after, std::int64_t(block.size()));
-  EXPECT_GE(after, current_memory_bytes() - 4096);
+  EXPECT_GE(after, current);
 }
 
 TEST(TumTrajectory, ReadsCommentsCommasAndTabs) {
