@@ -195,7 +195,6 @@ void run_dse_command(const DseArgs& a) {
   // The dataset must open and give a frame (with ground truth when ATE is an objective).
   runtime::SourceOptions source_options;
   source_options.load_colour = false;
-  source_options.max_frames = 2;
   std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(a.source, source_options);
   runtime::Frame first;
   const runtime::PullResult pulled = probe_source->next(first);
@@ -333,6 +332,43 @@ void add_dse_command(CLI::App& app) {
                          " --objectives " + r->output.objectives + " --bound-statistic " +
                          r->output.bound_statistic + " --dataset '" + r->dataset + "'";
     write_outputs(records, r->output, provenance, r->out, descriptions);
+  });
+
+  struct HvArgs {
+    std::vector<std::string> results;
+    std::string objectives = "ate,time";
+    std::string pipeline = std::string(slam::kDefaultPipeline);
+    std::int64_t first = -1;
+  };
+  auto h = std::make_shared<HvArgs>();
+  CLI::App* hv = app.add_subcommand(
+      "dse-hv", "Compare DSE runs by hypervolume at equal budget (objectives normalised to [0, 1] "
+                "over all the runs, reference point 1.1)");
+  hv->add_option("--results", h->results, "results files (samples.csv), one per run")->required();
+  hv->add_option("--objectives", h->objectives, "objectives of the hypervolume")
+      ->default_val("ate,time");
+  hv->add_option("--first", h->first, "use only the first N sample ids of each run (-1 = all)");
+  hv->add_option("--pipeline", h->pipeline, "SLAM pipeline the results are for");
+  hv->callback([h] {
+    const auto objectives = profiles::parse_objectives(h->objectives);
+    const auto descriptions = slam::make_pipeline(h->pipeline)->describe_params();
+    std::vector<std::vector<profiles::SampleRecord>> runs;
+    for (const auto& path : h->results) runs.push_back(profiles::read_results(path, descriptions));
+    std::vector<std::span<const profiles::SampleRecord>> spans(runs.begin(), runs.end());
+    const profiles::HypervolumeFrame frame = profiles::hypervolume_frame(spans, objectives);
+    std::cout << "| results | samples used | ok | front | normalised hypervolume |\n|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      std::vector<profiles::SampleRecord> used = runs[i];
+      std::sort(used.begin(), used.end(), [](const auto& x, const auto& y) {
+        return x.point.id < y.point.id;
+      });
+      if (h->first >= 0 && std::size_t(h->first) < used.size()) used.resize(std::size_t(h->first));
+      std::size_t ok = 0;
+      for (const auto& rec : used) ok += rec.ok ? 1 : 0;
+      std::cout << "| " << h->results[i] << " | " << used.size() << " | " << ok << " | "
+                << profiles::pareto_front(used, objectives).size() << " | "
+                << profiles::normalised_hypervolume(used, objectives, frame) << " |\n";
+    }
   });
 
   struct WorkerArgs {

@@ -142,14 +142,18 @@ void plot_ate_vs_divergence(const std::vector<profiles::SampleRecord>& records,
   for (std::size_t m = 0; m < measures.size(); ++m) {
     std::vector<std::pair<double, double>> xy;
     std::vector<int> keep;
+    std::vector<bool> lost;
     for (const auto& r : records) {
-      if (!r.ok || r.point.origin != "default") continue;
+      // Default configuration across drop rates; samples that failed only by losing track still
+      // have an ATE and are drawn hollow.
+      if (r.point.origin != "default" || r.frames_processed == 0) continue;
       const auto it = r.divergence.find(measures[m]);
       if (it == r.divergence.end()) continue;
       const double x = profiles::statistic(it->second, statistic);
       if (!std::isfinite(x) || !std::isfinite(r.ate_m)) continue;
       xy.emplace_back(x, r.ate_m);
       keep.push_back(r.point.keep_every);
+      lost.push_back(!r.ok);
     }
     const cv::Rect area(int(m % std::size_t(cols)) * 450, 30 + int(m / std::size_t(cols)) * 400,
                         450, 400);
@@ -174,11 +178,13 @@ void plot_ate_vs_divergence(const std::vector<profiles::SampleRecord>& records,
     char heading[128];
     std::snprintf(heading, sizeof heading, "%s (%s): Spearman %.2f", measures[m].c_str(),
                   statistic.c_str(), profiles::spearman(xs, ys));
-    panel.axes(heading, statistic + " divergence of the stream SLAM got", "ATE (m)");
+    panel.axes(heading, statistic + " divergence of the stream SLAM got",
+               "ATE (m); hollow = tracking lost on > half the frames");
     for (std::size_t i = 0; i < xy.size(); ++i) {
       const cv::Point p = panel.at(xy[i].first, xy[i].second);
-      cv::circle(image, p, 5, kRed, -1, cv::LINE_AA);
-      cv::putText(image, "k=" + std::to_string(keep[i]), p + cv::Point(6, -6),
+      cv::circle(image, p, 5, kRed, lost[i] ? 1 : -1, cv::LINE_AA);
+      cv::putText(image, "k=" + std::to_string(keep[i]) + (lost[i] ? " (lost)" : ""),
+                  p + cv::Point(6, -6),
                   cv::FONT_HERSHEY_SIMPLEX, 0.4, kBlack, 1, cv::LINE_AA);
     }
   }

@@ -123,7 +123,8 @@ void plot_ate_vs_time(const std::vector<profiles::SampleRecord>& records,
                       const std::vector<profiles::Objective>& objectives, const std::string& path,
                       const std::string& title);
 /// Figure 3: ATE against the `statistic` of each divergence measure for the default configuration
-/// at each drop rate (one panel per measure; points labelled with keep_every).
+/// at each drop rate (one panel per measure; points labelled with keep_every; samples that failed
+/// by losing track are drawn hollow; the Spearman figure in each heading is over all points).
 void plot_ate_vs_divergence(const std::vector<profiles::SampleRecord>& records,
                             const std::vector<std::string>& measures, const std::string& statistic,
                             const std::string& path, const std::string& title);
