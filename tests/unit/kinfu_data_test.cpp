@@ -23,7 +23,10 @@ TEST(KinfuData, DefaultProfileTracksTheFirstFramesOfFr1Rpy) {
   EXPECT_GE(run.ok + run.degraded, 50);
   // A constant pose would score far worse: the camera really moves here.
   test::SequenceRun still = run;
-  for (auto& p : still.estimate) p = still.estimate.front();
+  for (auto& p : still.estimate) {
+    p.t_world_cam = still.estimate.front().t_world_cam;
+    p.q_world_cam = still.estimate.front().q_world_cam;
+  }
   EXPECT_GT(compute_ate(still.ground_truth, still.estimate).translation_m.rmse, 2.0 * run.ate_rmse_m);
 }
 
