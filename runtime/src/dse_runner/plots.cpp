@@ -35,7 +35,7 @@ class Panel {
     x1_ = x1 + px;
     y0_ = y0 - py;
     y1_ = y1 + py;
-    plot_ = cv::Rect(area.x + 70, area.y + 30, area.width - 90, area.height - 80);
+    plot_ = cv::Rect(area.x + 70, area.y + 48, area.width - 90, area.height - 98);
   }
   cv::Point at(double x, double y) const {
     const double u = (x - x0_) / (x1_ - x0_);
@@ -56,12 +56,12 @@ class Panel {
       cv::putText(image_, tick_text(y), py + cv::Point(-62, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4,
                   kBlack, 1, cv::LINE_AA);
     }
-    cv::putText(image_, title, {area_.x + 70, area_.y + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kBlack,
+    cv::putText(image_, title, {area_.x + 10, area_.y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kBlack,
                 1, cv::LINE_AA);
     cv::putText(image_, x_label, {plot_.x + plot_.width / 2 - 60, plot_.y + plot_.height + 40},
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack, 1, cv::LINE_AA);
     // Vertical y label: draw horizontally above the axis (OpenCV has no rotated text).
-    cv::putText(image_, y_label, {plot_.x - 60, plot_.y - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kBlack,
+    cv::putText(image_, y_label, {plot_.x - 60, plot_.y - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kBlack,
                 1, cv::LINE_AA);
   }
 

@@ -1,0 +1,13 @@
+format: slamadapt-space/1
+pipeline: kinfu
+params:
+  compute_size_ratio: {choices: [2, 4]}
+  volume_resolution: {choices: [64, 128, 256]}
+  icp_iterations_l0: {min: 1, max: 10}
+  icp_iterations_l1: {min: 1, max: 5}
+  icp_iterations_l2: {min: 1, max: 4}
+  mu: {min: 0.02, max: 0.1, scale: log}
+  integration_rate: {min: 1, max: 3}
+fixed:
+  threads: 1
+keep_every: [1, 2, 3, 4, 6, 8]
