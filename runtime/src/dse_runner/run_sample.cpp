@@ -1,5 +1,7 @@
 // One DSE sample in this process: MS parameters of the dropped stream, then the SLAM run and its
 // objectives (see dse_runner.hpp for what each figure means).
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -134,6 +136,9 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
   }
 
   // The SLAM run.
+  // Hand memory freed by earlier samples of this worker back to the kernel first, so that the
+  // baseline is not inflated by it and the sample's peak is not hidden in it (glibc).
+  malloc_trim(0);
   const bool peak_reset = reset_peak_memory();
   const std::int64_t baseline_bytes = slam::current_memory_bytes();
   const double cpu_start = cpu_seconds();
