@@ -347,6 +347,7 @@ void run(RunArgs a) {
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   LoadedProfiles loaded = load_profiles(a.profiles, *pipeline);
+  const bool default_profile = loaded.profiles.empty();  // --set below may add one
   if (!a.set.empty()) {
     const auto desc = pipeline->describe_params();
     if (loaded.profiles.empty()) {
@@ -391,7 +392,7 @@ void run(RunArgs a) {
     nlohmann::json extra = {{"source", a.source},
                             {"pipeline", a.pipeline},
                             {"profiles_file", loaded.from},
-                            {"default_profile", rt.using_default_profile()},
+                            {"default_profile", default_profile},
                             {"realtime", a.realtime},
                             {"gate", a.gate},
                             {"switching", !a.no_switching},
@@ -405,7 +406,7 @@ void run(RunArgs a) {
       runtime::write_divergence_plot(paths.frames_csv, paths.plot_png, po);
     }
   }
-  print_summary(a, summary, accuracy, rt.profiles(), loaded.from, rt.using_default_profile());
+  print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
       summary.stop_reason == runtime::StopReason::kSlamFault) {
     throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +

@@ -107,7 +107,8 @@ TEST(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
   // The counter sees allocations (so a zero below means something).
   g_allocations = 0;
   g_counting = true;
-  delete new int(1);
+  int* volatile probe = new int(1);  // volatile: the new/delete pair cannot be elided
+  delete probe;
   g_counting = false;
   ASSERT_EQ(g_allocations.load(), 1);
 

@@ -124,7 +124,13 @@ TEST(Runtime, EveryFrameIsAccountedForAndObserversSeeEveryDecision) {
   for (const auto& p : h.recorder->poses) EXPECT_GT(p.pose_latency_ms, 0.0);
   EXPECT_EQ(s.decision_latency_ms.count, 90u);
   EXPECT_EQ(s.pose_latency_ms.count, s.counters.processed);
-  EXPECT_GE(s.pose_latency_ms.p50_ms, s.decision_latency_ms.p50_ms);
+  for (const auto& p : h.recorder->poses) {
+    for (const auto& d : h.recorder->decisions) {
+      if (d.sequence == p.sequence) {
+        EXPECT_GE(p.pose_latency_ms, d.decision_latency_ms);
+      }
+    }
+  }
   // Events are numbered without gaps and end with kStopped.
   ASSERT_FALSE(h.recorder->events.empty());
   for (std::size_t i = 0; i < h.recorder->events.size(); ++i) {

@@ -1,0 +1,138 @@
+// `slamadapt run` end to end on real frames: outputs written and consistent, SIGINT ends a real-time
+// run cleanly with every output, bad input is a one-line error. The built-in SLAM runs with a tiny
+// volume and 1/8 resolution so that the test stays fast; the runtime's behaviour does not depend on it.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
+const std::vector<std::string> kCheapSlam = {"--set", "volume_resolution=32", "--set",
+                                             "compute_size_ratio=8"};
+
+/// Starts the program with `args`, stdout/stderr to files in `dir`; returns the pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& dir) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::freopen((dir / "stdout.txt").c_str(), "w", stdout);
+    std::freopen((dir / "stderr.txt").c_str(), "w", stderr);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kProgram.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kProgram.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::size_t line_count(const fs::path& p) {
+  std::ifstream in(p);
+  std::size_t n = 0;
+  std::string line;
+  while (std::getline(in, line)) ++n;
+  return n;
+}
+
+TEST(RunCli, WritesConsistentOutputsOnRealFrames) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  const fs::path dir = slamadapt::test::scratch_dir("run");
+  std::vector<std::string> args = {"run", "--source",
+                                   "tum:" + slamadapt::test::data_path("tum_fr1_rpy").string(),
+                                   "--max-frames", "40", "--battery", "fixed:1", "--profiles",
+                                   "none", "--out",
+                                   (dir / "out").string(), "--quiet"};
+  args.insert(args.end(), kCheapSlam.begin(), kCheapSlam.end());
+  ASSERT_EQ(wait_exit(spawn(args, dir)), 0) << slurp(dir / "stderr.txt");
+  const fs::path out = dir / "out";
+  for (const char* f : {"trajectory.txt", "groundtruth.txt", "frames.csv", "events.jsonl",
+                        "summary.json", "plot.png"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  const auto& frames = summary["frames"];
+  EXPECT_EQ(frames["in"].get<int>(), 40);
+  int dropped = 0;
+  for (const auto& [k, v] : frames["dropped"].items()) dropped += v.get<int>();
+  EXPECT_EQ(frames["kept"].get<int>() + dropped - frames["dropped"]["slam_queue_full"].get<int>() -
+                frames["dropped"]["runtime_stopped"].get<int>(),
+            40);
+  EXPECT_EQ(line_count(out / "frames.csv"), 41u);  // header + one row per frame
+  const int processed = frames["processed"].get<int>();
+  EXPECT_GT(processed, 2);
+  EXPECT_EQ(line_count(out / "trajectory.txt"), std::size_t(processed) + 1);  // + comment line
+  ASSERT_FALSE(summary["accuracy"].is_null()) << summary.dump(2);
+  EXPECT_GT(summary["accuracy"]["ate_rmse_m"].get<double>(), 0.0);
+  EXPECT_TRUE(summary["default_profile"].get<bool>());
+  const cv::Mat plot = cv::imread((out / "plot.png").string());
+  EXPECT_EQ(plot.cols, 1400);
+  EXPECT_NE(slurp(dir / "stdout.txt").find("kept"), std::string::npos);
+}
+
+TEST(RunCli, SigintEndsARealTimeRunWithAllOutputs) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  const fs::path dir = slamadapt::test::scratch_dir("sigint");
+  std::vector<std::string> args = {"run", "--source",
+                                   "tum:" + slamadapt::test::data_path("tum_fr1_rpy").string(),
+                                   "--realtime", "--out", (dir / "out").string(), "--quiet"};
+  args.insert(args.end(), kCheapSlam.begin(), kCheapSlam.end());
+  const pid_t pid = spawn(args, dir);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // < 8 s of recorded stream
+  kill(pid, SIGINT);
+  ASSERT_EQ(wait_exit(pid), 0) << slurp(dir / "stderr.txt");
+  const auto summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_TRUE(summary["interrupted"].get<bool>());
+  EXPECT_EQ(summary["stop_reason"].get<std::string>(), "requested");
+  EXPECT_LT(summary["frames"]["in"].get<int>(), 240);
+  EXPECT_GT(summary["frames"]["in"].get<int>(), 0);
+  const std::string events = slurp(dir / "out" / "events.jsonl");
+  EXPECT_NE(events.find("\"kind\":\"stopped\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "out" / "plot.png"));
+}
+
+TEST(RunCli, BadSourceIsAOneLineError) {
+  const fs::path dir = slamadapt::test::scratch_dir("bad");
+  const int code = wait_exit(spawn({"run", "--source", "tum:/nonexistent/folder"}, dir));
+  EXPECT_NE(code, 0);
+  const std::string err = slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("slamadapt:"), std::string::npos) << err;
+  EXPECT_NE(err.find("/nonexistent/folder"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+TEST(RunCli, BadGateOptionNamesTheOption) {
+  const fs::path dir = slamadapt::test::scratch_dir("badgate");
+  EXPECT_NE(wait_exit(spawn({"run", "--gate", "sometimes"}, dir)), 0);
+  EXPECT_NE(slurp(dir / "stderr.txt").find("--gate"), std::string::npos);
+}
+
+}  // namespace
