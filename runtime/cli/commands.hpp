@@ -28,5 +28,8 @@ void add_dse_command(CLI::App& app);
 /// `slamadapt record`: save any source as a TUM RGB-D folder (cmd_record.cpp).
 void add_record_command(CLI::App& app);
 
+/// `slamadapt active-sim`: closed-loop active SLAM, Algorithm 1 vs random walk (cmd_active_sim.cpp).
+void add_active_sim_command(CLI::App& app);
+
 
 }  // namespace slamadapt::cli

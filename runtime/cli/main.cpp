@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   slamadapt::cli::add_difficulty_command(app);
   slamadapt::cli::add_dse_command(app);
   slamadapt::cli::add_record_command(app);
+  slamadapt::cli::add_active_sim_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

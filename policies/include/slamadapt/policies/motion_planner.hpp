@@ -77,8 +77,8 @@ struct Motion {
 
 /// Step sizes of one motion.
 struct MotionSteps {
-  double translation_m = 0.03;      ///< length of each non-"none" translation
-  double rotation_rad = 0.0523599;  ///< angle of each non-"none" rotation (3 degrees)
+  double translation_m = 0.015;     ///< length of each non-"none" translation (0.45 m/s at 30 Hz)
+  double rotation_rad = 0.0261799;  ///< angle of each non-"none" rotation (1.5 degrees)
   void validate() const;            ///< throws std::invalid_argument: both must be finite and > 0
 };
 
@@ -120,8 +120,10 @@ enum class FallbackRule : std::uint8_t {
 struct PlannerOptions {
   double rho_intensity = 0.5;  ///< target fraction of M_I; >= 0
   double rho_depth = 0.5;      ///< target fraction of M_D; >= 0
-  double ms_intensity = 0.2;   ///< M_I (nats); > 0. See docs/active-slam.md for the default
-  double ms_depth = 0.2;       ///< M_D (nats); > 0
+  /// M_I (nats); > 0. The defaults are the scale of predicted-vs-predicted divergence of one
+  /// default step in the synthetic scene (docs/active-slam.md), not a DSE-calibrated bound.
+  double ms_intensity = 0.05;
+  double ms_depth = 0.1;       ///< M_D (nats); > 0
   double lambda = 1.0;         ///< weight of the depth term; >= 0
   /// Candidates whose prediction covers less than this fraction of the image are kLowValid.
   double min_valid_fraction = 0.5;

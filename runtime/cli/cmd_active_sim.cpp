@@ -1,0 +1,230 @@
+// `slamadapt active-sim`: closed-loop active SLAM in the synthetic world (Algorithm 1 of Saeedi et
+// al. 2017 against a random walk), over several seeds, with Table-II-style statistics.
+//
+//   slamadapt active-sim --scene handheld --planner active|random --mode free|fixed-translation
+//                        --steps 150 --seeds 10 --rho 0.5 --lambda 1 --out DIR
+// Writes DIR/seed_<n>/{estimate.txt,groundtruth.txt,steps.csv}, DIR/panel.png (figure 7, first
+// seed) and DIR/summary.json (per seed and mean/std/min/max of ATE, RER, RCM, failures). See
+// docs/active-slam.md.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "slamadapt/runtime/active_sim.hpp"
+
+namespace slamadapt::cli {
+namespace {
+
+struct ActiveArgs {
+  std::string scene = "handheld";
+  std::string planner = "active";
+  std::string mode = "free";
+  int steps = 150;
+  int seeds = 1;
+  int first_seed = 1;
+  double rho = 0.5;
+  double lambda = 1.0;
+  double ms_intensity = 0.0;  // 0 = planner default
+  double ms_depth = 0.0;
+  double min_valid = -1.0;
+  double t_step_m = 0.0;
+  double r_step_deg = 0.0;
+  int width = 320;
+  int height = 240;
+  int downscale = 2;
+  std::string reference = "predicted";
+  double actuation_sigma_m = 0.002;
+  double actuation_sigma_rad = 0.002;
+  bool no_map_metrics = false;
+  int panel_step = -2;  // -2 = the middle step
+  int volume_resolution = 0;  // 0 = pipeline default
+  int size_ratio = 0;
+  std::string out;
+};
+
+nlohmann::json stats(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  double mean = 0.0, mn = v[0], mx = v[0];
+  for (double x : v) {
+    mean += x;
+    mn = std::min(mn, x);
+    mx = std::max(mx, x);
+  }
+  mean /= double(v.size());
+  double var = 0.0;
+  for (double x : v) var += (x - mean) * (x - mean);
+  const double sd = v.size() > 1 ? std::sqrt(var / double(v.size() - 1)) : 0.0;
+  return {{"n", v.size()}, {"mean", mean}, {"std", sd}, {"min", mn}, {"max", mx}};
+}
+
+void run(const ActiveArgs& a) {
+  runtime::ActiveSimOptions o;
+  const auto preset = runtime::parse_synthetic_preset(a.scene);
+  if (!preset) throw std::invalid_argument("--scene '" + a.scene + "': not a synthetic preset");
+  o.preset = *preset;
+  const auto planner = runtime::parse_planner_kind(a.planner);
+  if (!planner) throw std::invalid_argument("--planner '" + a.planner + "': use active or random");
+  o.planner = *planner;
+  const auto mode = runtime::parse_motion_mode(a.mode);
+  if (!mode) throw std::invalid_argument("--mode '" + a.mode + "': use free or fixed-translation");
+  o.mode = *mode;
+  if (a.reference == "predicted") {
+    o.reference = runtime::PredictionReference::kPredictedCurrent;
+  } else if (a.reference == "frame") {
+    o.reference = runtime::PredictionReference::kLastFrame;
+  } else {
+    throw std::invalid_argument("--reference '" + a.reference + "': use predicted or frame");
+  }
+  if (a.seeds < 1) throw std::invalid_argument("--seeds: must be >= 1");
+  if (a.out.empty()) throw std::invalid_argument("--out: required");
+  o.steps = a.steps;
+  o.width = a.width;
+  o.height = a.height;
+  o.prediction_downscale = a.downscale;
+  o.actuation_sigma_m = a.actuation_sigma_m;
+  o.actuation_sigma_rad = a.actuation_sigma_rad;
+  o.map_metrics = !a.no_map_metrics;
+  if (a.volume_resolution > 0) o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
+  if (a.size_ratio > 0) o.pipeline_params["compute_size_ratio"] = std::int64_t{a.size_ratio};
+  auto& po = o.planner_options;
+  po.rho_intensity = po.rho_depth = a.rho;
+  po.lambda = a.lambda;
+  if (a.ms_intensity > 0.0) po.ms_intensity = a.ms_intensity;
+  if (a.ms_depth > 0.0) po.ms_depth = a.ms_depth;
+  if (a.min_valid >= 0.0) po.min_valid_fraction = a.min_valid;
+  if (a.t_step_m > 0.0) po.steps.translation_m = a.t_step_m;
+  if (a.r_step_deg > 0.0) po.steps.rotation_rad = a.r_step_deg * M_PI / 180.0;
+  o.validate();
+
+  std::filesystem::create_directories(a.out);
+  nlohmann::json runs = nlohmann::json::array();
+  std::vector<double> ate, rer, rcm, lost, path, plan_ms;
+  int failures = 0;
+  for (int s = 0; s < a.seeds; ++s) {
+    o.seed = std::uint64_t(a.first_seed + s);
+    o.panel_step = s == 0 ? (a.panel_step == -2 ? o.steps / 2 : a.panel_step) : -1;
+    const runtime::ActiveSimResult r = runtime::run_active_sim(o);
+    const std::filesystem::path dir =
+        std::filesystem::path(a.out) / ("seed_" + std::to_string(o.seed));
+    std::filesystem::create_directories(dir);
+    slam::write_tum_trajectory((dir / "estimate.txt").string(), r.estimate,
+                               "slamadapt active-sim estimate");
+    slam::write_tum_trajectory((dir / "groundtruth.txt").string(), r.truth,
+                               "slamadapt active-sim true camera poses");
+    runtime::write_active_steps_csv((dir / "steps.csv").string(), r);
+    if (r.panel) runtime::write_prediction_panel((std::filesystem::path(a.out) / "panel.png").string(), *r.panel);
+    nlohmann::json j = {{"seed", o.seed},
+                        {"ate_rmse_m", r.ate_rmse_m},
+                        {"lost_frames", r.lost_frames},
+                        {"degraded_frames", r.degraded_frames},
+                        {"failed", r.failed},
+                        {"blocked_motions", r.blocked_motions},
+                        {"fallback_steps", r.fallback_steps},
+                        {"path_length_m", r.path_length_m},
+                        {"rotation_deg", r.rotation_deg},
+                        {"mean_plan_ms", r.mean_plan_ms}};
+    if (r.map_metrics) {
+      j["rer_mean_m"] = r.rer_mean_m;
+      j["rer_rmse_m"] = r.rer_rmse_m;
+      j["rcm"] = r.rcm;
+      j["map_points"] = r.map_points;
+      rer.push_back(r.rer_mean_m);
+      rcm.push_back(r.rcm);
+    }
+    runs.push_back(j);
+    ate.push_back(r.ate_rmse_m);
+    lost.push_back(r.lost_frames);
+    path.push_back(r.path_length_m);
+    plan_ms.push_back(r.mean_plan_ms);
+    failures += r.failed;
+    std::printf("seed %llu: ATE %.4f m, lost %d, path %.2f m, rot %.0f deg, RER %.4f m, RCM %.3f\n",
+                static_cast<unsigned long long>(o.seed), r.ate_rmse_m, r.lost_frames,
+                r.path_length_m, r.rotation_deg, r.rer_mean_m, r.rcm);
+    std::fflush(stdout);
+  }
+  const nlohmann::json summary = {
+      {"scene", a.scene},
+      {"planner", a.planner},
+      {"mode", a.mode},
+      {"steps", o.steps},
+      {"seeds", a.seeds},
+      {"first_seed", a.first_seed},
+      {"rho", a.rho},
+      {"lambda", a.lambda},
+      {"ms_intensity", po.ms_intensity},
+      {"ms_depth", po.ms_depth},
+      {"min_valid_fraction", po.min_valid_fraction},
+      {"translation_step_m", po.steps.translation_m},
+      {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
+      {"reference", a.reference},
+      {"ate_rmse_m", stats(ate)},
+      {"rer_mean_m", stats(rer)},
+      {"rcm", stats(rcm)},
+      {"lost_frames", stats(lost)},
+      {"path_length_m", stats(path)},
+      {"mean_plan_ms", stats(plan_ms)},
+      {"failed_runs", failures},
+      {"failure_rate", double(failures) / a.seeds},
+      {"runs", runs}};
+  std::ofstream out(std::filesystem::path(a.out) / "summary.json");
+  out << summary.dump(2) << '\n';
+  if (!out) throw std::runtime_error("cannot write summary.json in '" + a.out + "'");
+  std::printf("%s %s: ATE mean %.4f m (std %.4f), failure rate %d/%d\n", a.planner.c_str(),
+              a.mode.c_str(), summary["ate_rmse_m"]["mean"].get<double>(),
+              summary["ate_rmse_m"]["std"].get<double>(), failures, a.seeds);
+}
+
+}  // namespace
+
+void add_active_sim_command(CLI::App& app) {
+  auto args = std::make_shared<ActiveArgs>();
+  CLI::App* c = app.add_subcommand(
+      "active-sim", "closed-loop active SLAM in the synthetic world (Algorithm 1 vs random walk)");
+  c->add_option("--scene", args->scene, "synthetic preset: handheld|drone|vacuum|alternating")
+      ->capture_default_str();
+  c->add_option("--planner", args->planner, "active (Algorithm 1) or random (random walk)")
+      ->capture_default_str();
+  c->add_option("--mode", args->mode, "free (49 motions) or fixed-translation (rotation only)")
+      ->capture_default_str();
+  c->add_option("--steps", args->steps, "frames per run")->capture_default_str();
+  c->add_option("--seeds", args->seeds, "runs, seeds first-seed .. first-seed + K - 1")
+      ->capture_default_str();
+  c->add_option("--first-seed", args->first_seed, "first seed")->capture_default_str();
+  c->add_option("--rho", args->rho, "target fraction of the MS bound (rho_I = rho_D)")
+      ->capture_default_str();
+  c->add_option("--lambda", args->lambda, "weight of the depth term")->capture_default_str();
+  c->add_option("--ms-intensity", args->ms_intensity, "M_I (nats; 0 = default)");
+  c->add_option("--ms-depth", args->ms_depth, "M_D (nats; 0 = default)");
+  c->add_option("--min-valid", args->min_valid, "exclude predictions with less valid map");
+  c->add_option("--t-step", args->t_step_m, "translation step (m)");
+  c->add_option("--r-step-deg", args->r_step_deg, "rotation step (degrees)");
+  c->add_option("--width", args->width, "camera width")->capture_default_str();
+  c->add_option("--height", args->height, "camera height")->capture_default_str();
+  c->add_option("--pred-downscale", args->downscale, "predictions at camera size / this")
+      ->capture_default_str();
+  c->add_option("--reference", args->reference,
+                "divergence reference: predicted (map at current pose) or frame (last frame)")
+      ->capture_default_str();
+  c->add_option("--actuation-sigma-m", args->actuation_sigma_m, "actuation noise (m per axis)")
+      ->capture_default_str();
+  c->add_option("--actuation-sigma-rad", args->actuation_sigma_rad,
+                "actuation noise (rad per axis)")
+      ->capture_default_str();
+  c->add_flag("--no-map-metrics", args->no_map_metrics, "skip RER/RCM");
+  c->add_option("--panel-step", args->panel_step, "step of the figure-7 panel (default middle)");
+  c->add_option("--volume-resolution", args->volume_resolution, "kinfu TSDF voxels per side (0 = default)");
+  c->add_option("--size-ratio", args->size_ratio, "kinfu compute_size_ratio (0 = default)");
+  c->add_option("--out", args->out, "output directory")->required();
+  c->callback([args] { run(*args); });
+}
+
+}  // namespace slamadapt::cli
