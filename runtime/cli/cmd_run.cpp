@@ -28,6 +28,7 @@
 #include "commands.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
 #include "slamadapt/runtime/battery_reader.hpp"
+#include "slamadapt/runtime/dds_runtime.hpp"
 #include "slamadapt/runtime/outputs.hpp"
 #include "slamadapt/runtime/runtime.hpp"
 #include "slamadapt/runtime/sources.hpp"
@@ -73,6 +74,9 @@ struct RunArgs {
   int input_queue = 0, slam_queue = 0;
   std::vector<std::string> set;
   bool quiet = false;
+  int dds_domain = -1;  ///< < 0: no DDS
+  std::string dds_ns, dds_config;
+  bool dds_no_commands = false;
   bool no_plot = false;
 };
 
@@ -360,7 +364,27 @@ void run(RunArgs a) {
       for (auto& p : loaded.profiles) p.params[name] = value;
     }
   }
-  std::unique_ptr<runtime::BatteryReader> battery = runtime::make_battery_reader(a.battery);
+  // DDS: state, events and decisions out; battery (with --battery dds|dds-px4) and commands in.
+  std::shared_ptr<runtime::DdsBridge> bridge;
+  const bool dds_battery = a.battery == "dds" || a.battery == "dds-px4";
+  if (dds_battery && a.dds_domain < 0) {
+    throw std::invalid_argument("--battery " + a.battery + " needs --dds-domain");
+  }
+  if (a.dds_domain >= 0) {
+    runtime::DdsBridgeOptions bo;
+    bo.dds.domain_id = a.dds_domain;
+    bo.dds.ns = a.dds_ns;
+    bo.dds.config_file = a.dds_config;
+    bo.accept_commands = !a.dds_no_commands;
+    bo.battery = a.battery == "dds-px4" ? runtime::BatteryInput::kPx4BatteryStatus
+                                        : runtime::BatteryInput::kRos2BatteryState;
+    for (const auto& p : loaded.profiles) bo.profile_names.push_back(p.name);
+    bo.validate();
+    bridge = std::make_shared<runtime::DdsBridge>(bo);
+  }
+  std::unique_ptr<runtime::BatteryReader> battery =
+      dds_battery ? std::make_unique<runtime::DdsBatteryReader>(bridge)
+                  : runtime::make_battery_reader(a.battery);
   RuntimeOptions opts = options;
   opts.energy_model = energy_model_of(a.battery);
 
@@ -371,6 +395,10 @@ void run(RunArgs a) {
   if (!a.out.empty()) {
     recorder = std::make_shared<runtime::RunRecorder>(runtime::RunOutputPaths::in(a.out));
     rt.add_observer(recorder);
+  }
+  if (bridge) {
+    rt.add_observer(std::make_shared<runtime::DdsObserver>(bridge));
+    if (!a.dds_no_commands) rt.add_command_inbox(std::make_shared<runtime::DdsCommandInbox>(bridge));
   }
   Progress progress(!a.quiet);
   auto progress_observer = std::make_shared<runtime::CallbackObserver>();
@@ -431,7 +459,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--pipeline", args->pipeline, "SLAM pipeline name (default kinfu)");
   cmd->add_option("--battery", args->battery,
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
-                  "sysfs[:FOLDER] | script:FILE.csv (default sim)");
+                  "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
+                  "needs --dds-domain) (default sim)");
   cmd->add_option("--target-ate", args->target_ate_m, "Application's maximum ATE, metres");
   cmd->add_option("--frame-budget-ms", args->frame_budget_ms, "Maximum SLAM time per frame, ms");
   cmd->add_flag("--realtime", args->realtime,
@@ -462,6 +491,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--slam-queue", args->slam_queue, "SLAM queue capacity (default 2)");
   cmd->add_option("--set", args->set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");
   cmd->add_flag("--quiet", args->quiet, "No progress line");
+  cmd->add_option("--dds-domain", args->dds_domain,
+                  "Publish state/events/decisions and take commands on this DDS domain (default: no DDS)");
+  cmd->add_option("--dds-ns", args->dds_ns, "DDS topic namespace: rt/<ns>/slamadapt/...");
+  cmd->add_option("--dds-config", args->dds_config, "Cyclone DDS XML configuration file");
+  cmd->add_flag("--dds-no-commands", args->dds_no_commands, "Refuse every DDS command");
   cmd->add_flag("--no-plot", args->no_plot, "Do not draw plot.png");
   cmd->callback([args] { run(*args); });
 }

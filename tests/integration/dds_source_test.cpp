@@ -12,6 +12,7 @@
 #include "dds_test_util.hpp"
 #include "sensor_msgs.h"
 #include "slamadapt/runtime/dds_source.hpp"
+#include "slamadapt/runtime/sources.hpp"
 
 namespace {
 
@@ -165,6 +166,16 @@ TEST(DdsSource, UriWithUnknownKeyIsRefusedWithItsName) {
     FAIL() << "accepted an unknown key";
   } catch (const SourceError& e) {
     EXPECT_NE(std::string(e.what()).find("bogus"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DdsSource, OpenSourceKnowsTheDdsScheme) {
+  // Refused on its unknown key before any participant exists: proves open_source dispatches dds:.
+  try {
+    (void)slamadapt::runtime::open_source("dds:59?bogus=1");
+    FAIL() << "accepted an unknown key";
+  } catch (const SourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("for dds"), std::string::npos) << e.what();
   }
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "slamadapt/runtime/dds_source.hpp"
 #include "slamadapt/runtime/sources.hpp"
 #include "source_factories.hpp"
 
@@ -117,7 +118,7 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
   if (colon == std::string::npos) {
     throw SourceError("source '" + uri +
                       "': expected SCHEME:TARGET, e.g. tum:PATH, icl:PATH, synthetic:handheld, "
-                      "openni2:DEVICE_OR_ONI_FILE");
+                      "openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID");
   }
   const std::string scheme = lower(uri.substr(0, colon));
   std::string target = uri.substr(colon + 1);
@@ -163,9 +164,11 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
       throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first + "' for openni2");
     }
     source = detail::open_openni2(uri, target, options);
+  } else if (scheme == "dds") {
+    source = open_dds_source(uri, target, params);
   } else {
     throw SourceError("source '" + uri + "': unknown scheme '" + scheme +
-                      "' (known: tum, icl, synthetic, openni2)");
+                      "' (known: tum, icl, synthetic, openni2, dds)");
   }
   if (options.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options);
   return source;
