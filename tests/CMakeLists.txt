@@ -1,7 +1,7 @@
 # Tests. Every file is picked up by its name, so adding a test needs no CMake edit:
 #   unit/<name>_test.cpp          -> executable test_<name>, label "unit"
-#   unit/<name>_data_test.cpp     -> also label "data" (needs ../shared/data; skipped outside CI)
-#   integration/<name>_test.cpp   -> label "integration" (+ "data" for *_data_test.cpp)
+#   unit/<name>_data_test.cpp     -> label "data" instead (needs ../shared/data; skipped outside CI)
+#   integration/<name>_test.cpp   -> label "integration" ("data" for *_data_test.cpp)
 #   fuzz/<name>_fuzz.cpp          -> fuzz target; CTest replays fuzz/corpus/<name>/*  (label "fuzz")
 #   bench/bench_<name>.cpp        -> Google Benchmark executable (not run by CTest; see docs/BENCHMARKS.md)
 find_package(GTest REQUIRED)
@@ -25,9 +25,11 @@ function(slamadapt_add_gtests folder label)
   foreach(src ${test_sources})
     get_filename_component(stem ${src} NAME_WE)
     string(REGEX REPLACE "_test$" "" name ${stem})
+    # One label per test: gtest_discover_tests cannot pass a list of labels through (the second
+    # would be read as a property name). Data tests are labelled "data" instead of their folder's.
     set(labels ${label})
     if(stem MATCHES "_data_test$")
-      list(APPEND labels data)
+      set(labels data)
     endif()
     add_executable(test_${name} ${src})
     target_link_libraries(test_${name} PRIVATE slamadapt_test_support GTest::gtest GTest::gmock

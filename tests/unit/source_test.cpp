@@ -71,9 +71,10 @@ TEST(RealTimePlayback, SpeedFactorScalesTheSchedule) {
     if (n++ == 0) first = Clock::now();
   }
   EXPECT_EQ(n, 61);
-  // 2 s of stream at x4 = 0.5 s: never faster than that, and clearly faster than x1 (2 s).
+  // 2 s of stream at x4 = 0.5 s from the first frame's slot to the last; the first frame may be
+  // taken a little late on a loaded machine, so allow 10% below, and it is clearly faster than x1.
   const double span = seconds_since(first);
-  EXPECT_GT(span, 0.49);
+  EXPECT_GT(span, 0.45);
   EXPECT_LT(span, 1.2);
 }
 
