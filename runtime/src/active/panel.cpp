@@ -1,4 +1,5 @@
 // Figure 7 of the paper: the 49 predicted views of one planning step with their divergence.
+#include <algorithm>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -18,9 +19,13 @@ void write_prediction_panel(const std::string& png_path, const PredictionPanel& 
       break;
     }
   }
+  const int src_w = tw, src_h = th;
+  const int zoom = std::max(1, (160 + tw - 1) / tw);  // labels need ~160 px per tile
+  tw *= zoom;
+  th *= zoom;
   const int label_h = 30, margin = 4, header = 24, left = 70;
   const int cell_w = tw + 2 * margin, cell_h = th + label_h + 2 * margin;
-  cv::Mat canvas(header + pol::kRotationCount * 0 + pol::kTranslationCount * cell_h,
+  cv::Mat canvas(header + pol::kTranslationCount * cell_h,
                  left + pol::kRotationCount * cell_w, CV_8UC3, cv::Scalar(255, 255, 255));
   const auto font = cv::FONT_HERSHEY_SIMPLEX;
   char text[128];
@@ -38,9 +43,11 @@ void write_prediction_panel(const std::string& png_path, const PredictionPanel& 
     const int y0 = header + int(m.translation) * cell_h + margin;
     const IntensityImage& im = panel.images[std::size_t(i)];
     cv::Mat tile(th, tw, CV_8UC3, cv::Scalar(200, 200, 200));
-    if (im.width == tw && im.height == th) {
-      const cv::Mat grey(th, tw, CV_8UC1, const_cast<std::uint8_t*>(im.data()));
-      cv::cvtColor(grey, tile, cv::COLOR_GRAY2BGR);
+    if (im.width == src_w && im.height == src_h) {
+      const cv::Mat grey(src_h, src_w, CV_8UC1, const_cast<std::uint8_t*>(im.data()));
+      cv::Mat big;
+      cv::resize(grey, big, cv::Size(tw, th), 0, 0, cv::INTER_NEAREST);
+      cv::cvtColor(big, tile, cv::COLOR_GRAY2BGR);
     }
     tile.copyTo(canvas(cv::Rect(x0, y0, tw, th)));
     const pol::CandidateState s = panel.plan.state[std::size_t(i)];
