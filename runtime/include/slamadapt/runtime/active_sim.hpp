@@ -22,8 +22,10 @@
 // blocked). The planners also keep the estimated position inside the room shrunk by
 // `room_margin_m` (the planner's workspace box).
 //
-// Not on a real-time path: a run allocates freely. Deterministic for a given options value
-// (noise and actuation noise are seeded) up to the pipeline's own thread-count effects.
+// Not on a real-time path: a run allocates freely. The world, sensor noise, actuation noise and the
+// random walk are seeded, but a run is not bit-reproducible: the built-in pipeline's parallel
+// reductions sum in a scheduling-dependent order, and the planner's discrete choices amplify the
+// tiny pose differences.
 #pragma once
 
 #include <Eigen/Geometry>
