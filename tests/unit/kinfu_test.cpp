@@ -233,8 +233,10 @@ TEST_F(KinfuSceneTest, LossIsReportedAndRecoveryRestartsTheMapAtTheLastGoodPose)
   EXPECT_EQ(lost, 3);
   EXPECT_TRUE(restarted);
   EXPECT_EQ(kinfu_.stats().map_restarts, 1);
-  // Not asserted yet: tracking of the next frame against the restarted map (at this kidnapped view
-  // it currently reports "ICP failed"; open issue, see docs/slam.md).
+  // Tracking resumes against the restarted map at the kidnapped view.
+  const TrackResult next = kinfu_.process(room_.render(kidnapped, kWidth, kHeight));
+  EXPECT_NE(next.status, TrackingStatus::kLost) << next.note;
+  EXPECT_FALSE(next.map_restarted);
 }
 
 TEST_F(KinfuSceneTest, RenderPredictsDepthAndIntensityAtAnotherPose) {

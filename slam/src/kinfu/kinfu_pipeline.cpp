@@ -34,6 +34,7 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 constexpr int kLevels = 3;
 constexpr float kNormalCosThreshold = 0.8f;  // ~37 degrees between live and model normals
 constexpr float kRaycastNear_m = 0.2f;
+constexpr int kMinCoarseValid = 300;  // coarse ICP levels with fewer valid live pixels are skipped
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -387,6 +388,9 @@ struct KinfuPipeline::Impl {
           out.rms_m = acc.icp_count > 0 ? std::sqrt(acc.icp_sq / acc.icp_count) : 0.0;
           out.coverage = acc.valid > 0 ? double(acc.projected) / double(acc.valid) : 0.0;
         }
+        // A coarse level with few valid live pixels (e.g. surfaces at grazing angles lose their
+        // normals when binned) cannot constrain the pose and may pull it away: go finer instead.
+        if (l > 0 && acc.valid < kMinCoarseValid) break;
         if (acc.icp_count < 6) {
           out.solved = false;
           break;
