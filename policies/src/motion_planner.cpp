@@ -15,28 +15,38 @@ constexpr std::array<std::string_view, kRotationCount> kRotationNames{
 // Camera frame: x right, y down, z forward.
 Eigen::Vector3d translation_axis(Translation t) {
   switch (t) {
-    case Translation::kNone: return Eigen::Vector3d::Zero();
-    case Translation::kUp: return -Eigen::Vector3d::UnitY();
-    case Translation::kDown: return Eigen::Vector3d::UnitY();
-    case Translation::kLeft: return -Eigen::Vector3d::UnitX();
-    case Translation::kRight: return Eigen::Vector3d::UnitX();
-    case Translation::kForward: return Eigen::Vector3d::UnitZ();
-    case Translation::kBackward: return -Eigen::Vector3d::UnitZ();
+    case Translation::kNone:
+      return Eigen::Vector3d::Zero();
+    case Translation::kUp:
+      return -Eigen::Vector3d::UnitY();
+    case Translation::kDown:
+      return Eigen::Vector3d::UnitY();
+    case Translation::kLeft:
+      return -Eigen::Vector3d::UnitX();
+    case Translation::kRight:
+      return Eigen::Vector3d::UnitX();
+    case Translation::kForward:
+      return Eigen::Vector3d::UnitZ();
+    case Translation::kBackward:
+      return -Eigen::Vector3d::UnitZ();
   }
   return Eigen::Vector3d::Zero();
 }
 
 Eigen::Matrix3d rotation_of(Rotation r, double angle_rad) {
   switch (r) {
-    case Rotation::kNone: return Eigen::Matrix3d::Identity();
-    case Rotation::kRollPlus: return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitZ()).matrix();
+    case Rotation::kNone:
+      return Eigen::Matrix3d::Identity();
+    case Rotation::kRollPlus:
+      return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitZ()).matrix();
     case Rotation::kRollMinus:
       return Eigen::AngleAxisd(-angle_rad, Eigen::Vector3d::UnitZ()).matrix();
     case Rotation::kPitchPlus:
       return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitX()).matrix();
     case Rotation::kPitchMinus:
       return Eigen::AngleAxisd(-angle_rad, Eigen::Vector3d::UnitX()).matrix();
-    case Rotation::kYawPlus: return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitY()).matrix();
+    case Rotation::kYawPlus:
+      return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitY()).matrix();
     case Rotation::kYawMinus:
       return Eigen::AngleAxisd(-angle_rad, Eigen::Vector3d::UnitY()).matrix();
   }
@@ -64,12 +74,18 @@ std::string to_string(Motion m) {
 
 std::string_view to_string(CandidateState s) {
   switch (s) {
-    case CandidateState::kEligible: return "eligible";
-    case CandidateState::kChosen: return "chosen";
-    case CandidateState::kMasked: return "masked";
-    case CandidateState::kOutsideBox: return "outside_box";
-    case CandidateState::kPredictionFailed: return "prediction_failed";
-    case CandidateState::kLowValid: return "low_valid";
+    case CandidateState::kEligible:
+      return "eligible";
+    case CandidateState::kChosen:
+      return "chosen";
+    case CandidateState::kMasked:
+      return "masked";
+    case CandidateState::kOutsideBox:
+      return "outside_box";
+    case CandidateState::kPredictionFailed:
+      return "prediction_failed";
+    case CandidateState::kLowValid:
+      return "low_valid";
   }
   return "?";
 }
@@ -89,7 +105,8 @@ Eigen::Isometry3d motion_transform(Motion m, const MotionSteps& steps) {
 }
 
 std::array<Eigen::Isometry3d, kCandidateCount> candidate_poses(
-    const Eigen::Isometry3d& T_world_cam, const MotionSteps& steps,
+    const Eigen::Isometry3d& T_world_cam,
+    const MotionSteps& steps,
     const std::optional<Eigen::Vector3d>& fixed_translation_world) {
   std::array<Eigen::Isometry3d, kCandidateCount> poses;
   for (int i = 0; i < kCandidateCount; ++i) {
@@ -105,16 +122,18 @@ std::array<Eigen::Isometry3d, kCandidateCount> candidate_poses(
 void PlannerOptions::validate() const {
   require(finite_nonneg(rho_intensity), "rho_intensity", "must be finite and >= 0");
   require(finite_nonneg(rho_depth), "rho_depth", "must be finite and >= 0");
-  require(std::isfinite(ms_intensity) && ms_intensity > 0.0, "ms_intensity",
-          "must be finite and > 0");
+  require(
+      std::isfinite(ms_intensity) && ms_intensity > 0.0, "ms_intensity", "must be finite and > 0");
   require(std::isfinite(ms_depth) && ms_depth > 0.0, "ms_depth", "must be finite and > 0");
   require(finite_nonneg(lambda), "lambda", "must be finite and >= 0");
-  require(min_valid_fraction >= 0.0 && min_valid_fraction <= 1.0, "min_valid_fraction",
+  require(min_valid_fraction >= 0.0 && min_valid_fraction <= 1.0,
+          "min_valid_fraction",
           "must be in [0, 1]");
   require(finite_nonneg(goal_weight), "goal_weight", "must be finite and >= 0");
   if (goal_direction_world) {
     require(goal_direction_world->allFinite() && goal_direction_world->norm() > 0.0,
-            "goal_direction_world", "must be finite and non-zero");
+            "goal_direction_world",
+            "must be finite and non-zero");
   }
   if (allowed_box_world) {
     require(!allowed_box_world->isEmpty(), "allowed_box_world", "must not be empty");
@@ -144,27 +163,29 @@ std::array<CandidateState, kCandidateCount> MotionPlanner::screen(
   return state;
 }
 
-double MotionPlanner::cost(const Eigen::Isometry3d& T_world_cam, const Eigen::Isometry3d& pose,
+double MotionPlanner::cost(const Eigen::Isometry3d& T_world_cam,
+                           const Eigen::Isometry3d& pose,
                            const CandidatePrediction& p) const {
   const double target_i = options_.rho_intensity * options_.ms_intensity;
   const double target_d = options_.rho_depth * options_.ms_depth;
   const double delta_d = p.depth_valid ? p.delta_depth : 0.0;
-  double c = std::abs(p.delta_intensity - target_i) + options_.lambda * std::abs(delta_d - target_d);
+  double c =
+      std::abs(p.delta_intensity - target_i) + options_.lambda * std::abs(delta_d - target_d);
   if (options_.goal_weight > 0.0 && options_.goal_direction_world) {
     const Eigen::Vector3d d = pose.translation() - T_world_cam.translation();
     const double n = d.norm();
-    const double cos_angle =
-        n > 1e-12 ? d.dot(*options_.goal_direction_world) / (n * options_.goal_direction_world->norm())
-                  : 0.0;
+    const double cos_angle = n > 1e-12 ? d.dot(*options_.goal_direction_world) /
+                                             (n * options_.goal_direction_world->norm())
+                                       : 0.0;
     c += options_.goal_weight * (1.0 - cos_angle);
   }
   return c;
 }
 
-PlanResult MotionPlanner::plan(const Eigen::Isometry3d& T_world_cam,
-                               std::span<const Eigen::Isometry3d, kCandidateCount> poses,
-                               std::span<const CandidatePrediction, kCandidateCount> predictions)
-    const {
+PlanResult MotionPlanner::plan(
+    const Eigen::Isometry3d& T_world_cam,
+    std::span<const Eigen::Isometry3d, kCandidateCount> poses,
+    std::span<const CandidatePrediction, kCandidateCount> predictions) const {
   PlanResult r;
   r.state = screen(poses);
   double best = 0.0;

@@ -45,7 +45,7 @@ struct ActiveArgs {
   double actuation_sigma_m = 0.002;
   double actuation_sigma_rad = 0.002;
   bool no_map_metrics = false;
-  int panel_step = -2;  // -2 = the middle step
+  int panel_step = -2;        // -2 = the middle step
   int volume_resolution = 0;  // 0 = pipeline default
   int size_ratio = 0;
   std::string out;
@@ -93,7 +93,8 @@ void run(const ActiveArgs& a) {
   o.actuation_sigma_m = a.actuation_sigma_m;
   o.actuation_sigma_rad = a.actuation_sigma_rad;
   o.map_metrics = !a.no_map_metrics;
-  if (a.volume_resolution > 0) o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
+  if (a.volume_resolution > 0)
+    o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
   if (a.size_ratio > 0) o.pipeline_params["compute_size_ratio"] = std::int64_t{a.size_ratio};
   auto& po = o.planner_options;
   po.rho_intensity = po.rho_depth = a.rho;
@@ -116,12 +117,14 @@ void run(const ActiveArgs& a) {
     const std::filesystem::path dir =
         std::filesystem::path(a.out) / ("seed_" + std::to_string(o.seed));
     std::filesystem::create_directories(dir);
-    slam::write_tum_trajectory((dir / "estimate.txt").string(), r.estimate,
-                               "slamadapt active-sim estimate");
-    slam::write_tum_trajectory((dir / "groundtruth.txt").string(), r.truth,
-                               "slamadapt active-sim true camera poses");
+    slam::write_tum_trajectory(
+        (dir / "estimate.txt").string(), r.estimate, "slamadapt active-sim estimate");
+    slam::write_tum_trajectory(
+        (dir / "groundtruth.txt").string(), r.truth, "slamadapt active-sim true camera poses");
     runtime::write_active_steps_csv((dir / "steps.csv").string(), r);
-    if (r.panel) runtime::write_prediction_panel((std::filesystem::path(a.out) / "panel.png").string(), *r.panel);
+    if (r.panel)
+      runtime::write_prediction_panel((std::filesystem::path(a.out) / "panel.png").string(),
+                                      *r.panel);
     nlohmann::json j = {{"seed", o.seed},
                         {"ate_rmse_m", r.ate_rmse_m},
                         {"lost_frames", r.lost_frames},
@@ -147,40 +150,48 @@ void run(const ActiveArgs& a) {
     plan_ms.push_back(r.mean_plan_ms);
     failures += r.failed;
     std::printf("seed %llu: ATE %.4f m, lost %d, path %.2f m, rot %.0f deg, RER %.4f m, RCM %.3f\n",
-                static_cast<unsigned long long>(o.seed), r.ate_rmse_m, r.lost_frames,
-                r.path_length_m, r.rotation_deg, r.rer_mean_m, r.rcm);
+                static_cast<unsigned long long>(o.seed),
+                r.ate_rmse_m,
+                r.lost_frames,
+                r.path_length_m,
+                r.rotation_deg,
+                r.rer_mean_m,
+                r.rcm);
     std::fflush(stdout);
   }
-  const nlohmann::json summary = {
-      {"scene", a.scene},
-      {"planner", a.planner},
-      {"mode", a.mode},
-      {"steps", o.steps},
-      {"seeds", a.seeds},
-      {"first_seed", a.first_seed},
-      {"rho", a.rho},
-      {"lambda", a.lambda},
-      {"ms_intensity", po.ms_intensity},
-      {"ms_depth", po.ms_depth},
-      {"min_valid_fraction", po.min_valid_fraction},
-      {"translation_step_m", po.steps.translation_m},
-      {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
-      {"reference", a.reference},
-      {"ate_rmse_m", stats(ate)},
-      {"rer_mean_m", stats(rer)},
-      {"rcm", stats(rcm)},
-      {"lost_frames", stats(lost)},
-      {"path_length_m", stats(path)},
-      {"mean_plan_ms", stats(plan_ms)},
-      {"failed_runs", failures},
-      {"failure_rate", double(failures) / a.seeds},
-      {"runs", runs}};
+  const nlohmann::json summary = {{"scene", a.scene},
+                                  {"planner", a.planner},
+                                  {"mode", a.mode},
+                                  {"steps", o.steps},
+                                  {"seeds", a.seeds},
+                                  {"first_seed", a.first_seed},
+                                  {"rho", a.rho},
+                                  {"lambda", a.lambda},
+                                  {"ms_intensity", po.ms_intensity},
+                                  {"ms_depth", po.ms_depth},
+                                  {"min_valid_fraction", po.min_valid_fraction},
+                                  {"translation_step_m", po.steps.translation_m},
+                                  {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
+                                  {"reference", a.reference},
+                                  {"ate_rmse_m", stats(ate)},
+                                  {"rer_mean_m", stats(rer)},
+                                  {"rcm", stats(rcm)},
+                                  {"lost_frames", stats(lost)},
+                                  {"path_length_m", stats(path)},
+                                  {"mean_plan_ms", stats(plan_ms)},
+                                  {"failed_runs", failures},
+                                  {"failure_rate", double(failures) / a.seeds},
+                                  {"runs", runs}};
   std::ofstream out(std::filesystem::path(a.out) / "summary.json");
   out << summary.dump(2) << '\n';
   if (!out) throw std::runtime_error("cannot write summary.json in '" + a.out + "'");
-  std::printf("%s %s: ATE mean %.4f m (std %.4f), failure rate %d/%d\n", a.planner.c_str(),
-              a.mode.c_str(), summary["ate_rmse_m"]["mean"].get<double>(),
-              summary["ate_rmse_m"]["std"].get<double>(), failures, a.seeds);
+  std::printf("%s %s: ATE mean %.4f m (std %.4f), failure rate %d/%d\n",
+              a.planner.c_str(),
+              a.mode.c_str(),
+              summary["ate_rmse_m"]["mean"].get<double>(),
+              summary["ate_rmse_m"]["std"].get<double>(),
+              failures,
+              a.seeds);
 }
 
 }  // namespace
@@ -211,17 +222,19 @@ void add_active_sim_command(CLI::App& app) {
   c->add_option("--height", args->height, "camera height")->capture_default_str();
   c->add_option("--pred-downscale", args->downscale, "predictions at camera size / this")
       ->capture_default_str();
-  c->add_option("--reference", args->reference,
+  c->add_option("--reference",
+                args->reference,
                 "divergence reference: predicted (map at current pose) or frame (last frame)")
       ->capture_default_str();
   c->add_option("--actuation-sigma-m", args->actuation_sigma_m, "actuation noise (m per axis)")
       ->capture_default_str();
-  c->add_option("--actuation-sigma-rad", args->actuation_sigma_rad,
-                "actuation noise (rad per axis)")
+  c->add_option(
+       "--actuation-sigma-rad", args->actuation_sigma_rad, "actuation noise (rad per axis)")
       ->capture_default_str();
   c->add_flag("--no-map-metrics", args->no_map_metrics, "skip RER/RCM");
   c->add_option("--panel-step", args->panel_step, "step of the figure-7 panel (default middle)");
-  c->add_option("--volume-resolution", args->volume_resolution, "kinfu TSDF voxels per side (0 = default)");
+  c->add_option(
+      "--volume-resolution", args->volume_resolution, "kinfu TSDF voxels per side (0 = default)");
   c->add_option("--size-ratio", args->size_ratio, "kinfu compute_size_ratio (0 = default)");
   c->add_option("--out", args->out, "output directory")->required();
   c->callback([args] { run(*args); });

@@ -1,8 +1,8 @@
-// Cost of one active-SLAM planning step (Algorithm 1): 49 renders of the map at the candidate poses,
-// their divergence signatures against the reference, and the choice; at 320x240 (the camera size)
-// and at 160x120 (the active-sim default, --pred-downscale 2). The map is the built-in pipeline's
-// after 20 frames of the synthetic handheld scene at 320x240; SLAM's own process() per frame is
-// timed in the same run for the ratio.
+// Cost of one active-SLAM planning step (Algorithm 1): 49 renders of the map at the candidate
+// poses, their divergence signatures against the reference, and the choice; at 320x240 (the camera
+// size) and at 160x120 (the active-sim default, --pred-downscale 2). The map is the built-in
+// pipeline's after 20 frames of the synthetic handheld scene at 320x240; SLAM's own process() per
+// frame is timed in the same run for the ratio.
 //
 //   build/<dir>/tests/bench_active
 // Counters: ms_per_plan (= time per iteration), renders (49 per plan). See docs/BENCHMARKS.md.

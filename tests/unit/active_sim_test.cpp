@@ -116,7 +116,8 @@ TEST(ActiveSim, FixedTranslationMovesAlongALineAndOnlyRotates) {
     const Eigen::Vector3d d = r.truth[i].t_world_cam - p0;
     EXPECT_LT((d - d.dot(dir) * dir).norm(), 1e-9);
     EXPECT_NEAR((r.truth[i].t_world_cam - r.truth[i - 1].t_world_cam).norm(),
-                o.fixed_translation_step_m, 1e-9);
+                o.fixed_translation_step_m,
+                1e-9);
   }
 }
 

@@ -211,7 +211,9 @@ TEST(MotionPlanner, MotionsMoveAlongTheCameraAxes) {
   s.rotation_rad = 0.2;
   const Eigen::Isometry3d T = start_pose();
   const Poses poses = candidate_poses(T, s);
-  const auto at = [&](Translation t, Rotation r) { return poses[std::size_t(Motion{t, r}.index())]; };
+  const auto at = [&](Translation t, Rotation r) {
+    return poses[std::size_t(Motion{t, r}.index())];
+  };
   const Eigen::Vector3d forward_world = T.linear().col(2);
   EXPECT_TRUE(at(Translation::kForward, Rotation::kNone)
                   .translation()
@@ -220,9 +222,8 @@ TEST(MotionPlanner, MotionsMoveAlongTheCameraAxes) {
                   .translation()
                   .isApprox(T.translation() - 0.1 * T.linear().col(1)));
   // Yaw+ turns the optical axis towards the camera's right (+x).
-  const Eigen::Vector3d z_cam = T.linear().transpose() * at(Translation::kNone, Rotation::kYawPlus)
-                                                             .linear()
-                                                             .col(2);
+  const Eigen::Vector3d z_cam =
+      T.linear().transpose() * at(Translation::kNone, Rotation::kYawPlus).linear().col(2);
   EXPECT_GT(z_cam.x(), 0.15);
   EXPECT_NEAR(std::acos(z_cam.z()), 0.2, 1e-9);
   // Fixed translation: every candidate is at the same place, rotations differ.

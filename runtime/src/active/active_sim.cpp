@@ -1,13 +1,14 @@
 // The closed loop of active_sim.hpp.
 #include "slamadapt/runtime/active_sim.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <stdexcept>
-#include <unistd.h>
 #include <unordered_set>
 
 #include "slamadapt/runtime/divergence.hpp"
@@ -42,8 +43,10 @@ void downsample(const Frame& in, int factor, IntensityImage& intensity, DepthIma
 
 /// Exact surface points seen along the true trajectory (every `every`-th pose, low resolution),
 /// thinned to one point per `voxel_m` cube: the ground truth for RER and RCM.
-slam::PointCloud seen_surface(const SyntheticScene& scene, const slam::Trajectory& truth,
-                              int every, double voxel_m) {
+slam::PointCloud seen_surface(const SyntheticScene& scene,
+                              const slam::Trajectory& truth,
+                              int every,
+                              double voxel_m) {
   RenderOptions ro;
   ro.width = 160;
   ro.height = 120;
@@ -87,7 +90,9 @@ std::optional<MotionMode> parse_motion_mode(std::string_view s) {
   if (s == "fixed-translation") return MotionMode::kFixedTranslation;
   return std::nullopt;
 }
-std::string_view to_string(PlannerKind k) { return k == PlannerKind::kActive ? "active" : "random"; }
+std::string_view to_string(PlannerKind k) {
+  return k == PlannerKind::kActive ? "active" : "random";
+}
 std::string_view to_string(MotionMode m) {
   return m == MotionMode::kFree ? "free" : "fixed-translation";
 }
@@ -124,7 +129,8 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   Eigen::Isometry3d T_true = trajectory.T_world_cam(0.0);
   std::optional<Eigen::Vector3d> fixed_step;
   if (options.mode == MotionMode::kFixedTranslation) {
-    for (int t = 1; t < pol::kTranslationCount; ++t) po.allowed_translations[std::size_t(t)] = false;
+    for (int t = 1; t < pol::kTranslationCount; ++t)
+      po.allowed_translations[std::size_t(t)] = false;
     Eigen::Vector3d d = 0.5 * room - T_true.translation();
     d.z() = 0.0;
     if (d.norm() < 1e-6) {
@@ -261,16 +267,16 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
         const Eigen::Vector3d w(gauss(actuation_rng), gauss(actuation_rng), gauss(actuation_rng));
         const Eigen::Vector3d v(gauss(actuation_rng), gauss(actuation_rng), gauss(actuation_rng));
         const Eigen::Vector3d rot = options.actuation_sigma_rad * w;
-        if (rot.norm() > 0.0) noise.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).matrix();
+        if (rot.norm() > 0.0)
+          noise.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).matrix();
         noise.translation() = options.actuation_sigma_m * v;
         T_rel = T_rel * noise;
       }
       Eigen::Isometry3d T_next = T_true * T_rel;
       if (fixed_step) {  // the line is followed in the world frame (an arm's commanded path)
-        T_next.translation() = T_true.translation() + *fixed_step + T_true.linear() *
-                                                                        (T_rel.translation() -
-                                                                         T_est.linear().transpose() *
-                                                                             *fixed_step);
+        T_next.translation() =
+            T_true.translation() + *fixed_step +
+            T_true.linear() * (T_rel.translation() - T_est.linear().transpose() * *fixed_step);
       }
       const Eigen::Vector3d p = T_next.translation();
       const bool inside = (p.array() > 0.0).all() && (p.array() < room.array()).all();
@@ -322,9 +328,9 @@ void write_active_steps_csv(const std::string& csv_path, const ActiveSimResult& 
                                                                    : "lost";
     out << r.step << ',' << r.t_s << ',' << st << ',' << r.actual_delta_intensity << ','
         << r.actual_delta_depth << ',' << r.chosen << ',' << r.motion << ',' << int(r.fallback)
-        << ',' << r.eligible << ',' << r.predicted_delta_intensity << ','
-        << r.predicted_delta_depth << ',' << r.predicted_valid_fraction << ',' << r.cost << ','
-        << int(r.blocked) << ',' << r.plan_ms << ',' << r.slam_ms << '\n';
+        << ',' << r.eligible << ',' << r.predicted_delta_intensity << ',' << r.predicted_delta_depth
+        << ',' << r.predicted_valid_fraction << ',' << r.cost << ',' << int(r.blocked) << ','
+        << r.plan_ms << ',' << r.slam_ms << '\n';
   }
   if (!out) throw std::runtime_error("write to '" + csv_path + "' failed");
 }

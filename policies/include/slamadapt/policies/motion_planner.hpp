@@ -49,11 +49,11 @@ namespace slamadapt::policies {
 enum class Translation : std::uint8_t { kNone, kUp, kDown, kLeft, kRight, kForward, kBackward };
 enum class Rotation : std::uint8_t {
   kNone,
-  kRollPlus,    ///< +angle about the camera z axis (optical axis)
+  kRollPlus,  ///< +angle about the camera z axis (optical axis)
   kRollMinus,
-  kPitchPlus,   ///< +angle about the camera x axis (right): looks down (y is down)
+  kPitchPlus,  ///< +angle about the camera x axis (right): looks down (y is down)
   kPitchMinus,
-  kYawPlus,     ///< +angle about the camera y axis (down): turns right
+  kYawPlus,  ///< +angle about the camera y axis (down): turns right
   kYawMinus,
 };
 inline constexpr int kTranslationCount = 7;
@@ -90,14 +90,15 @@ struct MotionSteps {
 /// candidate instead keeps its local rotation and moves by that world-frame displacement (the
 /// fixed-translation mode: the camera follows a line, only its rotation is chosen).
 [[nodiscard]] std::array<Eigen::Isometry3d, kCandidateCount> candidate_poses(
-    const Eigen::Isometry3d& T_world_cam, const MotionSteps& steps,
+    const Eigen::Isometry3d& T_world_cam,
+    const MotionSteps& steps,
     const std::optional<Eigen::Vector3d>& fixed_translation_world = std::nullopt);
 
 /// What the caller predicted for one candidate.
 struct CandidatePrediction {
-  bool ok = true;               ///< false: the prediction failed (candidate excluded)
-  double delta_intensity = 0.0; ///< delta_I of the prediction against the reference (nats)
-  double delta_depth = 0.0;     ///< delta_D (nats); ignored when !depth_valid
+  bool ok = true;                ///< false: the prediction failed (candidate excluded)
+  double delta_intensity = 0.0;  ///< delta_I of the prediction against the reference (nats)
+  double delta_depth = 0.0;      ///< delta_D (nats); ignored when !depth_valid
   bool depth_valid = true;
   double valid_fraction = 1.0;  ///< fraction of pixels the map could predict, [0, 1]
 };
@@ -123,14 +124,15 @@ struct PlannerOptions {
   /// M_I (nats); > 0. The defaults are the scale of predicted-vs-predicted divergence of one
   /// default step in the synthetic scene (docs/active-slam.md), not a DSE-calibrated bound.
   double ms_intensity = 0.05;
-  double ms_depth = 0.1;       ///< M_D (nats); > 0
-  double lambda = 1.0;         ///< weight of the depth term; >= 0
+  double ms_depth = 0.1;  ///< M_D (nats); > 0
+  double lambda = 1.0;    ///< weight of the depth term; >= 0
   /// Candidates whose prediction covers less than this fraction of the image are kLowValid.
   double min_valid_fraction = 0.5;
   FallbackRule fallback = FallbackRule::kMostValid;
   MotionSteps steps;
   /// Switch off translations / rotations (true = allowed), indexed by the enum value.
-  std::array<bool, kTranslationCount> allowed_translations{true, true, true, true, true, true, true};
+  std::array<bool, kTranslationCount> allowed_translations{
+      true, true, true, true, true, true, true};
   std::array<bool, kRotationCount> allowed_rotations{true, true, true, true, true, true, true};
   /// Keep-out rule: candidate positions (world frame) must lie inside this box when set.
   std::optional<Eigen::AlignedBox3d> allowed_box_world;
@@ -143,10 +145,10 @@ struct PlannerOptions {
 };
 
 struct PlanResult {
-  int index = -1;          ///< chosen candidate, -1 when none could be chosen
-  Motion motion;           ///< Motion::from_index(index) (none/none when index == -1)
-  bool fallback = false;   ///< chosen by the fallback rule (no candidate was eligible)
-  int eligible = 0;        ///< candidates that competed on the cost
+  int index = -1;         ///< chosen candidate, -1 when none could be chosen
+  Motion motion;          ///< Motion::from_index(index) (none/none when index == -1)
+  bool fallback = false;  ///< chosen by the fallback rule (no candidate was eligible)
+  int eligible = 0;       ///< candidates that competed on the cost
   std::array<CandidateState, kCandidateCount> state{};
   std::array<double, kCandidateCount> cost{};  ///< cost of every predicted candidate (else 0)
   std::array<CandidatePrediction, kCandidateCount> prediction{};  ///< as given (or default)
@@ -166,10 +168,10 @@ class MotionPlanner {
 
   /// Chooses from given predictions (entries of screened-out candidates are ignored).
   /// `T_world_cam` is the current pose (for the goal term's displacements).
-  [[nodiscard]] PlanResult plan(const Eigen::Isometry3d& T_world_cam,
-                                std::span<const Eigen::Isometry3d, kCandidateCount> poses,
-                                std::span<const CandidatePrediction, kCandidateCount> predictions)
-      const;
+  [[nodiscard]] PlanResult plan(
+      const Eigen::Isometry3d& T_world_cam,
+      std::span<const Eigen::Isometry3d, kCandidateCount> poses,
+      std::span<const CandidatePrediction, kCandidateCount> predictions) const;
 
   /// Screens, calls `predict` only for candidates that passed the screen, then chooses.
   [[nodiscard]] PlanResult plan(const Eigen::Isometry3d& T_world_cam,
@@ -177,7 +179,8 @@ class MotionPlanner {
                                 const PredictFn& predict) const;
 
   /// The cost of a prediction of candidate `pose` from `T_world_cam` (without the rules above).
-  [[nodiscard]] double cost(const Eigen::Isometry3d& T_world_cam, const Eigen::Isometry3d& pose,
+  [[nodiscard]] double cost(const Eigen::Isometry3d& T_world_cam,
+                            const Eigen::Isometry3d& pose,
                             const CandidatePrediction& p) const;
 
   [[nodiscard]] const PlannerOptions& options() const { return options_; }

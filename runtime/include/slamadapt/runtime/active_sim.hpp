@@ -10,12 +10,12 @@
 //
 // Prediction of a candidate: the map is rendered at the candidate pose (Pipeline::render) at the
 // prediction resolution; its signature's divergence against the reference gives delta_I, delta_D,
-// and the render's valid fraction is the candidate's valid fraction. Reference (PredictionReference):
-// by default the map's prediction at the current estimated pose, rendered the same way, so that
-// rendering artefacts (holes are grey level 0 in a prediction, the fused map is smoother than a
-// camera frame) appear on both sides and "none/none" has divergence 0; kLastFrame compares with
-// the last camera frame itself (downsampled to the prediction size), the literal reading of the
-// paper. docs/active-slam.md says what each does.
+// and the render's valid fraction is the candidate's valid fraction. Reference
+// (PredictionReference): by default the map's prediction at the current estimated pose, rendered
+// the same way, so that rendering artefacts (holes are grey level 0 in a prediction, the fused map
+// is smoother than a camera frame) appear on both sides and "none/none" has divergence 0;
+// kLastFrame compares with the last camera frame itself (downsampled to the prediction size), the
+// literal reading of the paper. docs/active-slam.md says what each does.
 //
 // Safety of the simulated robot: a motion whose true end position would be closer than
 // `min_clearance_m` to a surface of the scene is not executed (the camera stays; counted as
@@ -48,7 +48,8 @@ enum class MotionMode : std::uint8_t { kFree, kFixedTranslation };
 enum class PredictionReference : std::uint8_t { kPredictedCurrent, kLastFrame };
 
 [[nodiscard]] std::optional<PlannerKind> parse_planner_kind(std::string_view s);  // active|random
-[[nodiscard]] std::optional<MotionMode> parse_motion_mode(std::string_view s);  // free|fixed-translation
+[[nodiscard]] std::optional<MotionMode> parse_motion_mode(
+    std::string_view s);  // free|fixed-translation
 [[nodiscard]] std::string_view to_string(PlannerKind k);
 [[nodiscard]] std::string_view to_string(MotionMode m);
 
@@ -57,9 +58,9 @@ struct ActiveSimOptions {
   std::uint64_t seed = 1;  ///< scene, sensor noise, actuation noise and random-walk seed
   int width = 320;         ///< camera frames
   int height = 240;
-  int steps = 150;          ///< frames processed (the camera moves steps - 1 times)
-  double rate_hz = 30.0;    ///< frame k has t_s = k / rate_hz
-  bool sensor_noise = true; ///< Kinect-like noise on the camera frames
+  int steps = 150;           ///< frames processed (the camera moves steps - 1 times)
+  double rate_hz = 30.0;     ///< frame k has t_s = k / rate_hz
+  bool sensor_noise = true;  ///< Kinect-like noise on the camera frames
   PlannerKind planner = PlannerKind::kActive;
   MotionMode mode = MotionMode::kFree;
   /// rho, lambda, M, steps, valid-fraction rule, fallback. The box is set by the simulation
@@ -96,17 +97,17 @@ struct ActiveStepRecord {
   /// Divergence of this step's camera frame against the previous one (the information SLAM got).
   double actual_delta_intensity = 0.0;
   double actual_delta_depth = 0.0;
-  int chosen = -1;             ///< candidate index, -1 on the last step
-  std::string motion;          ///< "forward/yaw+"
+  int chosen = -1;     ///< candidate index, -1 on the last step
+  std::string motion;  ///< "forward/yaw+"
   bool fallback = false;
   int eligible = 0;
   double predicted_delta_intensity = 0.0;  ///< of the chosen candidate (0 for kRandom)
   double predicted_delta_depth = 0.0;
   double predicted_valid_fraction = 0.0;
   double cost = 0.0;
-  bool blocked = false;        ///< the motion would have hit the scene: not executed
-  double plan_ms = 0.0;        ///< wall time of planning (renders + divergences + choice)
-  double slam_ms = 0.0;        ///< wall time of Pipeline::process
+  bool blocked = false;  ///< the motion would have hit the scene: not executed
+  double plan_ms = 0.0;  ///< wall time of planning (renders + divergences + choice)
+  double slam_ms = 0.0;  ///< wall time of Pipeline::process
 };
 
 /// The 49 predictions of one step (figure 7).
@@ -117,10 +118,10 @@ struct PredictionPanel {
 };
 
 struct ActiveSimResult {
-  slam::Trajectory estimate;   ///< SLAM's poses, one per step
-  slam::Trajectory truth;      ///< true poses, same stamps
+  slam::Trajectory estimate;  ///< SLAM's poses, one per step
+  slam::Trajectory truth;     ///< true poses, same stamps
   std::vector<ActiveStepRecord> steps;
-  int lost_frames = 0;         ///< steps with TrackingStatus::kLost
+  int lost_frames = 0;  ///< steps with TrackingStatus::kLost
   int degraded_frames = 0;
   int blocked_motions = 0;
   int fallback_steps = 0;
@@ -131,7 +132,7 @@ struct ActiveSimResult {
   bool map_metrics = false;    ///< the fields below were computed
   double rer_mean_m = 0.0;     ///< RER of the map against the exact surface seen along `truth`
   double rer_rmse_m = 0.0;
-  double rcm = 0.0;            ///< fraction of that surface within 2 cm of the map
+  double rcm = 0.0;  ///< fraction of that surface within 2 cm of the map
   std::size_t map_points = 0;
   double mean_plan_ms = 0.0;
   std::optional<PredictionPanel> panel;
