@@ -1,5 +1,7 @@
 // Battery: the simulated model (policies) and the readers (runtime): fixed, scripted CSV, sysfs
 // power_supply on a fake folder, the simulated wrapper, the --battery spec, and fallbacks.
+#include "alloc_counter.hpp"  // first: replaces operator new/delete for this program
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -15,19 +17,7 @@
 #include "slamadapt/runtime/battery_reader.hpp"
 #include "test_data.hpp"
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+using slamadapt::test::g_allocations;
 
 namespace slamadapt {
 namespace {

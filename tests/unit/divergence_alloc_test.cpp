@@ -2,9 +2,8 @@
 // and delete are replaced in this executable by counting versions; after a warm-up, computing a
 // signature per frame, the divergence against the reference and swapping the reference must not
 // count a single allocation.
-// GCC's -Wmismatched-new-delete sees the replaced operator delete (calling free) inlined next to
-// `new` expressions and cannot tell that the replaced operator new calls malloc: a false positive.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+#include "alloc_counter.hpp"  // first: replaces operator new/delete for this program
 
 #include <gtest/gtest.h>
 
@@ -18,31 +17,7 @@
 
 #include "slamadapt/runtime/divergence.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t al) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t al) { return operator new(size, al); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+using slamadapt::test::g_allocations;
 
 namespace slamadapt::runtime {
 namespace {

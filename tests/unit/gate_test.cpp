@@ -1,4 +1,6 @@
 // Frame gate: keep/drop rules, the threshold law, the kappa cap, pause, and no allocation.
+#include "alloc_counter.hpp"  // first: replaces operator new/delete for this program
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,21 +13,7 @@
 
 #include "slamadapt/policies/frame_gate.hpp"
 
-// Counts heap allocations in this test program, to prove decide() allocates nothing. (gcc warns
-// that free() does not match operator new, which is exactly how this replacement pairs them.)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+using slamadapt::test::g_allocations;
 
 namespace slamadapt::policies {
 namespace {

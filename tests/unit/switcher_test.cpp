@@ -1,5 +1,7 @@
 // Profile switcher: climbing, coming down after a dwell, anti-thrashing, out of envelope, commands,
 // switch costs, and (with the frame gate) that a switch never loses a frame.
+#include "alloc_counter.hpp"  // first: replaces operator new/delete for this program
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -13,19 +15,7 @@
 #include "slamadapt/policies/frame_gate.hpp"
 #include "slamadapt/policies/profile_switcher.hpp"
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+using slamadapt::test::g_allocations;
 
 namespace slamadapt::policies {
 namespace {
