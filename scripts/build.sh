@@ -24,7 +24,7 @@ case "$mode" in
     ;;
   asan)
     cmake --preset asan >/dev/null
-    cmake --build build/asan -j "$jobs"
+    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --preset asan -j "$jobs"
     ;;

@@ -32,6 +32,9 @@ function(slamadapt_add_gtests folder label)
       set(labels data)
     endif()
     add_executable(test_${name} ${src})
+    if(labels STREQUAL "unit")
+      set_property(GLOBAL APPEND PROPERTY SLAMADAPT_UNIT_TEST_TARGETS test_${name})
+    endif()
     target_link_libraries(test_${name} PRIVATE slamadapt_test_support GTest::gtest GTest::gmock
                                                GTest::gtest_main Threads::Threads)
     slamadapt_target_defaults(test_${name})
@@ -60,10 +63,15 @@ if(SLAMADAPT_BUILD_TESTS)
     endif()
     target_link_libraries(fuzz_${name} PRIVATE slamadapt_test_support)
     slamadapt_target_defaults(fuzz_${name})
+    set_property(GLOBAL APPEND PROPERTY SLAMADAPT_UNIT_TEST_TARGETS fuzz_${name})
     add_test(NAME fuzz_replay_${name}
              COMMAND fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
     set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS fuzz)
   endforeach()
+
+  # What the sanitizer run needs: unit tests, fuzz replays, and the program some unit tests call.
+  get_property(unit_targets GLOBAL PROPERTY SLAMADAPT_UNIT_TEST_TARGETS)
+  add_custom_target(slamadapt_unit_tests DEPENDS ${unit_targets} slamadapt)
 endif()
 
 if(SLAMADAPT_BUILD_BENCHMARKS)
