@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "spawn_program.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -28,27 +29,10 @@ const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slama
 const std::vector<std::string> kCheapSlam = {"--set", "volume_resolution=32", "--set",
                                              "compute_size_ratio=8"};
 
-/// Starts the program with `args`, stdout/stderr to files in `dir`; returns the pid.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& dir) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::freopen((dir / "stdout.txt").c_str(), "w", stdout);
-    std::freopen((dir / "stderr.txt").c_str(), "w", stderr);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kProgram.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kProgram.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
+  return slamadapt::test::spawn_program(kProgram, args, dir);
 }
-
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+using slamadapt::test::wait_exit;
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);

@@ -13,6 +13,7 @@
 
 #include "dds_test_util.hpp"
 #include "slamadapt/runtime/dds_clients.hpp"
+#include "spawn_program.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -24,21 +25,6 @@ using namespace std::chrono_literals;
 const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
 constexpr int kDomain = 63;  // this file's own domain (DDS tests use 40..79, one each)
 
-pid_t spawn(const std::vector<std::string>& args, const fs::path& dir) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::freopen((dir / "stdout.txt").c_str(), "w", stdout);
-    std::freopen((dir / "stderr.txt").c_str(), "w", stderr);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kProgram.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kProgram.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
 TEST(RunDds, PublishesStateAndEventsAndTakesACommand) {
   const fs::path dir = slamadapt::test::scratch_dir("run");
   DdsMonitorOptions mo;
@@ -47,7 +33,7 @@ TEST(RunDds, PublishesStateAndEventsAndTakesACommand) {
   DdsCommander commander(slamadapt::test::loopback_options(kDomain));
 
   // Real time at a slow speed, so the run lasts long enough for the command to arrive mid-stream.
-  const pid_t pid = spawn({"run", "--source", "synthetic:handheld?frames=150&width=160&height=120",
+  const pid_t pid = slamadapt::test::spawn_program(kProgram, {"run", "--source", "synthetic:handheld?frames=150&width=160&height=120",
                            "--profiles", "none", "--realtime", "--speed", "0.5", "--quiet",
                            "--set", "volume_resolution=32", "--set", "compute_size_ratio=4",
                            "--dds-domain", std::to_string(kDomain), "--dds-config",
@@ -80,9 +66,7 @@ TEST(RunDds, PublishesStateAndEventsAndTakesACommand) {
       sent = true;
     }
   }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "see " << dir / "stderr.txt";
+  EXPECT_EQ(slamadapt::test::wait_exit(pid), 0) << "see " << dir / "stderr.txt";
   EXPECT_TRUE(saw_started) << "no 'started' event over DDS";
   EXPECT_GE(last_frames_in, 5u) << "no state with frames over DDS";
   EXPECT_TRUE(sent) << "the program's command reader never matched";
