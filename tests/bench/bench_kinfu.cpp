@@ -5,6 +5,7 @@
 //   build/release/tests/bench_kinfu --benchmark_filter=default
 //   SLAMADAPT_KINFU_PARAMS="mu=0.03,volume_resolution=192" bench_kinfu --benchmark_filter=custom
 //   SLAMADAPT_KINFU_FRAMES=100 bench_kinfu               # fewer frames
+//   SLAMADAPT_KINFU_SOURCE_OPTIONS="intrinsics=fr1&undistort=1" bench_kinfu   # source options
 // Each benchmark runs the whole sequence once; counters: ate_m (RMSE, TUM's rule), fps and
 // ms_per_frame (process() calls, mean), lost/degraded frames, map restarts. See docs/BENCHMARKS.md.
 #include <benchmark/benchmark.h>
@@ -32,9 +33,16 @@ std::int64_t frame_limit() {
   return env != nullptr ? std::atoll(env) : 0;
 }
 
+std::string source_uri() {
+  std::string uri = "tum:" + test::data_path("tum_fr1_rpy").string();
+  if (const char* options = std::getenv("SLAMADAPT_KINFU_SOURCE_OPTIONS")) {
+    uri += std::string("?") + options;
+  }
+  return uri;
+}
+
 const std::vector<Frame>& frames_full() {
-  static const std::vector<Frame> frames =
-      test::load_frames("tum:" + test::data_path("tum_fr1_rpy").string(), frame_limit());
+  static const std::vector<Frame> frames = test::load_frames(source_uri(), frame_limit());
   return frames;
 }
 

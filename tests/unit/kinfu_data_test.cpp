@@ -13,9 +13,9 @@
 namespace slamadapt::slam {
 namespace {
 
-// The first 36 frames: before the camera's ~96 degree yaw around frames 40-50 turns the scene out
-// of the fixed TSDF volume (docs/slam.md, "Known limitations"), which no tracking can survive.
-constexpr int kFrames = 36;
+// The first 120 frames: they include the camera's ~96 degree yaw around frames 40-50, which turns
+// the scene out of the volume where it was first placed (the volume must follow the camera).
+constexpr int kFrames = 120;
 
 TEST(KinfuData, DefaultProfileTracksTheFirstFramesOfFr1Rpy) {
   SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
@@ -25,8 +25,9 @@ TEST(KinfuData, DefaultProfileTracksTheFirstFramesOfFr1Rpy) {
   auto pipeline = make_pipeline("kinfu");
   const test::SequenceRun run = test::run_sequence(*pipeline, {}, frames);
   ASSERT_EQ(run.ground_truth.size(), frames.size());
-  // Measured 0.0225 m on these frames (all 36 tracked); 0.05 m leaves room for platform noise.
-  EXPECT_LT(run.ate_rmse_m, 0.05);
+  // Measured 0.0246 m on these frames (all tracked, 2026-12-13); the bound for the whole
+  // 240 frames is 0.03 m, and 0.035 m leaves room for run-to-run noise (TBB reduction order).
+  EXPECT_LT(run.ate_rmse_m, 0.035);
   std::printf("kinfu default, first %d fr1_rpy frames: ATE RMSE %.4f m, %d ok, %d degraded\n",
               kFrames, run.ate_rmse_m, run.ok, run.degraded);
   EXPECT_GE(run.ok + run.degraded, kFrames - 3);

@@ -119,9 +119,13 @@ inline SequenceRun run_sequence(slam::Pipeline& pipeline, const slam::ParamSet& 
           frame.T_world_cam_gt
               ? (frame.T_world_cam_gt->translation() - r.T_world_cam.translation()).norm()
               : -1.0;
-      std::fprintf(stderr, "frame %lld status=%d inl=%.3f cov=%.3f err=%.3f %.1fms %s\n",
+      const auto& tm = r.timings;
+      std::fprintf(stderr,
+                   "frame %lld status=%d inl=%.3f cov=%.3f err=%.3f %.1fms (pre %.1f track %.1f "
+                   "fuse %.1f ray %.1f) %s\n",
                    static_cast<long long>(frame.index), static_cast<int>(r.status), inliers,
-                   coverage, err, r.timings.total_ms, r.note.c_str());
+                   coverage, err, tm.total_ms, tm.preprocess_ms, tm.track_ms, tm.integrate_ms,
+                   tm.raycast_ms, r.note.c_str());
     }
   }
   if (run.ground_truth.size() >= 3) {

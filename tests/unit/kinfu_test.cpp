@@ -76,6 +76,50 @@ TEST_F(KinfuSceneTest, TracksSmoothMotionOfTheSyntheticRoom) {
             0.1);
 }
 
+/// A camera that turns on the spot by 3 degrees a frame (yaw), drifting slightly sideways.
+Eigen::Isometry3d turning_pose(int i) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(i * 3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.002 * i, 0.0, 0.0);
+  return T;
+}
+
+/// Turns 120 degrees in a 3 m volume: the walls it ends up facing lie outside the volume where it
+/// was first placed. Returns the last frame's result and its frame.
+std::pair<TrackResult, Frame> turn_in_small_volume(KinfuPipeline& kinfu, bool volume_shift) {
+  const BoxRoom room;
+  kinfu.start({{"volume_resolution", std::int64_t{96}}, {"volume_size", 3.0}, {"mu", 0.1},
+               {"volume_shift", volume_shift}},
+              turning_pose(0));
+  std::pair<TrackResult, Frame> last;
+  for (int i = 0; i <= 40; ++i) {
+    last.second = room.render(turning_pose(i), kWidth, kHeight, i / 30.0);
+    last.first = kinfu.process(last.second);
+  }
+  return last;
+}
+
+TEST_F(KinfuSceneTest, VolumeFollowsTheCameraThroughALargeTurn) {
+  const auto [r, f] = turn_in_small_volume(kinfu_, true);
+  const KinfuStats stats = kinfu_.stats();
+  EXPECT_GE(stats.volume_shifts, 1);
+  EXPECT_EQ(stats.map_restarts, 0);
+  EXPECT_LT(position_error(r, f), 0.03) << r.note;
+  EXPECT_LT(rotation_error_deg(r, f), 2.0) << r.note;
+  EXPECT_GT(stats.last_model_coverage, 0.6) << r.note;
+}
+
+TEST_F(KinfuSceneTest, FixedVolumeLosesTheModelInTheSameTurn) {
+  // The counter-case of the test above: without shifting, the same turn leaves the volume, so the
+  // scenario really needs the shift.
+  const auto [r, f] = turn_in_small_volume(kinfu_, false);
+  const KinfuStats stats = kinfu_.stats();
+  EXPECT_EQ(stats.volume_shifts, 0);
+  EXPECT_TRUE(stats.last_model_coverage < 0.4 || stats.map_restarts > 0 ||
+              r.status != TrackingStatus::kOk)
+      << "coverage " << stats.last_model_coverage;
+}
+
 TEST_F(KinfuSceneTest, LiveParameterChangeTakesEffectAtTheNextFrameAndKeepsTheMap) {
   kinfu_.start(test_params(), BoxRoom::path_pose(0));
   EXPECT_LT(run(0, 15), 0.01);

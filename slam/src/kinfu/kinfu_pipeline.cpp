@@ -51,7 +51,7 @@ struct Config {
   int tracking_rate = 1;
   int integration_rate = 1;
   double depth_cutoff_m = 4.0;
-  bool photometric = false;
+  bool photometric = true;
   double icp_rgb_weight = 10.0;
   bool bilateral_filter = true;
   double icp_distance_threshold_m = 0.1;
@@ -62,6 +62,7 @@ struct Config {
   double max_pose_jump_m = 0.15;
   double max_pose_jump_deg = 20.0;
   int lost_frames_before_restart = 5;
+  bool volume_shift = true;
 
   static Config from(const ParamSet& p) {
     Config c;
@@ -86,6 +87,7 @@ struct Config {
     c.max_pose_jump_m = get_real(p, "max_pose_jump");
     c.max_pose_jump_deg = get_real(p, "max_pose_jump_deg");
     c.lost_frames_before_restart = int(get_int(p, "lost_frames_before_restart"));
+    c.volume_shift = get_bool(p, "volume_shift");
     return c;
   }
 };
@@ -174,7 +176,7 @@ std::vector<ParamDescription> kinfu_param_descriptions() {
                        "fuse every k-th tracked frame into the TSDF"));
   d.push_back(make_real("depth_cutoff", 4.0, 0.3, 10.0, kLive, "m",
                         "depth beyond this is ignored (tracking and fusion)"));
-  d.push_back(make_bool("photometric", false, kLive,
+  d.push_back(make_bool("photometric", true, kLive,
                         "add the photometric (intensity) term to ICP, as ElasticFusion"));
   d.push_back(make_real("icp_rgb_weight", 10.0, 0.01, 10000.0, kLive, "",
                         "relative weight of ICP vs RGB: cost = w * E_icp[m^2] + E_rgb[(I/255)^2] "
@@ -196,6 +198,11 @@ std::vector<ParamDescription> kinfu_param_descriptions() {
   d.push_back(make_int("lost_frames_before_restart", 5, 1, 10000, kLive, "frames",
                        "after this many kLost frames in a row, a new map starts at the last good "
                        "pose"));
+  d.push_back(make_bool("volume_shift", true, kLive,
+                        "the volume follows the camera: when the point 3/8 of volume_size ahead "
+                        "of the camera is more than 1/8 of it from the volume's centre, the TSDF "
+                        "shifts by whole voxels to centre it (as Kintinuous); what leaves is "
+                        "forgotten"));
   return d;
 }
 
@@ -245,6 +252,24 @@ struct KinfuPipeline::Impl {
     have_model = false;
   }
 
+  /// Shifts the volume by whole voxels when the camera's view centre (3/8 of the cube ahead of
+  /// the camera, where place_volume puts the cube's centre) has moved more than 1/8 of the cube
+  /// away from the cube's centre. Returns whether it shifted (the model must then be re-raycast).
+  bool follow_camera() {
+    const float s = volume.size_m();
+    const Eigen::Vector3f focus = T_vol_cam * Eigen::Vector3f(0.0f, 0.0f, 0.375f * s);
+    const Eigen::Vector3f off = focus - Eigen::Vector3f::Constant(0.5f * s);
+    if (off.cwiseAbs().maxCoeff() <= 0.125f * s) return false;
+    const Eigen::Vector3i by = (off / volume.voxel_m()).array().round().cast<int>();
+    volume.shift(by);
+    const Eigen::Vector3f d = by.cast<float>() * volume.voxel_m();
+    T_world_vol.translation() += T_world_vol.linear() * d.cast<double>();
+    T_vol_cam.translation() -= d;
+    T_vol_model.translation() -= d;
+    ++stats.volume_shifts;
+    return true;
+  }
+
   [[nodiscard]] Eigen::Isometry3d world_pose() const {
     return T_world_vol * T_vol_cam.cast<double>();
   }
@@ -253,10 +278,13 @@ struct KinfuPipeline::Impl {
     return {float(k.fx), float(k.fy), float(k.cx), float(k.cy), w, h};
   }
 
-  void raycast_model(const Eigen::Isometry3f& T) {
+  /// Raycasts the model at T into the model pyramid. `live_is_at_T`: the live frame was taken at
+  /// T (after tracking it), so its depth can start the ray march near the surface.
+  void raycast_model(const Eigen::Isometry3f& T, bool live_is_at_T = true) {
     const Camera& cam = live[0].cam;
     volume.raycast(cam, T, float(config.mu_m), kRaycastNear_m,
-                   float(config.depth_cutoff_m + config.mu_m), view);
+                   float(config.depth_cutoff_m + config.mu_m), view,
+                   live_is_at_T ? &live[0].depth_m : nullptr);
     detail::model_from_view(view, cam, model[0]);
     detail::compute_gradients(model[0]);
     for (int l = 1; l < kLevels; ++l) {
@@ -533,7 +561,7 @@ struct KinfuPipeline::Impl {
     }
     if (pending_model_refresh || !have_model) {
       const auto t_ray = Clock::now();
-      raycast_model(T_vol_cam);
+      raycast_model(T_vol_cam, /*live_is_at_T=*/false);
       pending_model_refresh = false;
       res.timings.raycast_ms += ms_since(t_ray);
     }
@@ -603,9 +631,11 @@ struct KinfuPipeline::Impl {
       res.integrated = true;
       res.timings.integrate_ms = ms_since(t_int);
     }
-    // Predict the model for the next frame: after fusion, or when the view moved noticeably.
+    const bool shifted = config.volume_shift && follow_camera();
+    // Predict the model for the next frame: after fusion or a shift, or when the view moved
+    // noticeably.
     const Eigen::Isometry3f since_model = T_vol_model.inverse() * T_vol_cam;
-    if (fuse || since_model.translation().norm() > 0.02 ||
+    if (fuse || shifted || since_model.translation().norm() > 0.02 ||
         rotation_angle_deg(since_model.linear()) > 2.0) {
       const auto t_ray = Clock::now();
       raycast_model(T_vol_cam);

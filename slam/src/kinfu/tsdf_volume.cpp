@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace slamadapt::slam::detail {
@@ -170,7 +171,8 @@ void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector
 }
 
 void TsdfVolume::raycast(const Camera& cam, const Eigen::Isometry3f& T_vol_cam, float mu,
-                         float near_m, float far_m, ModelView& out) const {
+                         float near_m, float far_m, ModelView& out,
+                         const runtime::DepthImage* depth_hint) const {
   out.resize(cam.width, cam.height);
   const Eigen::Matrix3f R = T_vol_cam.linear();
   const Eigen::Vector3f o = T_vol_cam.translation();
@@ -204,6 +206,11 @@ void TsdfVolume::raycast(const Camera& cam, const Eigen::Isometry3f& T_vol_cam, 
           if (ta > tb) std::swap(ta, tb);
           t0 = std::max(t0, ta);
           t1 = std::min(t1, tb);
+        }
+        if (depth_hint != nullptr) {
+          const float d = depth_hint->pixels[pix];
+          if (!(d > 0.0f)) continue;  // no live depth at this pixel: not predicted
+          t0 = std::max(t0, (0.8f * d - 2.0f * mu) / ray_cam.z());
         }
         if (t1 <= t0) continue;
         float t = t0;
@@ -290,6 +297,41 @@ void TsdfVolume::resample(int resolution, float size_m, float mu_old, float mu_n
     }
   });
   *this = std::move(next);
+}
+
+void TsdfVolume::shift(const Eigen::Vector3i& by) {
+  const int n = n_;
+  if (by.cwiseAbs().maxCoeff() >= n) {
+    std::fill(voxels_.begin(), voxels_.end(), Voxel{});
+    return;
+  }
+  // Row (x, y) is the z-run at index(x, y, 0). Destination row (x, y) reads source row
+  // (x + bx, y + by); walking rows in the direction of the source keeps every source row unread
+  // until it is copied, so one pass in place is enough (memmove handles the row-on-itself case).
+  const int row_step = by.x() * n + by.y();
+  const int rows = n * n;
+  const int dz = by.z();
+  const std::size_t run = std::size_t(n - std::abs(dz));
+  for (int k = 0; k < rows; ++k) {
+    const int r = row_step >= 0 ? k : rows - 1 - k;
+    const int x = r / n;
+    const int y = r % n;
+    Voxel* dst = &voxels_[index(x, y, 0)];
+    const int sx = x + by.x();
+    const int sy = y + by.y();
+    if (sx < 0 || sy < 0 || sx >= n || sy >= n) {
+      std::fill(dst, dst + n, Voxel{});
+      continue;
+    }
+    const Voxel* src = &voxels_[index(sx, sy, 0)];
+    if (dz >= 0) {
+      std::memmove(dst, src + dz, run * sizeof(Voxel));
+      std::fill(dst + run, dst + n, Voxel{});
+    } else {
+      std::memmove(dst - dz, src, run * sizeof(Voxel));
+      std::fill(dst, dst - dz, Voxel{});
+    }
+  }
 }
 
 void TsdfVolume::extract_surface(std::vector<Eigen::Vector3f>& points,

@@ -46,6 +46,9 @@ class TsdfVolume {
   /// Resamples the current content into a grid of `resolution` and `size_m` with the same centre,
   /// by trilinear interpolation; distances are re-normalised from `mu_old` to `mu_new`.
   void resample(int resolution, float size_m, float mu_old, float mu_new);
+  /// Moves the grid by whole voxels: afterwards voxel v holds what voxel v + `by` held; voxels
+  /// that come in from outside are unobserved, what moves out is forgotten. In place, no allocation.
+  void shift(const Eigen::Vector3i& by);
 
   [[nodiscard]] int resolution() const { return n_; }
   [[nodiscard]] float size_m() const { return size_m_; }
@@ -57,9 +60,12 @@ class TsdfVolume {
                  float depth_cutoff_m, int max_weight);
 
   /// Raycasts the zero crossing for every pixel of `camera` from T_vol_cam, between near_m and
-  /// far_m along the ray. Fills `out` (resized to the camera).
+  /// far_m along the ray. Fills `out` (resized to the camera). `depth_hint` (optional, the
+  /// camera's size): a depth image taken at this pose; where it has depth d, the march starts at
+  /// z = 0.8 d - 2 mu instead of near_m (skipping most of the free space in front of the surface),
+  /// and where it has none the pixel is not raycast (tracking finds no live point to pair there).
   void raycast(const Camera& camera, const Eigen::Isometry3f& T_vol_cam, float mu, float near_m,
-               float far_m, ModelView& out) const;
+               float far_m, ModelView& out, const runtime::DepthImage* depth_hint = nullptr) const;
 
   /// Zero-crossing points (volume frame) with intensity, for export.
   void extract_surface(std::vector<Eigen::Vector3f>& points, std::vector<std::uint8_t>& grey,

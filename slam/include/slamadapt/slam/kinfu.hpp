@@ -34,6 +34,7 @@ struct KinfuStats {
   std::int64_t rejected = 0;         ///< bad frames (no valid depth, empty image)
   std::int64_t map_restarts = 0;     ///< recoveries that started a new map
   std::int64_t resamples = 0;        ///< volume resamples caused by parameter changes
+  std::int64_t volume_shifts = 0;    ///< times the volume moved to follow the camera
   std::int64_t observed_voxels = 0;  ///< voxels with weight > 0 (computed on request)
   double last_inlier_ratio = 0.0;    ///< ICP inliers / valid pixels at the finest level
   double last_icp_rms_m = 0.0;       ///< RMS point-to-plane residual of the inliers
