@@ -6,6 +6,7 @@
 //   SLAMADAPT_KINFU_PARAMS="mu=0.03,volume_resolution=192" bench_kinfu --benchmark_filter=custom
 //   SLAMADAPT_KINFU_FRAMES=100 bench_kinfu               # fewer frames
 //   SLAMADAPT_KINFU_SOURCE_OPTIONS="intrinsics=fr1&undistort=1" bench_kinfu   # source options
+//   SLAMADAPT_KINFU_SOURCE="synthetic:handheld" bench_kinfu --benchmark_filter=kinfu/  # other data
 // Each benchmark runs the whole sequence once; counters: ate_m (RMSE, TUM's rule), fps and
 // ms_per_frame (process() calls, mean), lost/degraded frames, map restarts. See docs/BENCHMARKS.md.
 #include <benchmark/benchmark.h>
@@ -34,6 +35,7 @@ std::int64_t frame_limit() {
 }
 
 std::string source_uri() {
+  if (const char* uri = std::getenv("SLAMADAPT_KINFU_SOURCE")) return uri;
   std::string uri = "tum:" + test::data_path("tum_fr1_rpy").string();
   if (const char* options = std::getenv("SLAMADAPT_KINFU_SOURCE_OPTIONS")) {
     uri += std::string("?") + options;

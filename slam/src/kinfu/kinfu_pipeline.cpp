@@ -141,6 +141,13 @@ Eigen::Isometry3f twist_to_transform(const Vector6d& xi) {
   return T;
 }
 
+/// The truncation distance in use: the `mu` parameter, but at least two voxels. With less, the
+/// zero crossing often falls between an observed voxel and an unobserved one behind the surface
+/// (fusion skips voxels more than mu behind it), and the raycast misses the surface.
+float effective_mu(const Config& c) {
+  return float(std::max(c.mu_m, 2.0 * c.volume_size_m / double(c.volume_resolution)));
+}
+
 double rotation_angle_deg(const Eigen::Matrix3f& R) {
   const double c = std::clamp((double(R.trace()) - 1.0) * 0.5, -1.0, 1.0);
   return std::acos(c) * 180.0 / M_PI;
@@ -234,6 +241,8 @@ struct KinfuPipeline::Impl {
   detail::ModelView view;
   mutable detail::ModelView render_view;
 
+  [[nodiscard]] float mu() const { return effective_mu(config); }
+
   void ensure_arena() {
     if (arena && arena_threads == config.threads) return;
     arena = config.threads > 0 ? std::make_unique<tbb::task_arena>(config.threads)
@@ -282,8 +291,7 @@ struct KinfuPipeline::Impl {
   /// T (after tracking it), so its depth can start the ray march near the surface.
   void raycast_model(const Eigen::Isometry3f& T, bool live_is_at_T = true) {
     const Camera& cam = live[0].cam;
-    volume.raycast(cam, T, float(config.mu_m), kRaycastNear_m,
-                   float(config.depth_cutoff_m + config.mu_m), view,
+    volume.raycast(cam, T, mu(), kRaycastNear_m, float(config.depth_cutoff_m) + mu(), view,
                    live_is_at_T ? &live[0].depth_m : nullptr);
     detail::model_from_view(view, cam, model[0]);
     detail::compute_gradients(model[0]);
@@ -296,7 +304,7 @@ struct KinfuPipeline::Impl {
   }
 
   void integrate(const Eigen::Isometry3f& T) {
-    volume.integrate(raw_depth, live[0].intensity, live[0].cam, T, float(config.mu_m),
+    volume.integrate(raw_depth, live[0].intensity, live[0].cam, T, mu(),
                      float(config.depth_cutoff_m), config.max_weight);
     have_map = true;
     ++stats.integrated;
@@ -662,8 +670,8 @@ struct KinfuPipeline::Impl {
                           config.volume_size_m != old.volume_size_m || config.mu_m != old.mu_m;
     if (resample) {
       arena->execute([&] {
-        volume.resample(config.volume_resolution, float(config.volume_size_m), float(old.mu_m),
-                        float(config.mu_m));
+        volume.resample(config.volume_resolution, float(config.volume_size_m), effective_mu(old),
+                        effective_mu(config));
       });
       // Same centre: the new corner sits half the size difference further in.
       const double shift = 0.5 * (old.volume_size_m - config.volume_size_m);
@@ -736,8 +744,8 @@ double KinfuPipeline::render(const Eigen::Isometry3d& T_world_cam, const Intrins
   const Camera cam{float(intrinsics.fx), float(intrinsics.fy), float(intrinsics.cx),
                    float(intrinsics.cy), w, h};
   s.arena->execute([&] {
-    s.volume.raycast(cam, T, float(s.config.mu_m), kRaycastNear_m,
-                     float(s.config.depth_cutoff_m + s.config.mu_m), s.render_view);
+    s.volume.raycast(cam, T, s.mu(), kRaycastNear_m, float(s.config.depth_cutoff_m) + s.mu(),
+                     s.render_view);
   });
   std::size_t valid = 0;
   for (std::size_t i = 0; i < s.render_view.depth_m.size(); ++i) {

@@ -108,7 +108,12 @@ void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector
   const Eigen::Vector3f t = T_cam_vol.translation();
   const Eigen::Vector3f b = R.col(2) * voxel_m_;  // camera-frame step of one voxel along z
   const float near_m = 0.1f;
-  const float far_m = depth_cutoff_m + mu;
+  // Voxels more than mu behind the farthest depth sample cannot be updated: the frustum ends there.
+  float max_depth_m = 0.0f;
+  for (const float d : depth_m.pixels) {
+    if (d > max_depth_m && d <= depth_cutoff_m) max_depth_m = d;
+  }
+  const float far_m = max_depth_m + mu;
   const int w = cam.width;
   const int h = cam.height;
   const float* depth = depth_m.data();
