@@ -127,6 +127,106 @@ void histogram_u8(const std::uint8_t* px, size_t n, std::uint32_t* out) {
   for (int u = 0; u < kGreyLevels; ++u) out[u] += h[0][u] + h[1][u] + h[2][u] + h[3][u];
 }
 
+// --- depth kernel -------------------------------------------------------------------------------
+// Two samples at a time in GCC/Clang vector extensions (two doubles: one SSE2 register on x86-64,
+// one NEON register on AArch64, plain scalar code elsewhere; no -march flag needed). Comparisons
+// give lane masks (-1 / 0) and `mask ? a : b` selects per lane, so the kernel has no branch that
+// depends on the data. Doubles, not floats: the normals are then the exact reference's to rounding.
+using D2 = double __attribute__((vector_size(16)));
+using L2 = std::int64_t __attribute__((vector_size(16)));
+constexpr int kLanes = 2;
+/// The four candidate bins of a lookup cell at once (two registers with SSE2, one with AVX).
+using D4 = double __attribute__((vector_size(32)));
+
+inline D2 abs2(D2 a) { return a < 0.0 ? -a : a; }
+inline D2 max2(D2 a, D2 b) { return a > b ? a : b; }
+inline D2 min2(D2 a, D2 b) { return a < b ? a : b; }
+/// valid_depth() per lane (of floats widened to double; NaN compares false, hence is invalid).
+inline L2 valid2(D2 z) { return (z > 0.0) & (z < double(1e30f)); }
+
+/// One sampled image row of the depth pass: the three rows read, the column coordinates
+/// (u - cx)/fx, the row coordinates and the sampling.
+struct DepthRow {
+  const float* up;    // row v - step
+  const float* mid;   // row v
+  const float* down;  // row v + step
+  const double* xs;   // (u - cx)/fx per column
+  double y, yu, yd;   // (v - cy)/fy for rows v, v - step, v + step
+  int step, stride;
+  int samples;  // columns u = step + i * stride, i < samples
+};
+
+/// Normals of one row, compacted: writes the camera-facing, not normalised normal and its cube-map
+/// cell of every sample that has one into nx/ny/nz/cell[0..k) and returns k. The buffers need room
+/// for samples + kLanes entries. Same tests and arithmetic as the exact reference: depth valid, no
+/// neighbour jump above max_jump * z, n != 0.
+int row_normals(const DepthRow& r,
+                double max_jump,
+                int cells,
+                double* __restrict nx_out,
+                double* __restrict ny_out,
+                double* __restrict nz_out,
+                std::int32_t* __restrict cell_out) {
+  const double half_cells = 0.5 * cells, last_cell = cells - 1;
+  const int h = r.step;
+  int k = 0;
+  for (int i0 = 0; i0 < r.samples; i0 += kLanes) {
+    D2 zc, zl, zr, zu, zd, xl, xc, xr;
+    L2 in_row;
+    for (int j = 0; j < kLanes; ++j) {
+      const int u = r.step + std::min(i0 + j, r.samples - 1) * r.stride;
+      zc[j] = r.mid[u];
+      zl[j] = r.mid[u - h];
+      zr[j] = r.mid[u + h];
+      zu[j] = r.up[u];
+      zd[j] = r.down[u];
+      xl[j] = r.xs[u - h];
+      xc[j] = r.xs[u];
+      xr[j] = r.xs[u + h];
+      in_row[j] = i0 + j < r.samples ? -1 : 0;
+    }
+    const D2 jump = max2(max2(abs2(zl - zc), abs2(zr - zc)), max2(abs2(zu - zc), abs2(zd - zc)));
+    // dx = P(u+h, v) - P(u-h, v), dy = P(u, v+h) - P(u, v-h); n = dx x dy.
+    const D2 ax = xr * zr - xl * zl, ay = r.y * (zr - zl), az = zr - zl;
+    const D2 bx = xc * (zd - zu), by = r.yd * zd - r.yu * zu, bz = zd - zu;
+    D2 nx = ay * bz - az * by, ny = az * bx - ax * bz, nz = ax * by - ay * bx;
+    const D2 nn = nx * nx + ny * ny + nz * nz;
+    const L2 ok = in_row & valid2(zc) & valid2(zl) & valid2(zr) & valid2(zu) & valid2(zd) &
+                  (jump <= max_jump * zc) & (nn > 0.0);
+    // Towards the camera: n . P(u, v) < 0, with P = zc (x, y, 1) and zc > 0.
+    const D2 flip = nx * xc + ny * r.y + nz > 0.0 ? D2{} - 1.0 : D2{} + 1.0;
+    nx *= flip;
+    ny *= flip;
+    nz *= flip;
+    // Cube face of the largest component, gnomonic (s, t) on it: scale-free, so n need not be unit.
+    const D2 anx = abs2(nx), any = abs2(ny), anz = abs2(nz);
+    const L2 on_x = (anx >= any) & (anx >= anz);
+    const L2 on_y = ~on_x & (any >= anz);
+    const D2 major = on_x ? anx : (on_y ? any : anz);
+    const D2 sign = on_x ? nx : (on_y ? ny : nz);
+    const D2 s_num = on_x ? ny : nx;
+    const D2 t_num = (on_x | on_y) ? nz : ny;
+    const L2 face = (on_x ? L2{} : (on_y ? L2{} + 2 : L2{} + 4)) + (sign > 0.0 ? L2{} : L2{} + 1);
+    const D2 inv_major = 1.0 / (ok ? major : D2{} + 1.0);
+    // (s + 1)/2 * cells clamped to [0, cells - 1]; lanes without a normal get cell 0 (never read).
+    const D2 sc =
+        min2(max2(ok ? (s_num * inv_major + 1.0) * half_cells : D2{}, D2{}), D2{} + last_cell);
+    const D2 tc =
+        min2(max2(ok ? (t_num * inv_major + 1.0) * half_cells : D2{}, D2{}), D2{} + last_cell);
+    const L2 cell =
+        (face * cells + __builtin_convertvector(tc, L2)) * cells + __builtin_convertvector(sc, L2);
+    // Branch-free compaction: every lane is written, only lanes with a normal advance k.
+    for (int j = 0; j < kLanes; ++j) {
+      nx_out[k] = nx[j];
+      ny_out[k] = ny[j];
+      nz_out[k] = nz[j];
+      cell_out[k] = std::int32_t(cell[j]);
+      k += int(ok[j] & 1);
+    }
+  }
+  return k;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
@@ -275,6 +375,25 @@ DivergenceEngine::DivergenceEngine(const DivergenceOptions& options) : options_(
         cell_offsets_.push_back(std::uint32_t(cell_candidates_.size()));
       }
     }
+  }
+  // The frame path's view of the same table: each cell's first kCellLanes candidates, padded with
+  // the spare bins `bins + k` (centre 0, so weight 0; one per lane, so padding adds no dependency
+  // between lanes); the rest (about 6% of cells have more) stay in cell_candidates_.
+  const size_t cells = cell_offsets_.size() - 1;
+  cell_lanes_.resize(cells * kCellLanes);
+  for (size_t c = 0; c < cells; ++c) {
+    for (size_t k = 0; k < kCellLanes; ++k) {
+      const std::uint32_t q = cell_offsets_[c] + std::uint32_t(k);
+      cell_lanes_[c * kCellLanes + k] =
+          q < cell_offsets_[c + 1] ? cell_candidates_[q] : std::uint16_t(size_t(bins) + k);
+    }
+  }
+  for (auto* axis : {&centre_x_, &centre_y_, &centre_z_})
+    axis->assign(size_t(bins) + kCellLanes, 0.0);
+  for (int b = 0; b < bins; ++b) {
+    centre_x_[size_t(b)] = layout_.centres[size_t(b)].x();
+    centre_y_[size_t(b)] = layout_.centres[size_t(b)].y();
+    centre_z_[size_t(b)] = layout_.centres[size_t(b)].z();
   }
 }
 
@@ -440,59 +559,70 @@ void DivergenceEngine::compute_depth(const DepthImage& depth,
   const int step = options_.difference_step_px;
   const int stride = options_.normal_stride_px;
   if (w <= 2 * step || h <= 2 * step) return;
+  const int samples = (w - 2 * step + stride - 1) / stride;
   out.col_x_.resize(size_t(w));
-  out.row_y_.resize(size_t(h));
   for (int u = 0; u < w; ++u) out.col_x_[size_t(u)] = (u - k.cx) / k.fx;
-  for (int v = 0; v < h; ++v) out.row_y_[size_t(v)] = (v - k.cy) / k.fy;
-  const double* xs = out.col_x_.data();
-  const double jump = options_.max_relative_depth_jump;
+  for (auto* v : {&out.row_nx_, &out.row_ny_, &out.row_nz_}) v->resize(size_t(samples) + kLanes);
+  out.row_cell_.resize(size_t(samples) + kLanes);
   // Neighbouring pixels mostly have the same normal, so consecutive normals add to the same bins;
   // rotating over kAccumulators copies of the histogram breaks that store-to-load dependency chain.
+  // Each copy has kCellLanes spare bins at its end for the padding lanes of the lookup.
   const size_t bins = out.depth_hist_.size();
-  out.depth_scratch_.resize(bins * kAccumulators);
+  const size_t copy = bins + kCellLanes;
+  out.depth_scratch_.resize(copy * kAccumulators);
   std::fill(out.depth_scratch_.begin(), out.depth_scratch_.end(), 0.0);
   double* const scratch = out.depth_scratch_.data();
+  const double* const cx = centre_x_.data();
+  const double* const cy = centre_y_.data();
+  const double* const cz = centre_z_.data();
+  const double* const v = centres_xyz_.data();
+  const auto row_y = [&](int row) { return (row - k.cy) / k.fy; };
   int count = 0;
-  for (int v = step; v < h - step; v += stride) {
-    const float* up = depth.row(v - step);
-    const float* mid = depth.row(v);
-    const float* down = depth.row(v + step);
-    const double y = out.row_y_[size_t(v)];
-    const double yu = out.row_y_[size_t(v - step)];
-    const double yd = out.row_y_[size_t(v + step)];
-    for (int u = step; u < w - step; u += stride) {
-      const float zc_f = mid[u];
-      if (!valid_depth(zc_f)) continue;
-      const float zl_f = mid[u - step], zr_f = mid[u + step], zu_f = up[u], zd_f = down[u];
-      if (!valid_depth(zl_f) || !valid_depth(zr_f) || !valid_depth(zu_f) || !valid_depth(zd_f)) {
-        continue;
+  for (int row = step; row < h - step; row += stride) {
+    const DepthRow r{depth.row(row - step),
+                     depth.row(row),
+                     depth.row(row + step),
+                     out.col_x_.data(),
+                     row_y(row),
+                     row_y(row - step),
+                     row_y(row + step),
+                     step,
+                     stride,
+                     samples};
+    const int n = row_normals(r,
+                              options_.max_relative_depth_jump,
+                              options_.lookup_cells_per_face,
+                              out.row_nx_.data(),
+                              out.row_ny_.data(),
+                              out.row_nz_.data(),
+                              out.row_cell_.data());
+    for (int i = 0; i < n; ++i) {
+      const double fx = out.row_nx_[size_t(i)], fy = out.row_ny_[size_t(i)],
+                   fz = out.row_nz_[size_t(i)];
+      const double inv_norm = 1.0 / std::sqrt(fx * fx + fy * fy + fz * fz);
+      const double nx = fx * inv_norm, ny = fy * inv_norm, nz = fz * inv_norm;
+      const size_t cell = size_t(out.row_cell_[size_t(i)]);
+      double* const hist = scratch + (size_t(count + i) % kAccumulators) * copy;
+      const std::uint16_t* lane = cell_lanes_.data() + cell * kCellLanes;
+      D4 vx, vy, vz;
+      for (size_t q = 0; q < kCellLanes; ++q) {
+        vx[q] = cx[lane[q]];
+        vy[q] = cy[lane[q]];
+        vz[q] = cz[lane[q]];
       }
-      const double zc = zc_f, zl = zl_f, zr = zr_f, zu = zu_f, zd = zd_f;
-      const double limit = jump * zc;
-      if (std::abs(zl - zc) > limit || std::abs(zr - zc) > limit || std::abs(zu - zc) > limit ||
-          std::abs(zd - zc) > limit) {
-        continue;
+      const D4 d = nx * vx + ny * vy + nz * vz - cos_alpha_;
+      const D4 weight = (d > 0.0 ? d : D4{}) * inv_one_minus_cos_alpha_;
+      for (size_t q = 0; q < kCellLanes; ++q) hist[lane[q]] += weight[q];
+      for (std::uint32_t q = cell_offsets_[cell] + kCellLanes; q < cell_offsets_[cell + 1]; ++q) {
+        const size_t b = cell_candidates_[q];
+        const double e = nx * v[3 * b] + ny * v[3 * b + 1] + nz * v[3 * b + 2] - cos_alpha_;
+        hist[b] += std::max(0.0, e) * inv_one_minus_cos_alpha_;
       }
-      const double x = xs[u];
-      // dx = P(u+step, v) - P(u-step, v), dy = P(u, v+step) - P(u, v-step); n = dx x dy.
-      const double ax = xs[u + step] * zr - xs[u - step] * zl, ay = y * (zr - zl), az = zr - zl;
-      const double bx = x * (zd - zu), by = yd * zd - yu * zu, bz = zd - zu;
-      double nx = ay * bz - az * by;
-      double ny = az * bx - ax * bz;
-      double nz = ax * by - ay * bx;
-      const double nn = nx * nx + ny * ny + nz * nz;
-      if (!(nn > 0.0)) continue;
-      // Towards the camera: n . P(u, v) < 0, with P = zc (x, y, 1) and zc > 0.
-      const double inv = (nx * x + ny * y + nz > 0.0 ? -1.0 : 1.0) / std::sqrt(nn);
-      nx *= inv;
-      ny *= inv;
-      nz *= inv;
-      bin_normal(nx, ny, nz, scratch + (size_t(count) % kAccumulators) * bins);
-      ++count;
     }
+    count += n;
   }
   for (size_t a = 0; a < kAccumulators; ++a) {
-    for (size_t b = 0; b < bins; ++b) out.depth_hist_[b] += scratch[a * bins + b];
+    for (size_t b = 0; b < bins; ++b) out.depth_hist_[b] += scratch[a * copy + b];
   }
   out.normal_count_ = count;
 }

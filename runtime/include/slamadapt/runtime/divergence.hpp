@@ -217,7 +217,9 @@ class FrameSignature {
   std::vector<double> depth_scratch_;  // partial histograms of the depth pass
   Distribution depth_;
   std::vector<double> col_x_;  // (u - cx)/fx per column
-  std::vector<double> row_y_;  // (v - cy)/fy per row
+  // One row's normals (not normalised) and lookup cells, compacted (see compute_depth).
+  std::vector<double> row_nx_, row_ny_, row_nz_;
+  std::vector<std::int32_t> row_cell_;
 };
 
 /// Computes signatures and divergences (the fast implementation).
@@ -260,6 +262,11 @@ class DivergenceEngine {
   std::vector<double> centres_xyz_;             // 3 per bin, contiguous
   std::vector<std::uint32_t> cell_offsets_;     // 6 * cells^2 + 1
   std::vector<std::uint16_t> cell_candidates_;  // bin indices
+  // Frame path: the first kCellLanes candidates of each cell, padded with spare bins
+  // (bins + lane), and the bin centres per axis with kCellLanes zero centres for the spare bins.
+  static constexpr std::uint32_t kCellLanes = 4;
+  std::vector<std::uint16_t> cell_lanes_;
+  std::vector<double> centre_x_, centre_y_, centre_z_;
 };
 
 }  // namespace slamadapt::runtime
