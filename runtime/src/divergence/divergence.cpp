@@ -27,6 +27,7 @@ namespace {
 
 constexpr int kGreyLevels = 256;
 constexpr size_t kAccumulators = 4;
+constexpr int kSubHistograms = 8;
 
 // --- names ---
 constexpr std::array<std::string_view, kMeasureCount> kMeasureNames = {
@@ -105,27 +106,42 @@ inline double kl(const std::vector<double>& p_c,
   return std::max(0.0, neg_entropy_c - cross);
 }
 
-/// Grey-level histogram of n bytes, four interleaved counters to avoid store-to-load stalls on
-/// runs of equal pixels.
-void histogram_u8(const std::uint8_t* px, size_t n, std::uint32_t* out) {
-  std::uint32_t h[4][kGreyLevels];
-  std::memset(h, 0, sizeof(h));
-  size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    std::uint64_t w;
-    std::memcpy(&w, px + i, 8);
-    ++h[0][w & 0xff];
-    ++h[1][(w >> 8) & 0xff];
-    ++h[2][(w >> 16) & 0xff];
-    ++h[3][(w >> 24) & 0xff];
-    ++h[0][(w >> 32) & 0xff];
-    ++h[1][(w >> 40) & 0xff];
-    ++h[2][(w >> 48) & 0xff];
-    ++h[3][(w >> 56) & 0xff];
+/// Grey-level counts with eight sub-histograms, one per byte of a 64-bit word. Neighbouring pixels
+/// are often equal; with one counter per grey level, the increment of a pixel would wait for the
+/// store of its neighbour's. Sub-histograms of one window (or the whole image) accumulate over all
+/// its rows and are summed once (`add_to`), so per-row calls cost no clearing.
+class GreyCounts {
+ public:
+  GreyCounts() { clear(); }
+  void clear() { std::memset(h_, 0, sizeof(h_)); }
+  void add(const std::uint8_t* px, size_t n) {
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, px + i, 8);
+      ++h_[0][w & 0xff];
+      ++h_[1][(w >> 8) & 0xff];
+      ++h_[2][(w >> 16) & 0xff];
+      ++h_[3][(w >> 24) & 0xff];
+      ++h_[4][(w >> 32) & 0xff];
+      ++h_[5][(w >> 40) & 0xff];
+      ++h_[6][(w >> 48) & 0xff];
+      ++h_[7][(w >> 56) & 0xff];
+    }
+    for (; i < n; ++i) ++h_[0][px[i]];
   }
-  for (; i < n; ++i) ++h[0][px[i]];
-  for (int u = 0; u < kGreyLevels; ++u) out[u] += h[0][u] + h[1][u] + h[2][u] + h[3][u];
-}
+  /// out[u] += count of grey level u.
+  void add_to(std::uint32_t* out) const {
+    for (int u = 0; u < kGreyLevels; ++u) {
+      std::uint32_t c = 0;
+      for (const auto& sub : h_) c += sub[u];
+      out[u] += c;
+    }
+  }
+
+ private:
+  std::uint32_t h_[kSubHistograms][kGreyLevels];
+};
 
 // --- depth kernel -------------------------------------------------------------------------------
 // Two samples at a time in GCC/Clang vector extensions (two doubles: one SSE2 register on x86-64,
@@ -469,6 +485,7 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
   const double s = options_.intensity_smoothing;
   out.counts_.resize(kGreyLevels);
   std::fill(out.counts_.begin(), out.counts_.end(), 0u);
+  GreyCounts counter;  // 8 KiB on the stack
 
   if (m.has(Measure::kIntensityWindowedKl)) {
     // Windows partition the image, so the whole-image counts are the sum of the window counts.
@@ -486,7 +503,9 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
         const int x1 = int(std::int64_t(wx + 1) * img.width / cols);
         std::uint32_t* h =
             out.window_counts_.data() + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
-        for (int y = y0; y < y1; ++y) histogram_u8(img.row(y) + x0, size_t(x1 - x0), h);
+        counter.clear();
+        for (int y = y0; y < y1; ++y) counter.add(img.row(y) + x0, size_t(x1 - x0));
+        counter.add_to(h);
       }
     }
     for (size_t w = 0; w < windows; ++w) {
@@ -498,7 +517,8 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
       fill_distribution(h, kGreyLevels, s, d.p, d.log_p, d.neg_entropy);
     }
   } else {
-    histogram_u8(img.data(), img.size(), out.counts_.data());
+    counter.add(img.data(), img.size());
+    counter.add_to(out.counts_.data());
   }
 
   if (m.has(Measure::kIntensityKl)) {
