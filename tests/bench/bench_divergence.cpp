@@ -88,6 +88,13 @@ void BM_IntensityFast(benchmark::State& state) {
 void BM_DepthFast(benchmark::State& state) {
   run_fast(state, options_for({Measure::kDepthKl}, int(state.range(0))));
 }
+/// The same with the baseline depth kernel (2 doubles at a time) even where AVX2 is available: what
+/// a CPU without AVX2 (or a non-x86 one) runs.
+void BM_DepthFastBaseline(benchmark::State& state) {
+  DivergenceOptions o = options_for({Measure::kDepthKl}, int(state.range(0)));
+  o.use_avx2 = false;
+  run_fast(state, o);
+}
 void BM_BothFast(benchmark::State& state) {
   run_fast(state, options_for({Measure::kIntensityKl, Measure::kDepthKl}));
 }
@@ -182,6 +189,7 @@ void BM_DepthNaivePcl(benchmark::State& state) {
 BENCHMARK(BM_IntensityFast)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IntensityExact)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DepthFast)->Arg(4)->Arg(2)->Arg(1)->ArgName("stride")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthFastBaseline)->Arg(4)->ArgName("stride")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DepthExact)->Arg(4)->Arg(1)->ArgName("stride")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DepthNaivePcl)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BothFast)->Unit(benchmark::kMillisecond);

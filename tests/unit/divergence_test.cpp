@@ -445,6 +445,36 @@ TEST(DivergenceEngine, AFailedSignatureStaysInvalidUntilRecomputed) {
   EXPECT_EQ(engine.divergence(s, s).status, DivergenceStatus::kEmptyImage);
 }
 
+TEST(DivergenceEngine, Avx2AndBaselineDepthKernelsGiveTheSameHistogramBitForBit) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (!__builtin_cpu_supports("avx2"))
+    GTEST_SKIP() << "no AVX2 on this CPU: only the baseline runs";
+#else
+  GTEST_SKIP() << "the AVX2 kernel exists on x86-64 only";
+#endif
+  for (const Frame& f :
+       {noisy_sphere(0.1, 20), tilted_plane(0.7, 1.0, 21), sphere(-0.1, 0.5, 22)}) {
+    for (int stride : {1, 3, 4}) {
+      for (int step : {1, 2}) {
+        DivergenceOptions wide;
+        wide.normal_stride_px = stride;
+        wide.difference_step_px = step;
+        DivergenceOptions baseline = wide;
+        baseline.use_avx2 = false;
+        FrameSignature a, b;
+        ASSERT_EQ(DivergenceEngine(wide).compute_signature(f, a), DivergenceStatus::kOk);
+        ASSERT_EQ(DivergenceEngine(baseline).compute_signature(f, b), DivergenceStatus::kOk);
+        ASSERT_GT(a.normal_count(), 0);
+        EXPECT_EQ(a.normal_count(), b.normal_count()) << "stride " << stride << " step " << step;
+        for (size_t i = 0; i < a.depth_histogram().size(); ++i) {
+          ASSERT_EQ(a.depth_histogram()[i], b.depth_histogram()[i])
+              << "bin " << i << " stride " << stride << " step " << step;
+        }
+      }
+    }
+  }
+}
+
 TEST(DivergenceOptions, ValidateNamesTheFieldThatIsWrong) {
   auto message = [](auto mutate) {
     DivergenceOptions o;

@@ -144,21 +144,27 @@ class GreyCounts {
 };
 
 // --- depth kernel -------------------------------------------------------------------------------
-// Two samples at a time in GCC/Clang vector extensions (two doubles: one SSE2 register on x86-64,
-// one NEON register on AArch64, plain scalar code elsewhere; no -march flag needed). Comparisons
-// give lane masks (-1 / 0) and `mask ? a : b` selects per lane, so the kernel has no branch that
-// depends on the data. Doubles, not floats: the normals are then the exact reference's to rounding.
-using D2 = double __attribute__((vector_size(16)));
-using L2 = std::int64_t __attribute__((vector_size(16)));
-constexpr int kLanes = 2;
-/// The four candidate bins of a lookup cell at once (two registers with SSE2, one with AVX).
-using D4 = double __attribute__((vector_size(32)));
-
-inline D2 abs2(D2 a) { return a < 0.0 ? -a : a; }
-inline D2 max2(D2 a, D2 b) { return a > b ? a : b; }
-inline D2 min2(D2 a, D2 b) { return a < b ? a : b; }
-/// valid_depth() per lane (of floats widened to double; NaN compares false, hence is invalid).
-inline L2 valid2(D2 z) { return (z > 0.0) & (z < double(1e30f)); }
+// N samples at a time in GCC/Clang vector extensions, in doubles (so the normals are the exact
+// reference's to rounding). The baseline has N = 2: one SSE2 register on x86-64, one NEON register
+// on AArch64, plain scalar code elsewhere; no -march flag is needed. On x86-64 CPUs with AVX2 the
+// same code is also compiled with N = 4 for AVX2 and chosen at run time (same IEEE operations, no
+// FMA contraction: bitwise the same results, tested). Comparisons give lane masks (-1 / 0) and
+// `mask ? a : b` selects per lane, so the kernel has no branch that depends on the data.
+template <int N>
+struct Lanes;
+template <>
+struct Lanes<2> {
+  using D = double __attribute__((vector_size(16)));
+  using L = std::int64_t __attribute__((vector_size(16)));
+};
+template <>
+struct Lanes<4> {
+  using D = double __attribute__((vector_size(32)));
+  using L = std::int64_t __attribute__((vector_size(32)));
+};
+constexpr int kMaxLanes = 4;
+/// The four candidate bins of a lookup cell at once (two registers with SSE2).
+using D4 = Lanes<4>::D;
 
 /// One sampled image row of the depth pass: the three rows read, the column coordinates
 /// (u - cx)/fx, the row coordinates and the sampling.
@@ -174,22 +180,25 @@ struct DepthRow {
 
 /// Normals of one row, compacted: writes the camera-facing, not normalised normal and its cube-map
 /// cell of every sample that has one into nx/ny/nz/cell[0..k) and returns k. The buffers need room
-/// for samples + kLanes entries. Same tests and arithmetic as the exact reference: depth valid, no
-/// neighbour jump above max_jump * z, n != 0.
-int row_normals(const DepthRow& r,
-                double max_jump,
-                int cells,
-                double* __restrict nx_out,
-                double* __restrict ny_out,
-                double* __restrict nz_out,
-                std::int32_t* __restrict cell_out) {
+/// for samples + kMaxLanes entries. Same tests and arithmetic as the exact reference: depth valid,
+/// no neighbour jump above max_jump * z, n != 0.
+template <int N>
+[[gnu::always_inline]] inline int row_normals_lanes(const DepthRow& r,
+                                                    double max_jump,
+                                                    int cells,
+                                                    double* __restrict nx_out,
+                                                    double* __restrict ny_out,
+                                                    double* __restrict nz_out,
+                                                    std::int32_t* __restrict cell_out) {
+  using D = typename Lanes<N>::D;
+  using L = typename Lanes<N>::L;
   const double half_cells = 0.5 * cells, last_cell = cells - 1;
   const int h = r.step;
   int k = 0;
-  for (int i0 = 0; i0 < r.samples; i0 += kLanes) {
-    D2 zc, zl, zr, zu, zd, xl, xc, xr;
-    L2 in_row;
-    for (int j = 0; j < kLanes; ++j) {
+  for (int i0 = 0; i0 < r.samples; i0 += N) {
+    D zc, zl, zr, zu, zd, xl, xc, xr;
+    L in_row;
+    for (int j = 0; j < N; ++j) {
       const int u = r.step + std::min(i0 + j, r.samples - 1) * r.stride;
       zc[j] = r.mid[u];
       zl[j] = r.mid[u - h];
@@ -201,38 +210,47 @@ int row_normals(const DepthRow& r,
       xr[j] = r.xs[u + h];
       in_row[j] = i0 + j < r.samples ? -1 : 0;
     }
-    const D2 jump = max2(max2(abs2(zl - zc), abs2(zr - zc)), max2(abs2(zu - zc), abs2(zd - zc)));
+    // (No helper functions taking vectors: they would not be compiled for AVX2.)
+    const D dl = zl - zc, dr = zr - zc, du = zu - zc, dd = zd - zc;
+    const D al = dl < 0.0 ? -dl : dl, ar = dr < 0.0 ? -dr : dr;
+    const D au = du < 0.0 ? -du : du, ad = dd < 0.0 ? -dd : dd;
+    const D jump_lr = al > ar ? al : ar, jump_ud = au > ad ? au : ad;
+    const D jump = jump_lr > jump_ud ? jump_lr : jump_ud;
     // dx = P(u+h, v) - P(u-h, v), dy = P(u, v+h) - P(u, v-h); n = dx x dy.
-    const D2 ax = xr * zr - xl * zl, ay = r.y * (zr - zl), az = zr - zl;
-    const D2 bx = xc * (zd - zu), by = r.yd * zd - r.yu * zu, bz = zd - zu;
-    D2 nx = ay * bz - az * by, ny = az * bx - ax * bz, nz = ax * by - ay * bx;
-    const D2 nn = nx * nx + ny * ny + nz * nz;
-    const L2 ok = in_row & valid2(zc) & valid2(zl) & valid2(zr) & valid2(zu) & valid2(zd) &
-                  (jump <= max_jump * zc) & (nn > 0.0);
+    const D ax = xr * zr - xl * zl, ay = r.y * (zr - zl), az = zr - zl;
+    const D bx = xc * (zd - zu), by = r.yd * zd - r.yu * zu, bz = zd - zu;
+    D nx = ay * bz - az * by, ny = az * bx - ax * bz, nz = ax * by - ay * bx;
+    const D nn = nx * nx + ny * ny + nz * nz;
+    // valid_depth() per lane (of floats widened to double; NaN compares false, hence is invalid).
+    const double big = double(1e30f);
+    const L valid = (zc > 0.0) & (zc < big) & (zl > 0.0) & (zl < big) & (zr > 0.0) & (zr < big) &
+                    (zu > 0.0) & (zu < big) & (zd > 0.0) & (zd < big);
+    const L ok = in_row & valid & (jump <= max_jump * zc) & (nn > 0.0);
     // Towards the camera: n . P(u, v) < 0, with P = zc (x, y, 1) and zc > 0.
-    const D2 flip = nx * xc + ny * r.y + nz > 0.0 ? D2{} - 1.0 : D2{} + 1.0;
+    const D flip = nx * xc + ny * r.y + nz > 0.0 ? D{} - 1.0 : D{} + 1.0;
     nx *= flip;
     ny *= flip;
     nz *= flip;
     // Cube face of the largest component, gnomonic (s, t) on it: scale-free, so n need not be unit.
-    const D2 anx = abs2(nx), any = abs2(ny), anz = abs2(nz);
-    const L2 on_x = (anx >= any) & (anx >= anz);
-    const L2 on_y = ~on_x & (any >= anz);
-    const D2 major = on_x ? anx : (on_y ? any : anz);
-    const D2 sign = on_x ? nx : (on_y ? ny : nz);
-    const D2 s_num = on_x ? ny : nx;
-    const D2 t_num = (on_x | on_y) ? nz : ny;
-    const L2 face = (on_x ? L2{} : (on_y ? L2{} + 2 : L2{} + 4)) + (sign > 0.0 ? L2{} : L2{} + 1);
-    const D2 inv_major = 1.0 / (ok ? major : D2{} + 1.0);
+    const D anx = nx < 0.0 ? -nx : nx, any = ny < 0.0 ? -ny : ny, anz = nz < 0.0 ? -nz : nz;
+    const L on_x = (anx >= any) & (anx >= anz);
+    const L on_y = ~on_x & (any >= anz);
+    const D major = on_x ? anx : (on_y ? any : anz);
+    const D sign = on_x ? nx : (on_y ? ny : nz);
+    const D s_num = on_x ? ny : nx;
+    const D t_num = (on_x | on_y) ? nz : ny;
+    const L face = (on_x ? L{} : (on_y ? L{} + 2 : L{} + 4)) + (sign > 0.0 ? L{} : L{} + 1);
+    const D inv_major = 1.0 / (ok ? major : D{} + 1.0);
     // (s + 1)/2 * cells clamped to [0, cells - 1]; lanes without a normal get cell 0 (never read).
-    const D2 sc =
-        min2(max2(ok ? (s_num * inv_major + 1.0) * half_cells : D2{}, D2{}), D2{} + last_cell);
-    const D2 tc =
-        min2(max2(ok ? (t_num * inv_major + 1.0) * half_cells : D2{}, D2{}), D2{} + last_cell);
-    const L2 cell =
-        (face * cells + __builtin_convertvector(tc, L2)) * cells + __builtin_convertvector(sc, L2);
+    const D s_raw = ok ? (s_num * inv_major + 1.0) * half_cells : D{};
+    const D t_raw = ok ? (t_num * inv_major + 1.0) * half_cells : D{};
+    const D s_pos = s_raw > 0.0 ? s_raw : D{}, t_pos = t_raw > 0.0 ? t_raw : D{};
+    const D sc = s_pos < last_cell ? s_pos : D{} + last_cell;
+    const D tc = t_pos < last_cell ? t_pos : D{} + last_cell;
+    const L cell =
+        (face * cells + __builtin_convertvector(tc, L)) * cells + __builtin_convertvector(sc, L);
     // Branch-free compaction: every lane is written, only lanes with a normal advance k.
-    for (int j = 0; j < kLanes; ++j) {
+    for (int j = 0; j < N; ++j) {
       nx_out[k] = nx[j];
       ny_out[k] = ny[j];
       nz_out[k] = nz[j];
@@ -241,6 +259,40 @@ int row_normals(const DepthRow& r,
     }
   }
   return k;
+}
+
+using RowKernel = int (*)(const DepthRow&, double, int, double*, double*, double*, std::int32_t*);
+
+int row_normals_baseline(const DepthRow& r,
+                         double max_jump,
+                         int cells,
+                         double* nx,
+                         double* ny,
+                         double* nz,
+                         std::int32_t* cell) {
+  return row_normals_lanes<2>(r, max_jump, cells, nx, ny, nz, cell);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define SLAMADAPT_DIVERGENCE_AVX2 1
+[[gnu::target("avx2")]] int row_normals_avx2(const DepthRow& r,
+                                             double max_jump,
+                                             int cells,
+                                             double* nx,
+                                             double* ny,
+                                             double* nz,
+                                             std::int32_t* cell) {
+  return row_normals_lanes<4>(r, max_jump, cells, nx, ny, nz, cell);
+}
+#endif
+
+RowKernel pick_row_kernel(bool allow_avx2) {
+#ifdef SLAMADAPT_DIVERGENCE_AVX2
+  if (allow_avx2 && __builtin_cpu_supports("avx2")) return row_normals_avx2;
+#else
+  (void)allow_avx2;
+#endif
+  return row_normals_baseline;
 }
 
 }  // namespace
@@ -582,8 +634,8 @@ void DivergenceEngine::compute_depth(const DepthImage& depth,
   const int samples = (w - 2 * step + stride - 1) / stride;
   out.col_x_.resize(size_t(w));
   for (int u = 0; u < w; ++u) out.col_x_[size_t(u)] = (u - k.cx) / k.fx;
-  for (auto* v : {&out.row_nx_, &out.row_ny_, &out.row_nz_}) v->resize(size_t(samples) + kLanes);
-  out.row_cell_.resize(size_t(samples) + kLanes);
+  for (auto* v : {&out.row_nx_, &out.row_ny_, &out.row_nz_}) v->resize(size_t(samples) + kMaxLanes);
+  out.row_cell_.resize(size_t(samples) + kMaxLanes);
   // Neighbouring pixels mostly have the same normal, so consecutive normals add to the same bins;
   // rotating over kAccumulators copies of the histogram breaks that store-to-load dependency chain.
   // Each copy has kCellLanes spare bins at its end for the padding lanes of the lookup.
@@ -597,6 +649,8 @@ void DivergenceEngine::compute_depth(const DepthImage& depth,
   const double* const cz = centre_z_.data();
   const double* const v = centres_xyz_.data();
   const auto row_y = [&](int row) { return (row - k.cy) / k.fy; };
+  static const RowKernel fastest = pick_row_kernel(true);
+  const RowKernel row_normals = options_.use_avx2 ? fastest : row_normals_baseline;
   int count = 0;
   for (int row = step; row < h - step; row += stride) {
     const DepthRow r{depth.row(row - step),

@@ -118,6 +118,10 @@ struct DivergenceOptions {
   /// Resolution (cells per cube face edge) of the direction -> candidate-bins lookup of the fast
   /// path. Affects speed only, never the result. 4..512.
   int lookup_cells_per_face = 64;
+  /// On x86-64 CPUs with AVX2, compute normals 4 at a time with AVX2 instead of 2 at a time with
+  /// the baseline instruction set (chosen at run time). Affects speed only, never the result
+  /// (bitwise; tested). false forces the baseline everywhere.
+  bool use_avx2 = true;
 
   /// alpha as used (resolves the 0 default).
   [[nodiscard]] double influence_angle() const;
