@@ -134,7 +134,19 @@ std::vector<RuntimeProfile> to_runtime_profiles(const profiles::ProfileFile& fil
   return out;
 }
 
-LoadedProfiles load_profiles(const std::string& spec, const slam::Pipeline& pipeline) {
+/// How well a profile file's provenance matches the source to be run: 2 when it was measured on
+/// the same kind and target start ("synthetic:handheld" for "synthetic:handheld?frames=90"), 1 on
+/// the same scheme ("tum:"), 0 otherwise. A TUM sequence should not run with profiles measured on
+/// a synthetic scene when profiles measured on TUM data are shipped.
+int provenance_match(const std::string& dataset, const std::string& source) {
+  const std::string scheme = source.substr(0, source.find(':') + 1);
+  if (scheme.empty() || dataset.compare(0, scheme.size(), scheme) != 0) return 0;
+  const std::string target = source.substr(0, source.find_first_of("?/", scheme.size()));
+  return dataset.compare(0, target.size(), target) == 0 ? 2 : 1;
+}
+
+LoadedProfiles load_profiles(const std::string& spec, const slam::Pipeline& pipeline,
+                             const std::string& source) {
   const profiles::PipelineInfo info{pipeline.name(), pipeline.describe_params()};
   LoadedProfiles out;
   if (spec == "none") {
@@ -158,13 +170,18 @@ LoadedProfiles load_profiles(const std::string& spec, const slam::Pipeline& pipe
       if (e.path().extension() == ".yaml" || e.path().extension() == ".yml") files.push_back(e.path());
     }
     std::sort(files.begin(), files.end());
+    // The file measured on data most like the source; ties go to the first by name.
+    int best_match = -1;
     for (const auto& f : files) {
       const profiles::LoadResult r = profiles::load_profile_file(f.string(), &info);
       if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
+      const int match = provenance_match(r.file->provenance.dataset, source);
+      if (match <= best_match) continue;
+      best_match = match;
       out.profiles = to_runtime_profiles(*r.file);
       out.from = f.string();
-      return out;
     }
+    if (best_match >= 0) return out;
     if (!spec.empty()) break;
   }
   out.from = "none found for pipeline '" + pipeline.name() +
@@ -350,7 +367,7 @@ void run(RunArgs a) {
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
-  LoadedProfiles loaded = load_profiles(a.profiles, *pipeline);
+  LoadedProfiles loaded = load_profiles(a.profiles, *pipeline, a.source);
   const bool default_profile = loaded.profiles.empty();  // --set below may add one
   if (!a.set.empty()) {
     const auto desc = pipeline->describe_params();

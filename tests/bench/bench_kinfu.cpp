@@ -18,6 +18,8 @@
 #include <sstream>
 
 #include "../unit/kinfu_run.hpp"
+#include "slamadapt/runtime/map_score.hpp"
+#include "slamadapt/runtime/synthetic.hpp"
 #include "slamadapt/slam/factory.hpp"
 #include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/params.hpp"
@@ -26,6 +28,7 @@
 namespace {
 
 using slamadapt::runtime::Frame;
+namespace runtime = slamadapt::runtime;
 namespace slam = slamadapt::slam;
 namespace test = slamadapt::test;
 
@@ -146,12 +149,31 @@ void BM_OpenCvOdometry(benchmark::State& state, CvMethod method, bool half) {
   report(state, run);
 }
 
+/// kinfu with default parameters on a synthetic sequence (320x240, sensor noise on, seed 1): ATE,
+/// and the map's RER and RCM against the exact surface the camera saw (runtime/map_score.hpp).
+void BM_KinfuSynthetic(benchmark::State& state, runtime::SyntheticPreset preset) {
+  const std::string name(runtime::to_string(preset));
+  const auto frames = test::load_frames("synthetic:" + name, frame_limit());
+  const runtime::SyntheticScene scene = runtime::SyntheticScene::generate(preset, 1);
+  auto pipeline = slam::make_pipeline("kinfu");
+  test::SequenceRun run;
+  for (auto _ : state) run = test::run_sequence(*pipeline, {}, frames);
+  report(state, run);
+  const runtime::MapScore score = runtime::score_map(*pipeline, scene, run.ground_truth);
+  state.counters["rer_mean_m"] = score.rer_mean_m;
+  state.counters["rcm"] = score.rcm;
+  state.counters["map_points"] = double(score.map_points);
+  state.SetLabel("synthetic:" + name + ", " + std::to_string(frames.size()) + " frames");
+}
+
 /// The sweep: each line changes one thing from the default (see docs/BENCHMARKS.md).
 const std::vector<std::pair<std::string, std::string>>& configurations() {
   static const std::vector<std::pair<std::string, std::string>> configs = {
       {"default", ""},
       {"fastest", "compute_size_ratio=4,volume_resolution=128,icp_iterations_l0=4,"
                   "icp_iterations_l1=3,icp_iterations_l2=3,bilateral_filter=false"},
+      {"fast_320x240", "volume_resolution=128,icp_iterations_l0=4,icp_iterations_l1=3,"
+                       "icp_iterations_l2=3,bilateral_filter=false,photometric=false"},
       {"ratio1", "compute_size_ratio=1"},
       {"ratio4", "compute_size_ratio=4"},
       {"ratio8", "compute_size_ratio=8"},
@@ -166,8 +188,10 @@ const std::vector<std::pair<std::string, std::string>>& configurations() {
       {"integ_rate2", "integration_rate=2"},
       {"integ_rate4", "integration_rate=4"},
       {"cutoff2", "depth_cutoff=2.0"},
-      {"photometric", "photometric=true"},
-      {"photometric_w1", "photometric=true,icp_rgb_weight=1"},
+      {"no_photometric", "photometric=false"},
+      {"rgb_weight1", "icp_rgb_weight=1"},
+      {"rgb_weight100", "icp_rgb_weight=100"},
+      {"no_volume_shift", "volume_shift=false"},
       {"no_bilateral", "bilateral_filter=false"},
       {"threads1", "threads=1"},
   };
@@ -189,6 +213,12 @@ int main(int argc, char** argv) {
   }
   if (const char* custom = std::getenv("SLAMADAPT_KINFU_PARAMS")) {
     benchmark::RegisterBenchmark("kinfu/custom", BM_Kinfu, std::string(custom))
+        ->Iterations(1)
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (const auto preset : {runtime::SyntheticPreset::kHandheld, runtime::SyntheticPreset::kDrone}) {
+    benchmark::RegisterBenchmark(("kinfu_synthetic/" + std::string(runtime::to_string(preset))).c_str(),
+                                 BM_KinfuSynthetic, preset)
         ->Iterations(1)
         ->Unit(benchmark::kMillisecond);
   }

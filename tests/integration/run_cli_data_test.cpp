@@ -47,6 +47,25 @@ std::size_t line_count(const fs::path& p) {
   return n;
 }
 
+TEST(RunCli, ShippedProfilesMeasuredOnTheSameKindOfDataAreChosen) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  const fs::path dir = slamadapt::test::scratch_dir("run-profiles");
+  const auto profiles_file = [&](const std::string& source, const std::string& name) {
+    const fs::path out = dir / name;
+    std::vector<std::string> args = {"run", "--source", source, "--max-frames", "3", "--battery",
+                                     "fixed:1", "--out", out.string(), "--quiet", "--no-plot"};
+    EXPECT_EQ(wait_exit(spawn(args, dir)), 0) << slurp(dir / "stderr.txt");
+    return nlohmann::json::parse(slurp(out / "summary.json"))["profiles_file"].get<std::string>();
+  };
+  // The shipped folder holds one file measured on fr1_rpy and one on the synthetic handheld scene;
+  // the first by name is the synthetic one, so a name-order choice would fail the TUM case.
+  EXPECT_NE(profiles_file("tum:" + slamadapt::test::data_path("tum_fr1_rpy").string(), "tum")
+                .find("kinfu-tum-fr1_rpy.yaml"),
+            std::string::npos);
+  EXPECT_NE(profiles_file("synthetic:handheld?frames=3", "syn").find("kinfu-synthetic-handheld.yaml"),
+            std::string::npos);
+}
+
 TEST(RunCli, WritesConsistentOutputsOnRealFrames) {
   SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
   const fs::path dir = slamadapt::test::scratch_dir("run");

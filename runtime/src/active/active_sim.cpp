@@ -1,19 +1,15 @@
 // The closed loop of active_sim.hpp.
 #include "slamadapt/runtime/active_sim.hpp"
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <stdexcept>
-#include <unordered_set>
 
 #include "slamadapt/runtime/divergence.hpp"
+#include "slamadapt/runtime/map_score.hpp"
 #include "slamadapt/slam/factory.hpp"
-#include "slamadapt/slam/map_metrics.hpp"
 #include "slamadapt/slam/metrics.hpp"
 
 namespace slamadapt::runtime {
@@ -39,39 +35,6 @@ void downsample(const Frame& in, int factor, IntensityImage& intensity, DepthIma
       depth(x, y) = in.depth_m.empty() ? 0.0f : in.depth_m(x * factor, y * factor);
     }
   }
-}
-
-/// Exact surface points seen along the true trajectory (every `every`-th pose, low resolution),
-/// thinned to one point per `voxel_m` cube: the ground truth for RER and RCM.
-slam::PointCloud seen_surface(const SyntheticScene& scene,
-                              const slam::Trajectory& truth,
-                              int every,
-                              double voxel_m) {
-  RenderOptions ro;
-  ro.width = 160;
-  ro.height = 120;
-  ro.colour = false;
-  ro.noise = false;
-  const Intrinsics k = Intrinsics{}.scaled(160.0 / 640.0);
-  Frame f;
-  slam::PointCloud cloud;
-  std::unordered_set<std::int64_t> taken;
-  for (std::size_t i = 0; i < truth.size(); i += std::size_t(every)) {
-    const Eigen::Isometry3d T = truth[i].T_world_cam();
-    scene.render(T, k, f, ro);
-    for (int y = 0; y < f.height(); ++y) {
-      for (int x = 0; x < f.width(); ++x) {
-        const float z = f.depth_m(x, y);
-        if (!valid_depth(z) || z > 4.0f) continue;  // the TSDF's default depth cutoff
-        const Eigen::Vector3d p =
-            T * Eigen::Vector3d((x - k.cx) * z / k.fx, (y - k.cy) * z / k.fy, z);
-        const auto q = [&](double v) { return std::int64_t(std::floor(v / voxel_m)) & 0x1fffff; };
-        const std::int64_t key = (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
-        if (taken.insert(key).second) cloud.push_back(p.cast<float>());
-      }
-    }
-  }
-  return cloud;
 }
 
 double rotation_angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
@@ -296,23 +259,12 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   result.ate_rmse_m = slam::compute_ate(result.truth, result.estimate).translation_m.rmse;
 
   if (options.map_metrics) {
-    const std::string ply = (std::filesystem::temp_directory_path() /
-                             ("slamadapt_active_" + std::to_string(::getpid()) + "_" +
-                              std::to_string(options.seed) + ".ply"))
-                                .string();
-    pipeline->export_map(ply);
-    const slam::PointCloud map = slam::read_ply_points(ply);
-    std::filesystem::remove(ply);
-    const slam::PointCloud gt = seen_surface(scene, result.truth, 5, 0.01);
-    result.map_points = map.size();
-    if (!map.empty() && !gt.empty()) {
-      const slam::RerResult rer = slam::compute_rer(map, gt);
-      const slam::RcmResult rcm = slam::compute_rcm(map, gt, {}, rer.T_gt_map);
-      result.rer_mean_m = rer.mean_m;
-      result.rer_rmse_m = rer.rmse_m;
-      result.rcm = rcm.completeness;
-      result.map_metrics = true;
-    }
+    const MapScore score = score_map(*pipeline, scene, result.truth);
+    result.map_points = score.map_points;
+    result.rer_mean_m = score.rer_mean_m;
+    result.rer_rmse_m = score.rer_rmse_m;
+    result.rcm = score.rcm;
+    result.map_metrics = score.measured;
   }
   return result;
 }

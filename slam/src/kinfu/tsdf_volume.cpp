@@ -29,6 +29,12 @@ void clip_linear(float c0, float c1, float& lo, float& hi) {
   }
 }
 
+/// Normalised distance (clamped to -1..1) to the stored int16, rounded to nearest.
+std::int16_t to_tsdf(float f) {
+  const float x = std::clamp(f, -1.0f, 1.0f) * kTsdfScale;
+  return std::int16_t(x >= 0.0f ? x + 0.5f : x - 0.5f);
+}
+
 }  // namespace
 
 void ModelView::resize(int w, int h) {
@@ -150,9 +156,12 @@ void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector
           const Eigen::Vector3f pc = a + float(z) * b;
           if (pc.z() < near_m) continue;
           const float inv_z = 1.0f / pc.z();
-          const int u = int(std::lround(cam.fx * pc.x() * inv_z + cam.cx));
-          const int v = int(std::lround(cam.fy * pc.y() * inv_z + cam.cy));
-          if (u < 0 || v < 0 || u >= w || v >= h) continue;
+          // Nearest pixel: +0.5 then truncation, after the bounds test (no libm lround here).
+          const float fu = cam.fx * pc.x() * inv_z + cam.cx + 0.5f;
+          const float fv = cam.fy * pc.y() * inv_z + cam.cy + 0.5f;
+          if (!(fu >= 0.0f && fv >= 0.0f && fu < float(w) && fv < float(h))) continue;
+          const int u = int(fu);
+          const int v = int(fv);
           const std::size_t pix = std::size_t(v) * std::size_t(w) + std::size_t(u);
           const float d = depth[pix];
           if (!(d > 0.0f) || d > depth_cutoff_m) continue;
@@ -163,10 +172,10 @@ void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector
           const float w_old = float(vox.weight);
           const float f_old = float(vox.tsdf) / kTsdfScale;
           const float f = (f_old * w_old + f_new) / (w_old + 1.0f);
-          vox.tsdf = std::int16_t(std::lround(std::clamp(f, -1.0f, 1.0f) * kTsdfScale));
+          vox.tsdf = to_tsdf(f);
           if (sdf < mu && std::isfinite(grey[pix])) {
             const float c = (float(vox.intensity) * w_old + grey[pix]) / (w_old + 1.0f);
-            vox.intensity = std::uint8_t(std::lround(std::clamp(c, 0.0f, 255.0f)));
+            vox.intensity = std::uint8_t(std::clamp(c, 0.0f, 255.0f) + 0.5f);
           }
           vox.weight = std::uint8_t(std::min(w_old + 1.0f, wmax));
         }

@@ -2,9 +2,10 @@
 //
 // Per frame: downsample by `compute_size_ratio`, optional bilateral filter of depth, a 3-level
 // pyramid of vertex and normal maps, projective point-to-plane ICP frame-to-model (against the
-// raycast of the TSDF at the last pose) coarse to fine, optionally joined by a photometric term
+// raycast of the TSDF at the last pose) coarse to fine, joined (by default) by a photometric term
 // weighted as in ElasticFusion (cost = icp_rgb_weight * E_icp + E_rgb), TSDF fusion of depth and
-// intensity, and raycasting of the model for the next frame. Tracking failure (too few inliers, a
+// intensity, a whole-voxel shift of the volume when the view leaves its centre (Kintinuous-style),
+// and raycasting of the model for the next frame. Tracking failure (too few inliers, a
 // pose jump, a singular system) is reported as kLost with a note, the pose stays at the last good
 // one, and after `lost_frames_before_restart` lost frames in a row the map restarts at the last
 // good pose. Parameters and how each one is applied: `kinfu_param_descriptions()`; see docs/slam.md.
