@@ -8,6 +8,7 @@ params:
   icp_iterations_l2: {min: 1, max: 4}
   mu: {min: 0.02, max: 0.1, scale: log}
   integration_rate: {min: 1, max: 3}
+  photometric: {choices: [true, false]}
 fixed:
   threads: 1
 keep_every: [1, 2, 3, 4, 6, 8]
