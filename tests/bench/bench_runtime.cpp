@@ -4,7 +4,7 @@
 //    runtime's own measurement of its work per frame (RunSummary::gate_work_ms), decision latency
 //    p99 is push-to-decision. Budget (DESIGN.md): p99 <= 2 ms.
 //  - BM_RuntimeMemoryFlat: a long synthetic stream (SLAMADAPT_BENCH_FRAMES frames, default 5400 =
-//    3 minutes at 30 Hz) through the runtime; counters are the resident set size after the first
+//    3 minutes at 30 Hz; 18000 = the 10 minutes) through the runtime; counters are the resident set size after the first
 //    10 % of the frames and at the end (MB), and the growth between them.
 // Run: build/<dir>/tests/bench_runtime  (data from SLAMADAPT_DATA_DIR or ../shared/data)
 #include <benchmark/benchmark.h>
@@ -118,7 +118,8 @@ void BM_RuntimeMemoryFlat(benchmark::State& state) {
     rt::SourceOptions so;
     so.load_colour = false;
     so.max_frames = frames;
-    auto source = rt::open_source("synthetic:alternating?seed=1", so);
+    auto source =
+        rt::open_source("synthetic:alternating?seed=1&frames=" + std::to_string(frames), so);
     rt::RuntimeOptions o;
     o.block_when_full = true;
     o.gate_mode = rt::GateMode::kEveryFrame;  // every frame through every thread
