@@ -109,9 +109,9 @@ struct DivergenceOptions {
   /// Central differences use neighbours this many pixels away (1 = the immediate neighbours). >= 1.
   int difference_step_px = 1;
   /// Normals are computed on every stride-th pixel in x and in y (1 = every pixel). >= 1.
-  /// The default is what brings delta_D near the 1 ms budget at 640x480 (docs/BENCHMARKS.md);
-  /// docs/divergence.md measures what it does to delta_D against stride 1 (same ordering of
-  /// frame pairs, a positive offset). The exact reference uses the same sampling.
+  /// The default keeps delta_D within the 1 ms budget at 640x480, stride 2 does not
+  /// (docs/BENCHMARKS.md); docs/divergence.md measures what it does to delta_D against stride 1
+  /// (same ordering of frame pairs, a positive offset). The exact reference uses the same sampling.
   int normal_stride_px = 4;
   /// Depth KL is reported (depth_valid) only when both frames have at least this many normals.
   int min_valid_normals = 50;
