@@ -2,6 +2,7 @@
 // publishes them and takes battery samples and commands.
 #include "slamadapt/runtime/dds_bridge.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -301,9 +302,25 @@ class DdsBridge::Impl {
   }
 
   void write_event(const AdaptationEvent& e) {
+    // The events writer is keep-last N (DESIGN.md): a sample not yet acknowledged by a reliable
+    // reader when N newer ones follow is dropped from its history, i.e. lost for that reader. So
+    // when N/2 events were written within a second, the bridge thread waits (at most 200 ms, so a
+    // stuck reader cannot stall it) for the readers to acknowledge; the rest of a burst waits in
+    // the bridge's queue meanwhile. At ordinary event rates it never waits.
+    const auto now = std::chrono::steady_clock::now();
+    if (now - ack_window_start_ > std::chrono::seconds(1)) {
+      ack_window_start_ = now;
+      events_since_ack_wait_ = 0;
+    }
+    if (events_since_ack_wait_ >= std::max(1, options_.events_depth / 2)) {
+      dds_wait_for_acks(events_writer_.get(), DDS_MSECS(200));
+      ack_window_start_ = std::chrono::steady_clock::now();
+      events_since_ack_wait_ = 0;
+    }
     EventSample sample{};
     to_sample(e, next_event_number_, sample);
     if (dds_write(events_writer_.get(), &sample) >= 0) {
+      ++events_since_ack_wait_;
       ++next_event_number_;
       const std::lock_guard lock(out_mutex_);
       ++stats_.events_published;
@@ -438,6 +455,8 @@ class DdsBridge::Impl {
   // DDS thread only.
   RuntimeState state_out_;
   std::uint64_t next_event_number_ = 0;
+  int events_since_ack_wait_ = 0;  ///< events written in the current ack window
+  std::chrono::steady_clock::time_point ack_window_start_{};
 
   // DDS -> runtime (guarded by in_mutex_).
   mutable std::mutex in_mutex_;
