@@ -138,4 +138,12 @@ TEST(RunCli, BadGateOptionNamesTheOption) {
   EXPECT_NE(slurp(dir / "stderr.txt").find("--gate"), std::string::npos);
 }
 
+TEST(RunCli, DdsBatteryWithoutADomainNamesTheMissingOption) {
+  const fs::path dir = slamadapt::test::scratch_dir("baddds");
+  EXPECT_NE(wait_exit(spawn({"run", "--battery", "dds", "--max-frames", "2", "--quiet"}, dir)), 0);
+  const std::string err = slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("--dds-domain"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
 }  // namespace
