@@ -1,32 +1,19 @@
 // BoundedQueue: FIFO order, the two full policies, close(), and no allocation after construction.
-// This binary replaces the global operator new to count allocations; gcc 12 then warns (wrongly) that
-// the std::free in our operator delete mismatches operator new at every inlined new/delete pair.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// This binary counts allocations (tests/support/alloc_counter.hpp).
 #include "slamadapt/runtime/queue.hpp"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
-#include <new>
 #include <random>
 #include <thread>
 #include <vector>
 
-namespace {
-// Counts every operator new in this test binary while `g_counting` is set.
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
+#include "alloc_counter.hpp"
 
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using slamadapt::test::g_allocations;
+using slamadapt::test::g_counting;
 
 namespace slamadapt::runtime {
 namespace {

@@ -1,42 +1,21 @@
 // The runtime's steady state allocates nothing: push(), the gate thread (divergence, battery, gate,
 // switcher, notices), the SLAM thread around Pipeline::process, and the notifier thread. This binary
-// replaces the global operator new and counts every allocation of every thread during a window of
-// 200 frames of 640x480 after a warm-up (the frame pool and the signatures are sized by then).
-// gcc 12 warns (wrongly) that std::free in our operator delete mismatches operator new when both are
-// inlined at one site; the pair is consistent (malloc/free), so the warning is silenced here.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
+// replaces the global operator new (tests/support/alloc_counter.hpp) and counts every allocation of
+// every thread during a window of 200 frames of 640x480 after a warm-up (the frame pool and the
+// signatures are sized by then).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
-#include <new>
 #include <thread>
 
+#include "alloc_counter.hpp"
 #include "runtime_test_fakes.hpp"
 #include "slamadapt/runtime/battery_reader.hpp"
 #include "slamadapt/runtime/runtime.hpp"
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using slamadapt::test::g_allocations;
+using slamadapt::test::g_counting;
 
 namespace slamadapt::runtime {
 namespace {
