@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../unit/runtime_test_fakes.hpp"
 #include "slamadapt/runtime/battery_reader.hpp"
 #include "slamadapt/runtime/runtime.hpp"
 #include "slamadapt/runtime/sources.hpp"
@@ -24,25 +25,6 @@ namespace {
 
 namespace rt = slamadapt::runtime;
 namespace slam = slamadapt::slam;
-
-class NullPipeline final : public slam::Pipeline {
- public:
-  std::string name() const override { return "null"; }
-  std::vector<slam::ParamDescription> describe_params() const override { return {}; }
-  void start(const slam::ParamSet&, const Eigen::Isometry3d&) override {}
-  slam::TrackResult process(const slam::Frame& f) override {
-    slam::TrackResult r;
-    if (f.T_world_cam_gt) r.T_world_cam = *f.T_world_cam_gt;
-    return r;
-  }
-  slam::ApplyResult apply_params(const slam::ParamSet&) override { return {}; }
-  slam::ParamSet params() const override { return {}; }
-  double render(const Eigen::Isometry3d&, const slam::Intrinsics&, slam::IntensityImage&,
-                slam::DepthImage&) const override {
-    return 0.0;
-  }
-  void export_map(const std::string&) const override {}
-};
 
 std::string data_dir() {
   if (const char* env = std::getenv("SLAMADAPT_DATA_DIR"); env && *env) return env;
@@ -67,7 +49,7 @@ void BM_RuntimeGateWork(benchmark::State& state) {
   for (auto _ : state) {
     rt::RuntimeOptions o;
     o.block_when_full = true;
-    rt::Runtime runtime(o, std::make_unique<NullPipeline>(), {}, rt::make_fixed_battery(0.7));
+    rt::Runtime runtime(o, std::make_unique<slamadapt::test::QuietPipeline>(), {}, rt::make_fixed_battery(0.7));
     runtime.start();
     rt::Frame push_frame;
     const int n = int(state.range(0));
@@ -125,7 +107,7 @@ void BM_RuntimeMemoryFlat(benchmark::State& state) {
     o.gate_mode = rt::GateMode::kEveryFrame;  // every frame through every thread
     auto sampler = std::make_shared<RssSampler>();
     sampler->warmup_index = frames / 10;
-    rt::Runtime runtime(o, std::make_unique<NullPipeline>(), {}, rt::make_fixed_battery(1.0));
+    rt::Runtime runtime(o, std::make_unique<slamadapt::test::QuietPipeline>(), {}, rt::make_fixed_battery(1.0));
     runtime.add_observer(sampler);
     const rt::RunSummary s = runtime.run_source(*source);
     state.counters["frames"] = double(s.counters.frames_in);

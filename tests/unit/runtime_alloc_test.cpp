@@ -20,37 +20,6 @@ using slamadapt::test::g_counting;
 namespace slamadapt::runtime {
 namespace {
 
-/// A pipeline whose process() allocates nothing, so that any allocation counted is the runtime's.
-class QuietPipeline final : public slam::Pipeline {
- public:
-  std::string name() const override { return "quiet"; }
-  std::vector<slam::ParamDescription> describe_params() const override {
-    slam::ParamDescription q;
-    q.name = "quality";
-    q.type = slam::ParamType::kInt;
-    q.min = 1;
-    q.max = 3;
-    q.default_value = std::int64_t{1};
-    return {q};
-  }
-  void start(const slam::ParamSet&, const Eigen::Isometry3d& T) override { pose_ = T; }
-  slam::TrackResult process(const slam::Frame& frame) override {
-    slam::TrackResult r;
-    r.T_world_cam = frame.T_world_cam_gt ? *frame.T_world_cam_gt : pose_;
-    return r;
-  }
-  slam::ApplyResult apply_params(const slam::ParamSet&) override { return {}; }
-  slam::ParamSet params() const override { return {}; }
-  double render(const Eigen::Isometry3d&, const slam::Intrinsics&, slam::IntensityImage&,
-                slam::DepthImage&) const override {
-    return 0.0;
-  }
-  void export_map(const std::string&) const override {}
-
- private:
-  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
-};
-
 struct CountingObserver final : RuntimeObserver {
   std::atomic<long> decisions{0}, poses{0};
   void on_decision(const FrameDecision&) override { decisions.fetch_add(1); }
@@ -69,7 +38,7 @@ TEST(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
   b.metrics.time_per_frame_ms = 10;
   policies::SimulatedBatteryOptions battery;
   o.energy_model = battery;
-  Runtime rt(o, std::make_unique<QuietPipeline>(), {a, b}, make_simulated_battery(battery));
+  Runtime rt(o, std::make_unique<test::QuietPipeline>(), {a, b}, make_simulated_battery(battery));
   auto observer = std::make_shared<CountingObserver>();
   rt.add_observer(observer);
   rt.start();

@@ -1,8 +1,9 @@
 // Test doubles for the runtime's tests: a scripted SLAM pipeline (the edge where faults are
-// injected: throw, stall, slowness) and a generator of small RGB-D frames whose intensity
-// divergence is controlled exactly.
+// injected: throw, stall, slowness), a quiet pipeline that only returns poses, and a generator of
+// small RGB-D frames whose intensity divergence is controlled exactly.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -134,5 +135,38 @@ inline void fill_frame(runtime::Frame& f, std::int64_t index, double t_s, double
   f.T_world_cam_gt = Eigen::Isometry3d::Identity();
   f.T_world_cam_gt->translation().x() = 0.01 * double(index);
 }
+
+/// A pipeline that returns at once and allocates nothing in process(): the frame's ground-truth
+/// pose, else the start pose. For measuring the runtime alone (allocation tests, benchmarks).
+/// Describes one parameter, `quality` (int 1..3), for profiles to set.
+class QuietPipeline final : public slam::Pipeline {
+ public:
+  std::string name() const override { return "quiet"; }
+  std::vector<slam::ParamDescription> describe_params() const override {
+    slam::ParamDescription q;
+    q.name = "quality";
+    q.type = slam::ParamType::kInt;
+    q.min = 1;
+    q.max = 3;
+    q.default_value = std::int64_t{1};
+    return {q};
+  }
+  void start(const slam::ParamSet&, const Eigen::Isometry3d& T) override { pose_ = T; }
+  slam::TrackResult process(const slam::Frame& frame) override {
+    slam::TrackResult r;
+    r.T_world_cam = frame.T_world_cam_gt ? *frame.T_world_cam_gt : pose_;
+    return r;
+  }
+  slam::ApplyResult apply_params(const slam::ParamSet&) override { return {}; }
+  slam::ParamSet params() const override { return {}; }
+  double render(const Eigen::Isometry3d&, const slam::Intrinsics&, slam::IntensityImage&,
+                slam::DepthImage&) const override {
+    return 0.0;
+  }
+  void export_map(const std::string&) const override {}
+
+ private:
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+};
 
 }  // namespace slamadapt::test

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <sstream>
 
 #include "slamadapt/profiles/dse_front.hpp"
@@ -38,71 +39,60 @@ std::string dse_report(const std::vector<profiles::SampleRecord>& records,
   std::vector<std::size_t> all;
   for (std::size_t i = 0; i < records.size(); ++i) all.push_back(i);
   const auto& stats = profiles::bound_statistic_names();
-  for (int pass = 0; pass < 2; ++pass) {
-    const std::vector<std::size_t>& which = pass == 0 ? sweep : all;
-    out << (pass == 0 ? "Spearman rank correlation of ATE with the stream's divergence, default "
-                        "configuration across drop rates (samples that lost track included, as "
-                        "in fig3_*.png; "
-                      : "Spearman rank correlation of ATE with the stream's divergence, all "
-                        "successful samples (")
-        << (pass == 0 ? which.size() : ok) << " samples):\n\n| measure |";
+  // One table: a row per measure, a column per statistic, rho(measure, statistic) in the cells.
+  const auto table = [&](const std::string& title,
+                         const std::function<double(const std::string&, const std::string&)>& rho) {
+    out << title << "\n\n| measure |";
     for (const auto& s : stats) out << " " << s << " |";
     out << "\n|---|";
     for (std::size_t s = 0; s < stats.size(); ++s) out << "---|";
     out << "\n";
     for (const std::string& m : measures) {
       out << "| " << m << " |";
-      for (const auto& s : stats) {
-        double rho = 0.0;
-        if (pass == 0) {
+      for (const auto& s : stats) out << " " << num(rho(m, s), "%.3f") << " |";
+      out << "\n";
+    }
+    out << "\n";
+  };
+
+  table("Spearman rank correlation of ATE with the stream's divergence, default configuration "
+        "across drop rates (samples that lost track included, as in fig3_*.png; " +
+            std::to_string(sweep.size()) + " samples):",
+        [&](const std::string& m, const std::string& s) {
           std::vector<double> x, y;
-          for (std::size_t i : which) {
+          for (std::size_t i : sweep) {
             const auto it = records[i].divergence.find(m);
             if (it == records[i].divergence.end() || records[i].frames_processed == 0) continue;
             x.push_back(profiles::statistic(it->second, s));
             y.push_back(records[i].ate_m);
           }
-          rho = profiles::spearman(x, y);
-        } else {
-          rho = profiles::ate_rank_correlation(records, m, s, which);
-        }
-        out << " " << num(rho, "%.3f") << " |";
-      }
-      out << "\n";
-    }
-    out << "\n";
-  }
+          return profiles::spearman(x, y);
+        });
+  table("Spearman rank correlation of ATE with the stream's divergence, all successful samples (" +
+            std::to_string(ok) + " samples):",
+        [&](const std::string& m, const std::string& s) {
+          return profiles::ate_rank_correlation(records, m, s, all);
+        });
 
   // Tracking loss: over every sample that ran SLAM (failed ones included), how the fraction of
   // frames on which tracking was lost ranks with the stream's divergence.
-  {
-    std::vector<const profiles::SampleRecord*> ran;
-    for (const auto& r : records) {
-      if (r.frames_processed > 0 && !r.divergence.empty()) ran.push_back(&r);
-    }
-    out << "Spearman rank correlation of the tracking-loss fraction (frames lost / frames SLAM got) "
-           "with the stream's divergence, every sample that ran ("
-        << ran.size() << " samples):\n\n| measure |";
-    for (const auto& s : stats) out << " " << s << " |";
-    out << "\n|---|";
-    for (std::size_t s = 0; s < stats.size(); ++s) out << "---|";
-    out << "\n";
-    for (const std::string& m : measures) {
-      out << "| " << m << " |";
-      for (const auto& s : stats) {
-        std::vector<double> x, y;
-        for (const auto* r : ran) {
-          const auto it = r->divergence.find(m);
-          if (it == r->divergence.end()) continue;
-          x.push_back(profiles::statistic(it->second, s));
-          y.push_back(double(r->frames_lost) / double(r->frames_processed));
-        }
-        out << " " << num(profiles::spearman(x, y), "%.3f") << " |";
-      }
-      out << "\n";
-    }
-    out << "\n";
+  std::vector<const profiles::SampleRecord*> ran;
+  for (const auto& r : records) {
+    if (r.frames_processed > 0 && !r.divergence.empty()) ran.push_back(&r);
   }
+  table("Spearman rank correlation of the tracking-loss fraction (frames lost / frames SLAM got) "
+        "with the stream's divergence, every sample that ran (" +
+            std::to_string(ran.size()) + " samples):",
+        [&](const std::string& m, const std::string& s) {
+          std::vector<double> x, y;
+          for (const auto* r : ran) {
+            const auto it = r->divergence.find(m);
+            if (it == r->divergence.end()) continue;
+            x.push_back(profiles::statistic(it->second, s));
+            y.push_back(double(r->frames_lost) / double(r->frames_processed));
+          }
+          return profiles::spearman(x, y);
+        });
 
   // Figure 6: from the default configuration.
   const profiles::SampleRecord* def = nullptr;

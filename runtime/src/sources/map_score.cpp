@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -46,7 +47,7 @@ std::vector<Eigen::Vector3f> seen_surface(const SyntheticScene& scene,
 
 MapScore score_map(const slam::Pipeline& pipeline, const SyntheticScene& scene,
                    const slam::Trajectory& truth) {
-  static int counter = 0;
+  static std::atomic<int> counter{0};  // unique temporary names within this process
   const std::string ply = (std::filesystem::temp_directory_path() /
                            ("slamadapt_map_" + std::to_string(::getpid()) + "_" +
                             std::to_string(counter++) + ".ply"))
