@@ -34,7 +34,11 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 constexpr int kLevels = 3;
 constexpr float kNormalCosThreshold = 0.8f;  // ~37 degrees between live and model normals
 constexpr float kRaycastNear_m = 0.2f;
-constexpr int kMinCoarseValid = 300;  // coarse ICP levels with fewer valid live pixels are skipped
+constexpr int kMinCoarseValid = 300;
+// The cube's centre sits this fraction of its size ahead of the camera when it is placed, and the
+// volume shifts once the point there is more than kShiftAfter of the size off the centre.
+constexpr float kViewCentreAhead = 0.375f;
+constexpr float kShiftAfter = 0.125f;  // coarse ICP levels with fewer valid live pixels are skipped
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -253,7 +257,7 @@ struct KinfuPipeline::Impl {
   void place_volume(const Eigen::Isometry3d& T_world_cam) {
     const double s = config.volume_size_m;
     Eigen::Isometry3d T_cam_vol = Eigen::Isometry3d::Identity();
-    T_cam_vol.translation() = Eigen::Vector3d(-0.5 * s, -0.5 * s, -0.125 * s);
+    T_cam_vol.translation() = Eigen::Vector3d(-0.5 * s, -0.5 * s, (kViewCentreAhead - 0.5) * s);
     T_world_vol = T_world_cam * T_cam_vol;
     T_vol_cam = T_cam_vol.inverse().cast<float>();
     volume.reset(config.volume_resolution, float(s));
@@ -261,14 +265,14 @@ struct KinfuPipeline::Impl {
     have_model = false;
   }
 
-  /// Shifts the volume by whole voxels when the camera's view centre (3/8 of the cube ahead of
-  /// the camera, where place_volume puts the cube's centre) has moved more than 1/8 of the cube
-  /// away from the cube's centre. Returns whether it shifted (the model must then be re-raycast).
+  /// Shifts the volume by whole voxels when the camera's view centre (kViewCentreAhead of the cube
+  /// ahead of the camera, where place_volume puts the cube's centre) has moved more than
+  /// kShiftAfter of the cube away from the cube's centre. Returns whether it shifted (the model must then be re-raycast).
   bool follow_camera() {
     const float s = volume.size_m();
-    const Eigen::Vector3f focus = T_vol_cam * Eigen::Vector3f(0.0f, 0.0f, 0.375f * s);
+    const Eigen::Vector3f focus = T_vol_cam * Eigen::Vector3f(0.0f, 0.0f, kViewCentreAhead * s);
     const Eigen::Vector3f off = focus - Eigen::Vector3f::Constant(0.5f * s);
-    if (off.cwiseAbs().maxCoeff() <= 0.125f * s) return false;
+    if (off.cwiseAbs().maxCoeff() <= kShiftAfter * s) return false;
     const Eigen::Vector3i by = (off / volume.voxel_m()).array().round().cast<int>();
     volume.shift(by);
     const Eigen::Vector3f d = by.cast<float>() * volume.voxel_m();
