@@ -12,7 +12,7 @@
 #include <string>
 #include <thread>
 
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 
 int main(int argc, char** argv) {
   using namespace slamadapt::runtime;

@@ -10,7 +10,7 @@
 #include <exception>
 #include <string>
 
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 
 int main(int argc, char** argv) {
   using namespace slamadapt::runtime;

@@ -20,9 +20,10 @@
 #include <thread>
 #include <vector>
 
-#include "slamadapt/runtime/battery_reader.hpp"
-#include "slamadapt/runtime/runtime.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/profiles/profile_loader.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
 
 namespace {
@@ -44,7 +45,7 @@ class FakeCameraDriver {
   const slamadapt::runtime::SourceInfo& info() const { return source_->info(); }
 
   void run(const Callback& on_frame) {
-    slamadapt::runtime::Frame f;
+    slamadapt::Frame f;
     std::vector<std::uint16_t> depth_mm;
     double t0 = -1.0;
     while (source_->next(f).status == slamadapt::runtime::PullStatus::kFrame) {
@@ -71,16 +72,21 @@ int main(int argc, char** argv) {
   const double seconds = argc > 2 ? std::atof(argv[2]) : 5.0;
   try {
     FakeCameraDriver camera(source, seconds);
-    const rt::Intrinsics intrinsics = camera.info().intrinsics;
+    const slamadapt::Intrinsics intrinsics = camera.info().intrinsics;
 
-    // 1. The runtime: live queues (drop oldest), the built-in SLAM, the pipeline's default profile
-    //    (pass a profile file's profiles here), a simulated battery at 60 %.
+    // 1. The runtime: live queues (drop oldest), the built-in SLAM with the shipped profiles that
+    //    suit the source (or your own file: load_profiles("my_front.yaml", ...)), a simulated
+    //    battery at 60 %.
     rt::RuntimeOptions options;
     options.block_when_full = false;
     slamadapt::policies::SimulatedBatteryOptions battery;
     battery.initial_state_of_charge = 0.6;
     options.energy_model = battery;
-    rt::Runtime runtime(options, slamadapt::slam::make_pipeline("kinfu"), {},
+    auto pipeline = slamadapt::slam::make_pipeline("kinfu");
+    const auto loaded = slamadapt::profiles::load_profiles(
+        "", {pipeline->name(), pipeline->describe_params()}, source);
+    std::printf("profiles: %s\n", loaded.from.c_str());
+    rt::Runtime runtime(options, std::move(pipeline), loaded.profiles,
                         rt::make_simulated_battery(battery));
 
     // 2. Observe it (called on the runtime's notifier thread, never on the frame path).
@@ -101,7 +107,7 @@ int main(int argc, char** argv) {
     runtime.start();
 
     // 3. Your capture callback: fill one reused Frame, push it, return at once.
-    rt::Frame frame;
+    slamadapt::Frame frame;
     std::int64_t index = 0;
     camera.run([&](double t_s, const std::uint8_t* grey, const std::uint16_t* depth_mm, int w, int h) {
       frame.t_s = t_s;

@@ -1,29 +1,18 @@
-# Frame types (header-only target slamadapt::frame, used by every folder), sources, the divergence
-# engine, the runtime that owns threads and queues, and the `slamadapt` program.
-add_library(slamadapt_frame INTERFACE)
-add_library(slamadapt::frame ALIAS slamadapt_frame)
-set_target_properties(slamadapt_frame PROPERTIES EXPORT_NAME frame)
-target_include_directories(slamadapt_frame INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(slamadapt_frame INTERFACE Eigen3::Eigen)
-target_compile_features(slamadapt_frame INTERFACE cxx_std_20)
-install(TARGETS slamadapt_frame EXPORT slamadaptTargets)
+# The middleware, as sub-libraries of one idea each. Dependencies run one way:
+#   sources, divergence  ->  core  ->  dds ;   sources, divergence  ->  lab ;   all  ->  cli
+# (each may also use slam, profiles and policies). `slamadapt::runtime` is the umbrella a user
+# links to get all of them. See docs/architecture.md.
+add_subdirectory(sources)
+add_subdirectory(divergence)
+add_subdirectory(core)
+add_subdirectory(dds)
+add_subdirectory(lab)
 
-slamadapt_add_library(runtime)
-target_link_libraries(slamadapt_runtime
-  PUBLIC slamadapt::frame slamadapt::policies slamadapt::profiles slamadapt::slam Threads::Threads
-  PRIVATE slamadapt::idl_types ${OpenCV_LIBS} TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json
-          yaml-cpp)
-if(OPENNI2_FOUND)
-  target_link_libraries(slamadapt_runtime PRIVATE PkgConfig::OPENNI2)
-  target_compile_definitions(slamadapt_runtime PRIVATE SLAMADAPT_HAVE_OPENNI2=1)
-endif()
+add_library(slamadapt_runtime INTERFACE)
+add_library(slamadapt::runtime ALIAS slamadapt_runtime)
+set_target_properties(slamadapt_runtime PROPERTIES EXPORT_NAME runtime)
+target_link_libraries(slamadapt_runtime INTERFACE
+  slamadapt::sources slamadapt::divergence slamadapt::core slamadapt::dds slamadapt::lab)
+install(TARGETS slamadapt_runtime EXPORT slamadaptTargets)
 
-# The command-line program: one file per sub-command under cli/.
-file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_executable(slamadapt ${cli_sources})
-target_link_libraries(slamadapt PRIVATE slamadapt::runtime CLI11::CLI11 ${OpenCV_LIBS}
-                                        spdlog::spdlog nlohmann_json::nlohmann_json)
-slamadapt_target_defaults(slamadapt)
-install(TARGETS slamadapt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_subdirectory(cli)

@@ -8,7 +8,7 @@
 
 namespace slamadapt::policies {
 
-std::string SimulatedBatteryOptions::validate() const {
+void SimulatedBatteryOptions::validate() const {
   std::ostringstream out;
   if (!(std::isfinite(capacity_j) && capacity_j > 0.0)) {
     out << "SimulatedBatteryOptions.capacity_j = " << capacity_j << ": must be finite and > 0\n";
@@ -27,7 +27,7 @@ std::string SimulatedBatteryOptions::validate() const {
   }
   std::string text = out.str();
   if (!text.empty()) text.pop_back();
-  return text;
+  if (!text.empty()) throw std::invalid_argument("invalid simulated battery options:\n" + text);
 }
 
 double frame_energy_j(const SimulatedBatteryOptions& options,
@@ -43,9 +43,7 @@ double frame_energy_j(const SimulatedBatteryOptions& options,
 
 SimulatedBattery::SimulatedBattery(SimulatedBatteryOptions options)
     : options_(options), depleted_at_s_(std::numeric_limits<double>::quiet_NaN()) {
-  if (const std::string problems = options_.validate(); !problems.empty()) {
-    throw std::invalid_argument("invalid simulated battery options:\n" + problems);
-  }
+  options_.validate();
   remaining_j_ = options_.capacity_j * options_.initial_state_of_charge;
 }
 

@@ -25,11 +25,17 @@ const char* to_string(GateReason reason) {
     case GateReason::kDepth: return "depth";
     case GateReason::kGap: return "gap";
     case GateReason::kBelowThreshold: return "below_threshold";
+    case GateReason::kEveryFrame: return "every_frame";
+    case GateReason::kFixedRateKeep: return "fixed_rate_keep";
+    case GateReason::kFixedRate: return "fixed_rate";
+    case GateReason::kMotion: return "motion";
+    case GateReason::kTrackingGuard: return "tracking_guard";
+    case GateReason::kBudgetThrottle: return "budget_throttle";
   }
   return "unknown";
 }
 
-std::string GateOptions::validate() const {
+void GateOptions::validate() const {
   std::ostringstream out;
   auto range = [&](const char* lo_name, double lo, const char* hi_name, double hi) {
     if (!finite_non_negative(lo)) {
@@ -57,12 +63,16 @@ std::string GateOptions::validate() const {
   if (!(kappa > 0.0 && kappa <= 1.0)) {
     out << "GateOptions.kappa = " << kappa << ": must be in (0, 1]\n";
   }
+  if (keep_every < 1) out << "GateOptions.keep_every = " << keep_every << ": must be >= 1\n";
+  if (keep_phase < 0 || keep_phase >= std::max(keep_every, 1)) {
+    out << "GateOptions.keep_phase = " << keep_phase << ": must be in [0, keep_every)\n";
+  }
   if (!(std::isfinite(max_gap_s) && max_gap_s > 0.0)) {
     out << "GateOptions.max_gap_s = " << max_gap_s << ": must be finite and > 0\n";
   }
   std::string text = out.str();
   if (!text.empty()) text.pop_back();
-  return text;
+  if (!text.empty()) throw std::invalid_argument("invalid frame gate options:\n" + text);
 }
 
 GateDecision compute_thresholds(const GateOptions& options, double state_of_charge, double backlog,
@@ -103,9 +113,46 @@ GateDecision compute_thresholds(const GateOptions& options, double state_of_char
   return d;
 }
 
-FrameGate::FrameGate(GateOptions options) : options_(std::move(options)) {
-  if (const std::string problems = options_.validate(); !problems.empty()) {
-    throw std::invalid_argument("invalid frame gate options:\n" + problems);
+FrameGate::FrameGate(GateOptions options)
+    : options_((options.validate(), std::move(options))),
+      budget_(options_.budget),
+      guard_(options_.guard) {}
+
+const char* to_string(GateMode mode) {
+  switch (mode) {
+    case GateMode::kDivergence: return "divergence";
+    case GateMode::kEveryFrame: return "every";
+    case GateMode::kFixedRate: return "fixed";
+    case GateMode::kBudget: return "budget";
+  }
+  return "unknown";
+}
+
+// kBudget: the keep budget decides on the measure, the tracking guard may force or lower tau.
+void FrameGate::decide_budget(const GateInput& input, bool first, GateDecision& d) {
+  if (first) budget_.reset();  // the budget's own first-frame rule keeps it
+  const GuardAdvice advice = options_.tracking_guard ? guard_.advise() : GuardAdvice{};
+  BudgetInput in;
+  in.measure = input.measure;
+  in.state_of_charge = input.state_of_charge;
+  in.backlog = input.backlog;
+  in.force_keep = advice.force_keep;
+  in.tau_scale = advice.tau_scale;
+  const BudgetDecision b = budget_.decide(in);
+  d.keep = b.keep;
+  d.budget_tau = b.tau;
+  d.budget_keep_fraction = b.keep_fraction;
+  switch (b.reason) {
+    case BudgetReason::kFirstFrame: d.reason = GateReason::kFirstFrame; break;
+    case BudgetReason::kForced: d.reason = GateReason::kTrackingGuard; break;
+    case BudgetReason::kThreshold: d.reason = GateReason::kMotion; break;
+    case BudgetReason::kMaxGap: d.reason = GateReason::kGap; break;
+    case BudgetReason::kThrottle: d.reason = GateReason::kBudgetThrottle; break;
+    case BudgetReason::kBelowThreshold:
+    case BudgetReason::kUnmeasured: d.reason = GateReason::kBelowThreshold; break;
+  }
+  if (d.keep && advice.tau_scale < 1.0 && d.reason == GateReason::kMotion) {
+    d.reason = GateReason::kTrackingGuard;  // kept because the guard lowered tau
   }
 }
 
@@ -115,12 +162,22 @@ GateDecision FrameGate::decide(const GateInput& input) {
   // A NaN time cannot be compared: it is treated like a clock jump (kept, restarts the gap clock).
   const bool first = !has_kept_ || std::isnan(input.t_s) || input.t_s < last_kept_t_s_;
   d.gap_s = first ? 0.0 : input.t_s - last_kept_t_s_;
-  if (first) {
+  if (options_.mode == GateMode::kFixedRate && !paused_) {
+    // The throttle is a rule on positions only (a phase P > 0 starts at frame P, not at the first).
+    d.keep = input.sequence % static_cast<std::uint64_t>(options_.keep_every) ==
+             static_cast<std::uint64_t>(options_.keep_phase);
+    d.reason = d.keep ? GateReason::kFixedRateKeep : GateReason::kFixedRate;
+  } else if (options_.mode == GateMode::kBudget && !paused_) {
+    decide_budget(input, first, d);
+  } else if (first) {
     d.keep = true;
     d.reason = GateReason::kFirstFrame;
   } else if (paused_) {
     d.keep = true;
     d.reason = GateReason::kPaused;
+  } else if (options_.mode == GateMode::kEveryFrame) {
+    d.keep = true;
+    d.reason = GateReason::kEveryFrame;
   } else if (input.divergence.intensity >= d.thresholds.intensity) {
     d.keep = true;
     d.reason = GateReason::kIntensity;

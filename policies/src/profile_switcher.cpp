@@ -58,7 +58,7 @@ const char* to_string(SwitchReason reason) {
   return "unknown";
 }
 
-std::string ApplicationTargets::validate() const {
+void ApplicationTargets::validate() const {
   std::ostringstream out;
   if (!(max_ate_m > 0.0)) {
     out << "ApplicationTargets.max_ate_m = " << max_ate_m << ": must be > 0 (inf: no target)\n";
@@ -67,10 +67,13 @@ std::string ApplicationTargets::validate() const {
     out << "ApplicationTargets.frame_budget_ms = " << frame_budget_ms
         << ": must be > 0 (inf: no budget)\n";
   }
-  return strip_last_newline(out.str());
+  if (std::string text = strip_last_newline(out.str()); !text.empty()) {
+    if (text.back() == '\n') text.pop_back();
+    throw std::invalid_argument("invalid application targets:\n" + text);
+  }
 }
 
-std::string SwitcherOptions::validate() const {
+void SwitcherOptions::validate() const {
   std::ostringstream out;
   if (window_frames < 1 || window_frames > kMaxWindowFrames) {
     out << "SwitcherOptions.window_frames = " << window_frames << ": must be in [1, "
@@ -92,7 +95,10 @@ std::string SwitcherOptions::validate() const {
   if (!finite_non_negative(min_dwell_s)) {
     out << "SwitcherOptions.min_dwell_s = " << min_dwell_s << ": must be finite and >= 0\n";
   }
-  return strip_last_newline(out.str());
+  if (std::string text = strip_last_newline(out.str()); !text.empty()) {
+    if (text.back() == '\n') text.pop_back();
+    throw std::invalid_argument("invalid profile switcher options:\n" + text);
+  }
 }
 
 ProfileSwitcher::ProfileSwitcher(std::vector<ProfilePoint> profiles, ApplicationTargets targets,
@@ -115,8 +121,15 @@ ProfileSwitcher::ProfileSwitcher(std::vector<ProfilePoint> profiles, Application
     if (p.metrics.energy_j_per_frame) check("metrics.energy_j_per_frame", *p.metrics.energy_j_per_frame);
     if (p.metrics.memory_mb) check("metrics.memory_mb", *p.metrics.memory_mb);
   }
-  if (const std::string t = targets_.validate(); !t.empty()) problems << t << '\n';
-  if (const std::string o = options_.validate(); !o.empty()) problems << o << '\n';
+  const auto collect = [&](const auto& part) {
+    try {
+      part.validate();
+    } catch (const std::invalid_argument& e) {
+      problems << e.what() << '\n';
+    }
+  };
+  collect(targets_);
+  collect(options_);
   if (initial && *initial >= profiles_.size()) {
     problems << "initial profile index " << *initial << ": out of range (" << profiles_.size()
              << " profiles)\n";
@@ -396,9 +409,7 @@ std::optional<SwitchEvent> ProfileSwitcher::release(double t_s) {
 
 std::vector<SwitchEvent> ProfileSwitcher::set_targets(const ApplicationTargets& targets,
                                                       double t_s) {
-  if (const std::string problems = targets.validate(); !problems.empty()) {
-    throw std::invalid_argument("invalid application targets:\n" + problems);
-  }
+  targets.validate();
   targets_ = targets;
   recompute_eligibility();
   std::vector<SwitchEvent> events;

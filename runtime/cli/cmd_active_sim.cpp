@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "slamadapt/runtime/active_sim.hpp"
+#include "slamadapt/runtime/lab/active_sim.hpp"
 
 namespace slamadapt::cli {
 namespace {

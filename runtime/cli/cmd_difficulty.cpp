@@ -10,8 +10,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "slamadapt/runtime/difficulty.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/lab/difficulty.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 
 namespace slamadapt::cli {
 namespace {

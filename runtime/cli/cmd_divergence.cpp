@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "slamadapt/runtime/divergence.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 
 namespace slamadapt::cli {
 namespace {
@@ -27,7 +27,7 @@ using runtime::Divergence;
 using runtime::DivergenceEngine;
 using runtime::DivergenceOptions;
 using runtime::DivergenceStatus;
-using runtime::Frame;
+using slamadapt::Frame;
 using runtime::FrameSignature;
 using runtime::Measure;
 
@@ -52,7 +52,7 @@ std::vector<Measure> parse_variants(const std::string& list) {
     const auto m = runtime::parse_measure(name);
     if (!m || *m == Measure::kIntensityKl || *m == Measure::kDepthKl) {
       throw std::invalid_argument("--measures: unknown measure '" + name +
-                                  "' (choose from emd, windowed, exposure)");
+                                  "' (choose from emd, windowed, exposure, photometric, geometric, flow, align)");
     }
     out.push_back(*m);
   }
@@ -63,7 +63,7 @@ std::vector<Measure> parse_variants(const std::string& list) {
 Frame load_pair(const std::string& rgb_path,
                 const std::string& depth_path,
                 double depth_scale,
-                const runtime::Intrinsics& intrinsics) {
+                const slamadapt::Intrinsics& intrinsics) {
   const cv::Mat bgr = cv::imread(rgb_path, cv::IMREAD_COLOR);
   if (bgr.empty()) throw std::runtime_error(rgb_path + ": cannot read the image");
   const cv::Mat depth = cv::imread(depth_path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
@@ -159,7 +159,7 @@ void run(DivergenceArgs& a) {
   };
 
   if (!a.pair.empty()) {
-    runtime::Intrinsics k;
+    slamadapt::Intrinsics k;
     if (a.intrinsics != "auto") {
       const auto preset = runtime::parse_intrinsics_preset(a.intrinsics);
       if (!preset)

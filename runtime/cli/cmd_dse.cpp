@@ -22,8 +22,8 @@
 #include "slamadapt/profiles/dse.hpp"
 #include "slamadapt/profiles/dse_front.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
-#include "slamadapt/runtime/dse_runner.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/lab/dse_runner.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
 
 namespace slamadapt::cli {
@@ -196,7 +196,7 @@ void run_dse_command(const DseArgs& a) {
   runtime::SourceOptions source_options;
   source_options.load_colour = false;
   std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(a.source, source_options);
-  runtime::Frame first;
+  slamadapt::Frame first;
   const runtime::PullResult pulled = probe_source->next(first);
   if (pulled.status != runtime::PullStatus::kFrame) {
     throw DseError(a.source + ": cannot read a first frame" +

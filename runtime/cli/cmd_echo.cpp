@@ -13,7 +13,7 @@
 #include <string>
 
 #include "commands.hpp"
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 
 namespace slamadapt::cli {
 

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "slamadapt/runtime/sources.hpp"
-#include "slamadapt/runtime/tum_writer.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
+#include "slamadapt/runtime/sources/tum_writer.hpp"
 
 namespace slamadapt::cli {
 

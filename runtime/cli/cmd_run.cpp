@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -26,12 +27,13 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "slamadapt/profiles/profile_file.hpp"
-#include "slamadapt/runtime/battery_reader.hpp"
-#include "slamadapt/runtime/dds_runtime.hpp"
-#include "slamadapt/runtime/outputs.hpp"
-#include "slamadapt/runtime/runtime.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
+#include "slamadapt/profiles/profile_loader.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/dds/dds_runtime.hpp"
+#include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
 #include "slamadapt/slam/params.hpp"
 
@@ -40,7 +42,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using runtime::RuntimeOptions;
-using runtime::RuntimeProfile;
 
 std::atomic<bool> g_interrupted{false};
 
@@ -60,7 +61,10 @@ struct RunArgs {
   double speed = 1.0;
   std::string out;
   std::int64_t max_frames = 0;
-  std::string gate = "divergence";
+  std::string gate;  ///< empty: divergence, or budget with --keep-fraction / --max-slam-fps
+  double keep_fraction = 0.0;  ///< 0: not given
+  double max_slam_fps = 0.0;   ///< 0: not given
+  double stream_fps = 30.0;    ///< the source's nominal rate (set after opening it)
   std::string tau_i, tau_d;
   double gamma = 0.0, kappa = 0.0, max_gap_s = 0.0, backlog_weight = -1.0;
   std::string law;
@@ -94,117 +98,32 @@ void parse_range(const std::string& text, const char* option, double& lo, double
   }
 }
 
-/// Where shipped profile files are: $SLAMADAPT_PROFILES_DIR, <prefix>/share/slamadapt/profiles
-/// next to the installed program, or profiles/shipped of the source tree the program was built in
-/// (found by walking up from the program's folder).
-std::vector<fs::path> shipped_profile_dirs() {
-  std::vector<fs::path> dirs;
-  if (const char* env = std::getenv("SLAMADAPT_PROFILES_DIR"); env && *env) dirs.emplace_back(env);
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    dirs.push_back(exe.parent_path().parent_path() / "share" / "slamadapt" / "profiles");
-    fs::path p = exe.parent_path();
-    for (int i = 0; i < 6 && !p.empty() && p != p.root_path(); ++i, p = p.parent_path()) {
-      dirs.push_back(p / "profiles" / "shipped");
-    }
-  }
-  dirs.push_back(fs::current_path(ec) / "profiles" / "shipped");
-  return dirs;
-}
-
-struct LoadedProfiles {
-  std::vector<RuntimeProfile> profiles;
-  std::string from;  ///< file loaded, or why none was
-};
-
-std::vector<RuntimeProfile> to_runtime_profiles(const profiles::ProfileFile& file) {
-  std::vector<RuntimeProfile> out;
-  for (const auto& p : file.profiles) {
-    RuntimeProfile r;
-    r.name = p.name;
-    r.params = p.params;
-    r.ms_bound = {p.ms_bound.intensity, p.ms_bound.depth};
-    r.metrics.ate_m = p.metrics.ate_m;
-    r.metrics.time_per_frame_ms = p.metrics.time_per_frame_ms;
-    r.metrics.memory_mb = p.metrics.memory_mb;
-    r.metrics.energy_j_per_frame = p.metrics.energy_j_per_frame;
-    out.push_back(std::move(r));
-  }
-  return out;
-}
-
-/// How well a profile file's provenance matches the source to be run: 2 when it was measured on
-/// the same kind and target start ("synthetic:handheld" for "synthetic:handheld?frames=90"), 1 on
-/// the same scheme ("tum:"), 0 otherwise. A TUM sequence should not run with profiles measured on
-/// a synthetic scene when profiles measured on TUM data are shipped.
-int provenance_match(const std::string& dataset, const std::string& source) {
-  const std::string scheme = source.substr(0, source.find(':') + 1);
-  if (scheme.empty() || dataset.compare(0, scheme.size(), scheme) != 0) return 0;
-  const std::string target = source.substr(0, source.find_first_of("?/", scheme.size()));
-  return dataset.compare(0, target.size(), target) == 0 ? 2 : 1;
-}
-
-LoadedProfiles load_profiles(const std::string& spec, const slam::Pipeline& pipeline,
-                             const std::string& source) {
-  const profiles::PipelineInfo info{pipeline.name(), pipeline.describe_params()};
-  LoadedProfiles out;
-  if (spec == "none") {
-    out.from = "none (--profiles none)";
-    return out;
-  }
-  if (!spec.empty() && !fs::is_directory(spec)) {
-    std::vector<profiles::Diagnostic> warnings;
-    const profiles::ProfileFile f = profiles::load_profile_file_or_throw(spec, &info, &warnings);
-    for (const auto& w : warnings) std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
-    out.profiles = to_runtime_profiles(f);
-    out.from = spec;
-    return out;
-  }
-  std::vector<fs::path> dirs = spec.empty() ? shipped_profile_dirs() : std::vector<fs::path>{spec};
-  for (const auto& dir : dirs) {
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) continue;
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(dir, ec)) {
-      if (e.path().extension() == ".yaml" || e.path().extension() == ".yml") files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
-    // The file measured on data most like the source; ties go to the first by name.
-    int best_match = -1;
-    for (const auto& f : files) {
-      const profiles::LoadResult r = profiles::load_profile_file(f.string(), &info);
-      if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
-      const int match = provenance_match(r.file->provenance.dataset, source);
-      if (match <= best_match) continue;
-      best_match = match;
-      out.profiles = to_runtime_profiles(*r.file);
-      out.from = f.string();
-    }
-    if (best_match >= 0) return out;
-    if (!spec.empty()) break;
-  }
-  out.from = "none found for pipeline '" + pipeline.name() +
-             "' (looked in $SLAMADAPT_PROFILES_DIR, share/slamadapt/profiles, profiles/shipped)";
-  return out;
-}
-
 RuntimeOptions make_options(const RunArgs& a) {
   RuntimeOptions o;
   o.block_when_full = !a.realtime;
-  if (a.gate == "divergence") {
-    o.gate_mode = runtime::GateMode::kDivergence;
-  } else if (a.gate == "every") {
-    o.gate_mode = runtime::GateMode::kEveryFrame;
-  } else if (a.gate.rfind("fixed:", 0) == 0) {
-    o.gate_mode = runtime::GateMode::kFixedRate;
-    try {
-      o.fixed_rate_keep_every = std::stoi(a.gate.substr(6));
-    } catch (const std::exception&) {
-      throw std::invalid_argument("--gate '" + a.gate + "': expected fixed:K with K >= 1");
+  // --keep-fraction / --max-slam-fps alone mean the budget gate.
+  const bool budget_given = a.keep_fraction > 0.0 || a.max_slam_fps > 0.0;
+  try {
+    apply_gate_spec(a.gate.empty() ? (budget_given ? "budget" : "divergence") : a.gate, o);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--gate: ") + e.what());
+  }
+  if (budget_given && o.gate.mode != policies::GateMode::kBudget) {
+    throw std::invalid_argument("--keep-fraction / --max-slam-fps need the budget gate (--gate "
+                                "budget[:MEASURES]), not '" + a.gate + "'");
+  }
+  if (a.keep_fraction != 0.0) {
+    if (!(a.keep_fraction > 0.0 && a.keep_fraction <= 1.0)) {
+      throw std::invalid_argument("--keep-fraction " + std::to_string(a.keep_fraction) +
+                                  ": must be in (0, 1]");
     }
-  } else {
-    throw std::invalid_argument("--gate '" + a.gate + "': expected divergence, every or fixed:K");
+    o.gate.budget.keep_fraction = a.keep_fraction;
+  }
+  if (a.max_slam_fps != 0.0) {
+    if (a.keep_fraction != 0.0) {
+      throw std::invalid_argument("give --keep-fraction or --max-slam-fps, not both");
+    }
+    o.gate.budget.keep_fraction = policies::keep_fraction_for_rate(a.max_slam_fps, a.stream_fps);
   }
   parse_range(a.tau_i, "--tau-i", o.gate.tau_min_intensity, o.gate.tau_max_intensity);
   parse_range(a.tau_d, "--tau-d", o.gate.tau_min_depth, o.gate.tau_max_depth);
@@ -236,7 +155,7 @@ RuntimeOptions make_options(const RunArgs& a) {
     const auto m = runtime::parse_measure(a.intensity_measure);
     if (!m || *m == runtime::Measure::kDepthKl) {
       throw std::invalid_argument("--intensity-measure '" + a.intensity_measure +
-                                  "': expected intensity_kl, emd, windowed or exposure");
+                                  "': expected intensity_kl, emd, windowed, exposure, photometric, geometric, flow or align");
     }
     o.intensity_measure = *m;
     o.divergence.measures.add(*m);
@@ -278,7 +197,7 @@ policies::SimulatedBatteryOptions energy_model_of(const std::string& spec) {
 }
 
 void print_summary(const RunArgs& a, const runtime::RunSummary& s,
-                   const runtime::AccuracyResult& acc, const std::vector<RuntimeProfile>& profs,
+                   const runtime::AccuracyResult& acc, const std::vector<profiles::Profile>& profs,
                    const std::string& profiles_from, bool default_profile) {
   const auto& c = s.counters;
   auto pct = [&](std::uint64_t n) { return c.frames_in ? 100.0 * double(n) / double(c.frames_in) : 0.0; };
@@ -357,7 +276,7 @@ class Progress {
 
 void run(RunArgs a) {
   if (a.source.empty()) a.source = std::string(runtime::kDefaultSourceUri);
-  const RuntimeOptions options = make_options(a);
+  (void)make_options(a);  // bad options are refused before the source is opened
 
   runtime::SourceOptions so;
   so.playback = a.realtime ? runtime::PlaybackMode::kRealTime : runtime::PlaybackMode::kAsFastAsConsumed;
@@ -365,15 +284,22 @@ void run(RunArgs a) {
   so.load_colour = false;  // the runtime and the built-in SLAM use intensity and depth only
   if (a.max_frames > 0) so.max_frames = a.max_frames;
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
+  if (source->info().nominal_rate_hz > 0.0) a.stream_fps = source->info().nominal_rate_hz;
+  const RuntimeOptions options = make_options(a);
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
-  LoadedProfiles loaded = load_profiles(a.profiles, *pipeline, a.source);
+  profiles::LoadedProfiles loaded = profiles::load_profiles(
+      a.profiles, {pipeline->name(), pipeline->describe_params()}, a.source);
+  for (const auto& w : loaded.warnings) {
+    std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
+  }
   const bool default_profile = loaded.profiles.empty();  // --set below may add one
   if (!a.set.empty()) {
     const auto desc = pipeline->describe_params();
     if (loaded.profiles.empty()) {
-      RuntimeProfile p;
+      profiles::Profile p;
       p.name = "default";
+      p.ms_bound = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
       loaded.profiles.push_back(p);
     }
     for (const auto& assignment : a.set) {
@@ -486,7 +412,15 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--speed", args->speed, "Real-time playback speed factor (default 1)");
   cmd->add_option("--out", args->out, "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many source frames");
-  cmd->add_option("--gate", args->gate, "divergence (default) | every | fixed:K (keep 1 in K)");
+  cmd->add_option("--gate", args->gate,
+                  "divergence (default) | every | fixed:K[:P] (keep 1 in K from frame P) | "
+                  "budget[:M1+M2] (hold --keep-fraction with motion measures; default measure "
+                  "photometric)");
+  cmd->add_option("--keep-fraction", args->keep_fraction,
+                  "Budget gate: keep this fraction of the frames, in (0, 1] (implies --gate budget)");
+  cmd->add_option("--max-slam-fps", args->max_slam_fps,
+                  "Budget gate: at most this many SLAM frames per second of stream (implies --gate "
+                  "budget)");
   cmd->add_option("--tau-i", args->tau_i, "Intensity threshold range MIN[:MAX], nats");
   cmd->add_option("--tau-d", args->tau_d, "Depth threshold range MIN[:MAX], nats");
   cmd->add_option("--law", args->law, "Threshold law of the battery: power (default) | linear | constant");
@@ -501,7 +435,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--down-margin", args->down_margin, "Calm means s <= margin * cheaper bound");
   cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with");
   cmd->add_option("--intensity-measure", args->intensity_measure,
-                  "Intensity divergence for gate and switcher: intensity_kl (default), exposure, emd, windowed");
+                  "Intensity measure of the divergence gate and the switcher: intensity_kl (default), exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units");
   cmd->add_option("--watchdog", args->watchdog_s, "SLAM stall timeout, s (default 5)");
   cmd->add_option("--on-fault", args->on_fault, "restart (default) | stop");
   cmd->add_option("--input-queue", args->input_queue, "Input queue capacity (default 4)");

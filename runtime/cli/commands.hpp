@@ -31,5 +31,8 @@ void add_record_command(CLI::App& app);
 /// `slamadapt active-sim`: closed-loop active SLAM, Algorithm 1 vs random walk (cmd_active_sim.cpp).
 void add_active_sim_command(CLI::App& app);
 
+/// `slamadapt gate-eval`: the gate against every throttle phase, at budgets (cmd_gate_eval.cpp).
+void add_gate_eval_command(CLI::App& app);
+
 
 }  // namespace slamadapt::cli

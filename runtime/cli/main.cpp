@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   slamadapt::cli::add_dse_command(app);
   slamadapt::cli::add_record_command(app);
   slamadapt::cli::add_active_sim_command(app);
+  slamadapt::cli::add_gate_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

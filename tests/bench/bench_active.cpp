@@ -11,8 +11,8 @@
 #include <memory>
 
 #include "slamadapt/policies/motion_planner.hpp"
-#include "slamadapt/runtime/divergence.hpp"
-#include "slamadapt/runtime/synthetic.hpp"
+#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/sources/synthetic.hpp"
 #include "slamadapt/slam/factory.hpp"
 
 namespace {
@@ -25,7 +25,7 @@ struct World {
   rt::SyntheticScene scene = rt::SyntheticScene::generate(rt::SyntheticPreset::kHandheld, 1);
   rt::SyntheticTrajectory trajectory{rt::SyntheticPreset::kHandheld, 1};
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline("kinfu");
-  rt::Frame frame;
+  slamadapt::Frame frame;
   Eigen::Isometry3d T_est = Eigen::Isometry3d::Identity();
   rt::RenderOptions ro;
 
@@ -37,7 +37,7 @@ struct World {
   }
   double step(int i) {
     ro.noise_seed = std::uint64_t(i);
-    scene.render(trajectory.T_world_cam(i / 30.0), rt::Intrinsics{}.scaled(0.5), frame, ro);
+    scene.render(trajectory.T_world_cam(i / 30.0), slamadapt::Intrinsics{}.scaled(0.5), frame, ro);
     frame.t_s = i / 30.0;
     const slam::TrackResult r = pipeline->process(frame);
     T_est = r.T_world_cam;
@@ -54,11 +54,11 @@ void BM_PlanOneStep(benchmark::State& state) {
   World& w = world();
   const int width = int(state.range(0));
   const int height = width * 3 / 4;
-  const rt::Intrinsics k = rt::Intrinsics{}.scaled(width / 640.0);
+  const slamadapt::Intrinsics k = slamadapt::Intrinsics{}.scaled(width / 640.0);
   const rt::DivergenceEngine engine;
   rt::FrameSignature ref_sig, cand_sig;
-  rt::IntensityImage ref_i(width, height), pred_i(width, height);
-  rt::DepthImage ref_d(width, height), pred_d(width, height);
+  slamadapt::IntensityImage ref_i(width, height), pred_i(width, height);
+  slamadapt::DepthImage ref_d(width, height), pred_d(width, height);
   const pol::PlannerOptions po;
   const pol::MotionPlanner planner(po);
   int chosen = 0;

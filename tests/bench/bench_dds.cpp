@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "../integration/dds_test_util.hpp"
-#include "slamadapt/runtime/dds_bridge.hpp"
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 
 namespace {
 

@@ -8,6 +8,9 @@
 //
 //   bench_divergence --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // Data folder: $SLAMADAPT_DATA_DIR/tum_fr1_rpy (default ../shared/data beside the checkout).
+// The motion measures (BM_LowResLevel .. BM_EveryMeasureFast) are split into the shared level,
+// the signature, and divergence() alone, so that each measure's own cost can be read off; the
+// motion hint is the ground-truth motion relative to the reference frame.
 #include <benchmark/benchmark.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/point_cloud.h>
@@ -22,12 +25,13 @@
 #include <string>
 #include <vector>
 
-#include "slamadapt/runtime/divergence.hpp"
-#include "slamadapt/runtime/divergence_exact.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/divergence/divergence_exact.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 
 namespace {
 
+using namespace slamadapt;
 using namespace slamadapt::runtime;
 
 constexpr int kFrames = 16;
@@ -63,9 +67,26 @@ DivergenceOptions options_for(MeasureSet measures, int stride = 4) {
   return o;
 }
 
-/// Fast path: signature of frame i + divergence against the reference (frame 0).
-void run_fast(benchmark::State& state, const DivergenceOptions& o) {
+/// The ground-truth motion of frame i relative to frame 0 as a hint (what SLAM's prediction gives).
+const std::vector<MotionHint>& hints() {
+  static const std::vector<MotionHint> made = [] {
+    const auto& fs = frames();
+    std::vector<MotionHint> out(fs.size());
+    for (size_t i = 0; i < fs.size(); ++i) {
+      if (fs[i].T_world_cam_gt && fs[0].T_world_cam_gt) {
+        out[i].T_ref_cur = fs[0].T_world_cam_gt->inverse() * *fs[i].T_world_cam_gt;
+      }
+    }
+    return out;
+  }();
+  return made;
+}
+
+/// Fast path: signature of frame i + divergence against the reference (frame 0), with the
+/// ground-truth motion as the hint when `with_hint`.
+void run_fast(benchmark::State& state, const DivergenceOptions& o, bool with_hint = false) {
   const auto& fs = frames();
+  const auto& hs = hints();
   const DivergenceEngine engine(o);
   FrameSignature reference, current;
   if (engine.compute_signature(fs[0], reference) != DivergenceStatus::kOk) {
@@ -75,11 +96,44 @@ void run_fast(benchmark::State& state, const DivergenceOptions& o) {
   size_t i = 1;
   for (auto _ : state) {
     (void)engine.compute_signature(fs[i], current);
-    const Divergence d = engine.divergence(current, reference);
+    const Divergence d = engine.divergence(current, reference, with_hint ? hs[i] : MotionHint{});
     benchmark::DoNotOptimize(d);
     i = i % kFrames + 1;
   }
   state.counters["normals"] = current.normal_count();
+}
+
+/// Only the per-frame signature (for the motion measures: the shared low-res level and what the
+/// measure adds to it).
+void run_signature(benchmark::State& state, const DivergenceOptions& o) {
+  const auto& fs = frames();
+  const DivergenceEngine engine(o);
+  FrameSignature current;
+  size_t i = 1;
+  for (auto _ : state) {
+    (void)engine.compute_signature(fs[i], current);
+    benchmark::DoNotOptimize(current.low_res().grey.data());
+    i = i % kFrames + 1;
+  }
+}
+
+/// Only divergence() on signatures computed beforehand: what a measure costs once the level exists.
+void run_divergence(benchmark::State& state, const DivergenceOptions& o, bool with_hint) {
+  const auto& fs = frames();
+  const auto& hs = hints();
+  const DivergenceEngine engine(o);
+  std::vector<FrameSignature> sigs(fs.size());
+  for (size_t k = 0; k < fs.size(); ++k) (void)engine.compute_signature(fs[k], sigs[k]);
+  size_t i = 1;
+  double iterations = 0.0;
+  for (auto _ : state) {
+    const Divergence d = engine.divergence(sigs[i], sigs[0], with_hint ? hs[i] : MotionHint{});
+    benchmark::DoNotOptimize(d);
+    iterations += d.align_iterations;
+    i = i % kFrames + 1;
+  }
+  state.counters["align_iterations"] =
+      benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
 }
 
 void BM_IntensityFast(benchmark::State& state) {
@@ -105,6 +159,60 @@ void BM_AllMeasuresFast(benchmark::State& state) {
                         Measure::kIntensityEmd,
                         Measure::kIntensityWindowedKl,
                         Measure::kIntensityExposureKl}));
+}
+
+// --- motion measures (docs/divergence.md, "Cost") ---
+void BM_LowResLevel(benchmark::State& state) {
+  // Photometric adds nothing to the signature: this is the shared level alone.
+  run_signature(state, options_for({Measure::kPhotometric}));
+}
+void BM_AlignSignature(benchmark::State& state) {
+  run_signature(state, options_for({Measure::kAlign}));
+}
+void BM_PhotometricFast(benchmark::State& state) {
+  run_fast(state, options_for({Measure::kPhotometric}));
+}
+void BM_GeometricFast(benchmark::State& state) {
+  run_fast(state, options_for({Measure::kGeometric}));
+}
+void BM_FlowFast(benchmark::State& state) { run_fast(state, options_for({Measure::kFlow}), true); }
+void BM_AlignFast(benchmark::State& state) { run_fast(state, options_for({Measure::kAlign})); }
+void BM_PhotometricDivergence(benchmark::State& state) {
+  run_divergence(state, options_for({Measure::kPhotometric}), false);
+}
+void BM_GeometricDivergence(benchmark::State& state) {
+  run_divergence(state, options_for({Measure::kGeometric}), false);
+}
+void BM_FlowDivergence(benchmark::State& state) {
+  run_divergence(state, options_for({Measure::kFlow}), true);
+}
+/// Align from the identity (no hint) and from the ground-truth motion (a perfect prediction).
+void BM_AlignDivergence(benchmark::State& state) {
+  run_divergence(state, options_for({Measure::kAlign}), state.range(0) != 0);
+}
+void BM_AlignFullLevelDivergence(benchmark::State& state) {
+  DivergenceOptions o = options_for({Measure::kAlign});
+  o.align_half_resolution = false;
+  run_divergence(state, o, false);
+}
+void BM_MotionMeasuresFast(benchmark::State& state) {
+  run_fast(
+      state,
+      options_for({Measure::kPhotometric, Measure::kGeometric, Measure::kFlow, Measure::kAlign}),
+      true);
+}
+void BM_EveryMeasureFast(benchmark::State& state) {
+  run_fast(state,
+           options_for({Measure::kIntensityKl,
+                        Measure::kDepthKl,
+                        Measure::kIntensityEmd,
+                        Measure::kIntensityWindowedKl,
+                        Measure::kIntensityExposureKl,
+                        Measure::kPhotometric,
+                        Measure::kGeometric,
+                        Measure::kFlow,
+                        Measure::kAlign}),
+           true);
 }
 
 void run_exact(benchmark::State& state, const DivergenceOptions& o) {
@@ -194,6 +302,19 @@ BENCHMARK(BM_DepthExact)->Arg(4)->Arg(1)->ArgName("stride")->Unit(benchmark::kMi
 BENCHMARK(BM_DepthNaivePcl)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BothFast)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_AllMeasuresFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LowResLevel)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AlignSignature)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhotometricFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GeometricFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlowFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AlignFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhotometricDivergence)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GeometricDivergence)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlowDivergence)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AlignDivergence)->Arg(0)->Arg(1)->ArgName("hint")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AlignFullLevelDivergence)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MotionMeasuresFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EveryMeasureFast)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -17,9 +17,9 @@
 #include <opencv2/rgbd.hpp>
 #include <sstream>
 
-#include "../unit/kinfu_run.hpp"
-#include "slamadapt/runtime/map_score.hpp"
-#include "slamadapt/runtime/synthetic.hpp"
+#include "kinfu_run.hpp"
+#include "slamadapt/runtime/lab/map_score.hpp"
+#include "slamadapt/runtime/sources/synthetic.hpp"
 #include "slamadapt/slam/factory.hpp"
 #include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/params.hpp"
@@ -27,7 +27,7 @@
 
 namespace {
 
-using slamadapt::runtime::Frame;
+using slamadapt::Frame;
 namespace runtime = slamadapt::runtime;
 namespace slam = slamadapt::slam;
 namespace test = slamadapt::test;

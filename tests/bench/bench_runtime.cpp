@@ -15,10 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "../unit/runtime_test_fakes.hpp"
-#include "slamadapt/runtime/battery_reader.hpp"
-#include "slamadapt/runtime/runtime.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "runtime_test_fakes.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
+#include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/metrics.hpp"
 
 namespace {
@@ -31,6 +32,8 @@ std::string data_dir() {
   return SLAMADAPT_DEFAULT_DATA_DIR;
 }
 
+// Arg 0: frames; arg 1: 0 = the paper's divergence gate, 1 = the budget gate on the default motion
+// measure (photometric) at 1/3, 2 = the budget gate on all four motion measures.
 void BM_RuntimeGateWork(benchmark::State& state) {
   const std::string tum = data_dir() + "/tum_fr1_rpy";
   if (!std::filesystem::exists(tum)) {
@@ -41,20 +44,23 @@ void BM_RuntimeGateWork(benchmark::State& state) {
   so.load_colour = false;
   so.max_frames = 60;  // 60 real frames in memory (~90 MB), replayed in a loop
   auto source = rt::open_source("tum:" + tum, so);
-  std::vector<rt::Frame> frames;
-  rt::Frame f;
+  std::vector<slamadapt::Frame> frames;
+  slamadapt::Frame f;
   while (source->next(f).status == rt::PullStatus::kFrame) frames.push_back(f);
 
   rt::RunSummary summary;
   for (auto _ : state) {
     rt::RuntimeOptions o;
     o.block_when_full = true;
+    if (state.range(1) == 1) rt::apply_gate_spec("budget", o);
+    if (state.range(1) == 2) rt::apply_gate_spec("budget:photometric+geometric+flow+align", o);
+    o.gate.budget.keep_fraction = 1.0 / 3.0;
     rt::Runtime runtime(o, std::make_unique<slamadapt::test::QuietPipeline>(), {}, rt::make_fixed_battery(0.7));
     runtime.start();
-    rt::Frame push_frame;
+    slamadapt::Frame push_frame;
     const int n = int(state.range(0));
     for (int i = 0; i < n; ++i) {
-      const rt::Frame& src = frames[std::size_t(i) % frames.size()];
+      const slamadapt::Frame& src = frames[std::size_t(i) % frames.size()];
       push_frame.t_s = i / 30.0;
       push_frame.index = i;
       push_frame.intrinsics = src.intrinsics;
@@ -77,7 +83,12 @@ void BM_RuntimeGateWork(benchmark::State& state) {
   state.counters["decision_latency_p99_ms"] = summary.decision_latency_ms.p99_ms;
   state.counters["kept"] = double(summary.counters.kept_by_gate);
 }
-BENCHMARK(BM_RuntimeGateWork)->Arg(600)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RuntimeGateWork)
+    ->Args({600, 0})
+    ->Args({600, 1})
+    ->Args({600, 2})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 struct RssSampler final : rt::RuntimeObserver {
   std::int64_t every = 500;
@@ -104,7 +115,7 @@ void BM_RuntimeMemoryFlat(benchmark::State& state) {
         rt::open_source("synthetic:alternating?seed=1&frames=" + std::to_string(frames), so);
     rt::RuntimeOptions o;
     o.block_when_full = true;
-    o.gate_mode = rt::GateMode::kEveryFrame;  // every frame through every thread
+    o.gate.mode = slamadapt::policies::GateMode::kEveryFrame;  // every frame through every thread
     auto sampler = std::make_shared<RssSampler>();
     sampler->warmup_index = frames / 10;
     rt::Runtime runtime(o, std::make_unique<slamadapt::test::QuietPipeline>(), {}, rt::make_fixed_battery(1.0));

@@ -4,11 +4,12 @@
 
 #include <filesystem>
 
-#include "slamadapt/runtime/sources.hpp"
-#include "slamadapt/runtime/synthetic.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
+#include "slamadapt/runtime/sources/synthetic.hpp"
 
 namespace {
 
+using namespace slamadapt;  // frame types
 using namespace slamadapt::runtime;
 
 // args: preset, width, noise, parallel

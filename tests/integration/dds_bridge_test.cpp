@@ -13,8 +13,8 @@
 
 #include "dds_test_util.hpp"
 #include "slamadapt/policies/frame_gate.hpp"
-#include "slamadapt/runtime/dds_bridge.hpp"
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 #include "test_data.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include "dds_test_util.hpp"
 #include "px4_msgs.h"
 #include "sensor_msgs.h"
-#include "slamadapt/runtime/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_bridge.hpp"
 #include "slamadapt_msgs.h"
 #include "std_msgs.h"
 

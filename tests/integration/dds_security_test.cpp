@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "dds_test_util.hpp"
-#include "slamadapt/runtime/dds_bridge.hpp"
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 #include "test_data.hpp"
 
 namespace {

@@ -11,11 +11,12 @@
 
 #include "dds_test_util.hpp"
 #include "sensor_msgs.h"
-#include "slamadapt/runtime/dds_source.hpp"
-#include "slamadapt/runtime/sources.hpp"
+#include "slamadapt/runtime/dds/dds_source.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 
 namespace {
 
+using namespace slamadapt;  // frame types
 using namespace slamadapt::runtime;
 using namespace std::chrono_literals;
 

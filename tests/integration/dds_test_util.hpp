@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "slamadapt/runtime/dds.hpp"
+#include "slamadapt/runtime/dds/dds.hpp"
 
 extern char** environ;
 

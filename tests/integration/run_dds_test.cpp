@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "dds_test_util.hpp"
-#include "slamadapt/runtime/dds_clients.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
 #include "spawn_program.hpp"
 #include "test_data.hpp"
 

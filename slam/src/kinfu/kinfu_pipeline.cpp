@@ -1,21 +1,22 @@
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
+// KinfuPipeline: the frame loop of the built-in pipeline (preprocess, track, fuse, shift, raycast),
+// loss and recovery, parameter changes, rendering and map export. Tracking itself is in icp.cpp,
+// the parameter table in kinfu_params.cpp.
 #include <tbb/task_arena.h>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
+#include <cstdint>
 #include <fstream>
-#include <limits>
 #include <memory>
-#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
+#include "icp.hpp"
+#include "kinfu_config.hpp"
 #include "preprocess.hpp"
 #include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/params.hpp"
@@ -25,131 +26,20 @@ namespace slamadapt::slam {
 namespace {
 
 using detail::Camera;
+using detail::KinfuConfig;
+using detail::kLevels;
 using detail::LiveLevel;
 using detail::ModelLevel;
 using Clock = std::chrono::steady_clock;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-constexpr int kLevels = 3;
-constexpr float kNormalCosThreshold = 0.8f;  // ~37 degrees between live and model normals
 constexpr float kRaycastNear_m = 0.2f;
-constexpr int kMinCoarseValid = 300;
 // The cube's centre sits this fraction of its size ahead of the camera when it is placed, and the
 // volume shifts once the point there is more than kShiftAfter of the size off the centre.
 constexpr float kViewCentreAhead = 0.375f;
-constexpr float kShiftAfter = 0.125f;  // coarse ICP levels with fewer valid live pixels are skipped
+constexpr float kShiftAfter = 0.125f;
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-/// The parameters as typed values (what the per-frame code reads).
-struct Config {
-  int compute_size_ratio = 2;
-  int volume_resolution = 256;
-  double volume_size_m = 4.0;
-  double mu_m = 0.04;
-  double icp_threshold = 1e-5;
-  std::array<int, kLevels> icp_iterations{10, 5, 4};
-  int tracking_rate = 1;
-  int integration_rate = 1;
-  double depth_cutoff_m = 4.0;
-  bool photometric = true;
-  double icp_rgb_weight = 10.0;
-  bool bilateral_filter = true;
-  double icp_distance_threshold_m = 0.1;
-  int max_weight = 64;
-  int threads = 0;
-  double degraded_inlier_ratio = 0.3;
-  double lost_inlier_ratio = 0.1;
-  double max_pose_jump_m = 0.15;
-  double max_pose_jump_deg = 20.0;
-  int lost_frames_before_restart = 5;
-  bool volume_shift = true;
-
-  static Config from(const ParamSet& p) {
-    Config c;
-    c.compute_size_ratio = int(get_int(p, "compute_size_ratio"));
-    c.volume_resolution = int(get_int(p, "volume_resolution"));
-    c.volume_size_m = get_real(p, "volume_size");
-    c.mu_m = get_real(p, "mu");
-    c.icp_threshold = get_real(p, "icp_threshold");
-    c.icp_iterations = {int(get_int(p, "icp_iterations_l0")), int(get_int(p, "icp_iterations_l1")),
-                        int(get_int(p, "icp_iterations_l2"))};
-    c.tracking_rate = int(get_int(p, "tracking_rate"));
-    c.integration_rate = int(get_int(p, "integration_rate"));
-    c.depth_cutoff_m = get_real(p, "depth_cutoff");
-    c.photometric = get_bool(p, "photometric");
-    c.icp_rgb_weight = get_real(p, "icp_rgb_weight");
-    c.bilateral_filter = get_bool(p, "bilateral_filter");
-    c.icp_distance_threshold_m = get_real(p, "icp_distance_threshold");
-    c.max_weight = int(get_int(p, "max_weight"));
-    c.threads = int(get_int(p, "threads"));
-    c.degraded_inlier_ratio = get_real(p, "degraded_inlier_ratio");
-    c.lost_inlier_ratio = get_real(p, "lost_inlier_ratio");
-    c.max_pose_jump_m = get_real(p, "max_pose_jump");
-    c.max_pose_jump_deg = get_real(p, "max_pose_jump_deg");
-    c.lost_frames_before_restart = int(get_int(p, "lost_frames_before_restart"));
-    c.volume_shift = get_bool(p, "volume_shift");
-    return c;
-  }
-};
-
-ParamDescription make_int(std::string name, std::int64_t def, double lo, double hi, ApplyMode mode,
-                          std::string unit, std::string doc) {
-  return {std::move(name), ParamType::kInt, lo, hi, {}, def, mode, std::move(unit), std::move(doc)};
-}
-ParamDescription make_real(std::string name, double def, double lo, double hi, ApplyMode mode,
-                           std::string unit, std::string doc) {
-  return {std::move(name), ParamType::kReal, lo, hi, {}, def, mode, std::move(unit), std::move(doc)};
-}
-ParamDescription make_bool(std::string name, bool def, ApplyMode mode, std::string doc) {
-  return {std::move(name), ParamType::kBool, 0, 1, {}, def, mode, "", std::move(doc)};
-}
-
-/// Normal equations of one Gauss-Newton step, summed over pixels.
-struct Accumulator {
-  Matrix6d A_icp = Matrix6d::Zero();
-  Vector6d b_icp = Vector6d::Zero();
-  Matrix6d A_rgb = Matrix6d::Zero();
-  Vector6d b_rgb = Vector6d::Zero();
-  double icp_sq = 0.0;
-  int icp_count = 0;
-  int rgb_count = 0;
-  int valid = 0;
-  int projected = 0;  ///< live pixels that land on a model pixel with a surface
-
-  void join(const Accumulator& o) {
-    A_icp += o.A_icp;
-    b_icp += o.b_icp;
-    A_rgb += o.A_rgb;
-    b_rgb += o.b_rgb;
-    icp_sq += o.icp_sq;
-    icp_count += o.icp_count;
-    rgb_count += o.rgb_count;
-    valid += o.valid;
-    projected += o.projected;
-  }
-};
-
-/// exp of a twist (v, w) as a rigid transform (rotation by angle-axis, translation v).
-Eigen::Isometry3f twist_to_transform(const Vector6d& xi) {
-  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
-  const Eigen::Vector3d w = xi.tail<3>();
-  const double angle = w.norm();
-  if (angle > 1e-12) {
-    T.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix().cast<float>();
-  }
-  T.translation() = xi.head<3>().cast<float>();
-  return T;
-}
-
-/// The truncation distance in use: the `mu` parameter, but at least two voxels. With less, the
-/// zero crossing often falls between an observed voxel and an unobserved one behind the surface
-/// (fusion skips voxels more than mu behind it), and the raycast misses the surface.
-float effective_mu(const Config& c) {
-  return float(std::max(c.mu_m, 2.0 * c.volume_size_m / double(c.volume_resolution)));
 }
 
 double rotation_angle_deg(const Eigen::Matrix3f& R) {
@@ -159,68 +49,10 @@ double rotation_angle_deg(const Eigen::Matrix3f& R) {
 
 }  // namespace
 
-std::vector<ParamDescription> kinfu_param_descriptions() {
-  using enum ApplyMode;
-  std::vector<ParamDescription> d;
-  ParamDescription ratio = make_int("compute_size_ratio", 2, 1, 8, kLive, "",
-                                    "input downsampling factor before processing (640x480 / 2 = "
-                                    "320x240); the map is kept");
-  ratio.choices = {"1", "2", "4", "8"};
-  d.push_back(ratio);
-  d.push_back(make_int("volume_resolution", 256, 32, 512, kResample, "voxels",
-                       "TSDF voxels per side (memory 4 B/voxel)"));
-  d.push_back(make_real("volume_size", 4.0, 0.5, 10.0, kResample, "m",
-                        "side of the TSDF cube; the camera starts at its centre in x/y, 1/8 in z"));
-  d.push_back(make_real("mu", 0.04, 0.005, 0.5, kResample, "m",
-                        "truncation distance of the TSDF (stored distances are re-normalised)"));
-  d.push_back(make_real("icp_threshold", 1e-5, 1e-9, 1e-1, kLive, "",
-                        "ICP stops at a level when the norm of the pose update (rad, m) is below"));
-  d.push_back(make_int("icp_iterations_l0", 10, 0, 50, kLive, "iterations",
-                       "ICP iterations at the finest pyramid level"));
-  d.push_back(make_int("icp_iterations_l1", 5, 0, 50, kLive, "iterations",
-                       "ICP iterations at the middle pyramid level (1/2 resolution)"));
-  d.push_back(make_int("icp_iterations_l2", 4, 0, 50, kLive, "iterations",
-                       "ICP iterations at the coarsest pyramid level (1/4 resolution)"));
-  d.push_back(make_int("tracking_rate", 1, 1, 30, kLive, "frames",
-                       "track every k-th frame; the others return the last pose"));
-  d.push_back(make_int("integration_rate", 1, 1, 30, kLive, "frames",
-                       "fuse every k-th tracked frame into the TSDF"));
-  d.push_back(make_real("depth_cutoff", 4.0, 0.3, 10.0, kLive, "m",
-                        "depth beyond this is ignored (tracking and fusion)"));
-  d.push_back(make_bool("photometric", true, kLive,
-                        "add the photometric (intensity) term to ICP, as ElasticFusion"));
-  d.push_back(make_real("icp_rgb_weight", 10.0, 0.01, 10000.0, kLive, "",
-                        "relative weight of ICP vs RGB: cost = w * E_icp[m^2] + E_rgb[(I/255)^2] "
-                        "(ElasticFusion's -i)"));
-  d.push_back(make_bool("bilateral_filter", true, kLive, "bilateral filter of depth before ICP"));
-  d.push_back(make_real("icp_distance_threshold", 0.1, 0.01, 0.5, kLive, "m",
-                        "largest point distance of an ICP correspondence"));
-  d.push_back(make_int("max_weight", 64, 1, 255, kLive, "",
-                       "cap of the TSDF fusion weight (lower adapts faster to change)"));
-  d.push_back(make_int("threads", 0, 0, 64, kLive, "threads", "worker threads (0 = all cores)"));
-  d.push_back(make_real("degraded_inlier_ratio", 0.3, 0.0, 1.0, kLive, "",
-                        "below this ICP inlier ratio a frame is kDegraded (still fused)"));
-  d.push_back(make_real("lost_inlier_ratio", 0.1, 0.0, 1.0, kLive, "",
-                        "below this ICP inlier ratio a frame is kLost (pose kept)"));
-  d.push_back(make_real("max_pose_jump", 0.15, 0.01, 10.0, kLive, "m",
-                        "a larger translation between two tracked frames is kLost"));
-  d.push_back(make_real("max_pose_jump_deg", 20.0, 0.5, 180.0, kLive, "deg",
-                        "a larger rotation between two tracked frames is kLost"));
-  d.push_back(make_int("lost_frames_before_restart", 5, 1, 10000, kLive, "frames",
-                       "after this many kLost frames in a row, a new map starts at the last good "
-                       "pose"));
-  d.push_back(make_bool("volume_shift", true, kLive,
-                        "the volume follows the camera: when the point 3/8 of volume_size ahead "
-                        "of the camera is more than 1/8 of it from the volume's centre, the TSDF "
-                        "shifts by whole voxels to centre it (as Kintinuous); what leaves is "
-                        "forgotten"));
-  return d;
-}
-
 struct KinfuPipeline::Impl {
   std::vector<ParamDescription> descriptions = kinfu_param_descriptions();
-  ParamSet params = default_params(descriptions);
-  Config config = Config::from(params);
+  KinfuConfig config = KinfuConfig::defaults();  ///< in effect; params() is made from it
+
   std::unique_ptr<tbb::task_arena> arena;
   int arena_threads = -1;
 
@@ -239,13 +71,13 @@ struct KinfuPipeline::Impl {
   bool pending_model_refresh = false;  ///< a change (size, ratio, resample) invalidated the model
   KinfuStats stats;
 
-  runtime::DepthImage raw_depth;  ///< downsampled, unfiltered (fused)
+  slamadapt::DepthImage raw_depth;  ///< downsampled, unfiltered (fused)
   std::array<LiveLevel, kLevels> live;
   std::array<ModelLevel, kLevels> model;
   detail::ModelView view;
   mutable detail::ModelView render_view;
 
-  [[nodiscard]] float mu() const { return effective_mu(config); }
+  [[nodiscard]] float mu() const { return detail::effective_mu(config); }
 
   void ensure_arena() {
     if (arena && arena_threads == config.threads) return;
@@ -267,7 +99,8 @@ struct KinfuPipeline::Impl {
 
   /// Shifts the volume by whole voxels when the camera's view centre (kViewCentreAhead of the cube
   /// ahead of the camera, where place_volume puts the cube's centre) has moved more than
-  /// kShiftAfter of the cube away from the cube's centre. Returns whether it shifted (the model must then be re-raycast).
+  /// kShiftAfter of the cube away from the cube's centre. Returns whether it shifted (the model
+  /// must then be re-raycast).
   bool follow_camera() {
     const float s = volume.size_m();
     const Eigen::Vector3f focus = T_vol_cam * Eigen::Vector3f(0.0f, 0.0f, kViewCentreAhead * s);
@@ -312,158 +145,6 @@ struct KinfuPipeline::Impl {
                      float(config.depth_cutoff_m), config.max_weight);
     have_map = true;
     ++stats.integrated;
-  }
-
-  /// One Gauss-Newton linearisation at level `l` around `T` (live camera in the volume frame).
-  Accumulator linearise(int l, const Eigen::Isometry3f& T, bool with_rgb) const {
-    const LiveLevel& lv = live[l];
-    const ModelLevel& md = model[l];
-    const Eigen::Isometry3f T_model_vol = T_vol_model.inverse();
-    const Eigen::Matrix3f Rm_t = T_model_vol.linear();
-    const Camera& mc = md.cam;
-    const int w = lv.cam.width;
-    const int h = lv.cam.height;
-    const float dist2 = float(config.icp_distance_threshold_m * config.icp_distance_threshold_m);
-    const float huber = 10.0f / 255.0f;
-    return tbb::parallel_reduce(
-        tbb::blocked_range<int>(0, h), Accumulator{},
-        [&](const tbb::blocked_range<int>& rows, Accumulator acc) {
-          for (int y = rows.begin(); y != rows.end(); ++y) {
-            for (int x = 0; x < w; ++x) {
-              const auto i = std::size_t(y) * std::size_t(w) + std::size_t(x);
-              const Eigen::Vector3f& p = lv.vertex[i];
-              const Eigen::Vector3f& n = lv.normal[i];
-              if (std::isnan(p.x()) || std::isnan(n.x())) continue;
-              ++acc.valid;
-              const Eigen::Vector3f wp = T * p;
-              const Eigen::Vector3f q = T_model_vol * wp;
-              if (q.z() <= 0.0f) continue;
-              const float uf = mc.fx * q.x() / q.z() + mc.cx;
-              const float vf = mc.fy * q.y() / q.z() + mc.cy;
-              const int u = int(std::lround(uf));
-              const int v = int(std::lround(vf));
-              if (u < 0 || v < 0 || u >= mc.width || v >= mc.height) continue;
-              const auto j = std::size_t(v) * std::size_t(mc.width) + std::size_t(u);
-              const Eigen::Vector3f& m = md.point_vol[j];
-              if (std::isnan(m.x())) continue;
-              ++acc.projected;
-              if ((wp - m).squaredNorm() > dist2) continue;
-              const Eigen::Vector3f& nm = md.normal_vol[j];
-              if ((T.linear() * n).dot(nm) < kNormalCosThreshold) continue;
-              const float r = nm.dot(wp - m);
-              Vector6d J;
-              J.head<3>() = nm.cast<double>();
-              J.tail<3>() = wp.cross(nm).cast<double>();
-              acc.A_icp.selfadjointView<Eigen::Upper>().rankUpdate(J);
-              acc.b_icp += J * double(r);
-              acc.icp_sq += double(r) * double(r);
-              ++acc.icp_count;
-              if (!with_rgb) continue;
-              // Photometric residual against the model's fused intensity (bilinear).
-              const int u0 = int(std::floor(uf));
-              const int v0 = int(std::floor(vf));
-              if (u0 < 0 || v0 < 0 || u0 + 1 >= mc.width || v0 + 1 >= mc.height) continue;
-              const float a = uf - float(u0);
-              const float b = vf - float(v0);
-              const auto k00 = std::size_t(v0) * std::size_t(mc.width) + std::size_t(u0);
-              const std::size_t ks[4] = {k00, k00 + 1, k00 + std::size_t(mc.width),
-                                         k00 + std::size_t(mc.width) + 1};
-              const float wk[4] = {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b};
-              float im = 0.0f, gx = 0.0f, gy = 0.0f;
-              bool ok = true;
-              for (int c = 0; c < 4; ++c) {
-                const float gxc = md.grad_x[ks[c]];
-                if (std::isnan(gxc)) {
-                  ok = false;
-                  break;
-                }
-                im += wk[c] * md.intensity[ks[c]];
-                gx += wk[c] * gxc;
-                gy += wk[c] * md.grad_y[ks[c]];
-              }
-              if (!ok) continue;
-              const float rr = (im - lv.intensity[i]) / 255.0f;
-              const float iz = 1.0f / q.z();
-              Eigen::Matrix<float, 1, 3> dI_dq;
-              dI_dq << gx * mc.fx * iz, gy * mc.fy * iz,
-                  -(gx * mc.fx * q.x() + gy * mc.fy * q.y()) * iz * iz;
-              dI_dq /= 255.0f;
-              const Eigen::Matrix<float, 1, 3> g = dI_dq * Rm_t;  // d r / d wp
-              Vector6d Jr;
-              Jr.head<3>() = g.transpose().cast<double>();
-              Jr.tail<3>() = wp.cross(g.transpose()).cast<double>();
-              const float ar = std::abs(rr);
-              const double wgt = ar <= huber ? 1.0 : double(huber / ar);
-              acc.A_rgb.selfadjointView<Eigen::Upper>().rankUpdate(Jr, wgt);
-              acc.b_rgb += Jr * (wgt * double(rr));
-              ++acc.rgb_count;
-            }
-          }
-          return acc;
-        },
-        [](Accumulator a, const Accumulator& b) {
-          a.join(b);
-          return a;
-        });
-  }
-
-  struct TrackOutcome {
-    Eigen::Isometry3f T;
-    double inlier_ratio = 0.0;
-    double rms_m = 0.0;
-    double coverage = 0.0;
-    bool solved = true;
-  };
-
-  TrackOutcome track(const Eigen::Isometry3f& T_init) const {
-    TrackOutcome out{T_init};
-    Eigen::Isometry3f T = T_init;
-    const bool with_rgb = config.photometric;
-    const double w_icp = config.icp_rgb_weight;
-    for (int l = kLevels - 1; l >= 0; --l) {
-      for (int it = 0; it < config.icp_iterations[std::size_t(l)]; ++it) {
-        const Accumulator acc = linearise(l, T, with_rgb);
-        if (l == 0) {
-          out.inlier_ratio = acc.valid > 0 ? double(acc.icp_count) / double(acc.valid) : 0.0;
-          out.rms_m = acc.icp_count > 0 ? std::sqrt(acc.icp_sq / acc.icp_count) : 0.0;
-          out.coverage = acc.valid > 0 ? double(acc.projected) / double(acc.valid) : 0.0;
-        }
-        // A coarse level with few valid live pixels (e.g. surfaces at grazing angles lose their
-        // normals when binned) cannot constrain the pose and may pull it away: go finer instead.
-        if (l > 0 && acc.valid < kMinCoarseValid) break;
-        if (acc.icp_count < 6) {
-          out.solved = false;
-          break;
-        }
-        Matrix6d A = acc.A_icp.selfadjointView<Eigen::Upper>();
-        Vector6d b = acc.b_icp;
-        if (with_rgb && acc.rgb_count > 6) {
-          A = w_icp * A + Matrix6d(acc.A_rgb.selfadjointView<Eigen::Upper>());
-          b = w_icp * b + acc.b_rgb;
-        }
-        const Eigen::LDLT<Matrix6d> ldlt(A);
-        if (ldlt.info() != Eigen::Success) {
-          out.solved = false;
-          break;
-        }
-        const Vector6d xi = -ldlt.solve(b);
-        if (!xi.allFinite()) {
-          out.solved = false;
-          break;
-        }
-        T = twist_to_transform(xi) * T;
-        if (xi.norm() < config.icp_threshold) break;
-      }
-      if (!out.solved) break;
-    }
-    // Inlier statistics at the final pose when level 0 ran no iteration (or stopped early).
-    if (config.icp_iterations[0] == 0 && out.solved) {
-      const Accumulator acc = linearise(0, T, false);
-      out.inlier_ratio = acc.valid > 0 ? double(acc.icp_count) / double(acc.valid) : 0.0;
-      out.rms_m = acc.icp_count > 0 ? std::sqrt(acc.icp_sq / acc.icp_count) : 0.0;
-    }
-    out.T = T;
-    return out;
   }
 
   /// Sets the frame geometry (buffers) for an input of w x h; returns true when it changed.
@@ -533,6 +214,7 @@ struct KinfuPipeline::Impl {
                                                float(config.depth_cutoff_m), raw_depth,
                                                live[0].intensity);
     const int total = live[0].cam.width * live[0].cam.height;
+    res.quality.valid_depth_fraction = double(valid) / double(total);
     if (valid < std::max(64, total / 100)) {
       res.timings.preprocess_ms = ms_since(t_pre);
       return reject("no valid depth (" + std::to_string(valid) + " of " + std::to_string(total) +
@@ -579,7 +261,8 @@ struct KinfuPipeline::Impl {
     }
 
     const auto t_track = Clock::now();
-    const TrackOutcome tr = track(T_vol_cam);
+    const detail::TrackOutcome tr =
+        detail::track_frame_to_model(live, model, T_vol_model, config, T_vol_cam);
     ++stats.tracked;
     ++tracked_counter;
     res.timings.track_ms = ms_since(t_track);
@@ -587,9 +270,15 @@ struct KinfuPipeline::Impl {
     stats.last_icp_rms_m = tr.rms_m;
     stats.last_model_coverage = tr.coverage;
 
-    const Eigen::Isometry3f delta = T_vol_cam.inverse() * tr.T;
+    const Eigen::Isometry3f delta = T_vol_cam.inverse() * tr.T_vol_cam;
     const double jump_m = delta.translation().norm();
     const double jump_deg = rotation_angle_deg(delta.linear());
+    constexpr double kUnknown = TrackingQuality::kUnknown;
+    res.quality.inlier_fraction = tr.measured ? tr.inlier_ratio : 0.0;  // !measured: ICP gave up
+    res.quality.residual_m = tr.inliers > 0 ? tr.rms_m : kUnknown;
+    res.quality.model_coverage = tr.measured ? tr.coverage : kUnknown;
+    res.quality.pose_change_m = tr.solved ? jump_m : kUnknown;
+    res.quality.pose_change_deg = tr.solved ? jump_deg : kUnknown;
     std::ostringstream why;
     why.precision(3);
     if (!tr.solved) {
@@ -626,7 +315,7 @@ struct KinfuPipeline::Impl {
       return finish(res);
     }
     lost_streak = 0;
-    T_vol_cam = tr.T;
+    T_vol_cam = tr.T_vol_cam;
     if (tr.inlier_ratio < config.degraded_inlier_ratio) {
       res.status = TrackingStatus::kDegraded;
       std::ostringstream d;
@@ -657,25 +346,25 @@ struct KinfuPipeline::Impl {
   }
 
   ApplyResult apply(const ParamSet& update) {
-    const ParamSet merged = merge_params(descriptions, params, update, "kinfu");
+    const ParamSet current = config.to_params();
+    const ParamSet merged = merge_params(descriptions, current, update, "kinfu");
     ApplyResult result;
     for (const auto& [name, value] : merged) {
-      if (params.at(name) == value) continue;
+      if (current.at(name) == value) continue;
       result.changed.push_back(name);
       const auto mode = find_param(descriptions, name)->apply;
       if (int(mode) > int(result.cost)) result.cost = mode;
     }
-    const Config old = config;
-    params = merged;
-    config = Config::from(params);
+    const KinfuConfig old = config;
+    config = KinfuConfig::from(merged);
     ensure_arena();
     if (!started || result.changed.empty()) return result;
     const bool resample = config.volume_resolution != old.volume_resolution ||
                           config.volume_size_m != old.volume_size_m || config.mu_m != old.mu_m;
     if (resample) {
       arena->execute([&] {
-        volume.resample(config.volume_resolution, float(config.volume_size_m), effective_mu(old),
-                        effective_mu(config));
+        volume.resample(config.volume_resolution, float(config.volume_size_m),
+                        detail::effective_mu(old), detail::effective_mu(config));
       });
       // Same centre: the new corner sits half the size difference further in.
       const double shift = 0.5 * (old.volume_size_m - config.volume_size_m);
@@ -709,8 +398,7 @@ void KinfuPipeline::start(const ParamSet& params, const Eigen::Isometry3d& T_wor
   Impl& s = *impl_;
   const ParamSet merged = merge_params(s.descriptions, default_params(s.descriptions), params,
                                        "kinfu");
-  s.params = merged;
-  s.config = Config::from(merged);
+  s.config = KinfuConfig::from(merged);
   s.ensure_arena();
   s.stats = KinfuStats{};
   s.frame_counter = 0;
@@ -731,7 +419,7 @@ TrackResult KinfuPipeline::process(const Frame& frame) {
 
 ApplyResult KinfuPipeline::apply_params(const ParamSet& params) { return impl_->apply(params); }
 
-ParamSet KinfuPipeline::params() const { return impl_->params; }
+ParamSet KinfuPipeline::params() const { return impl_->config.to_params(); }
 
 double KinfuPipeline::render(const Eigen::Isometry3d& T_world_cam, const Intrinsics& intrinsics,
                              IntensityImage& intensity, DepthImage& depth_m) const {

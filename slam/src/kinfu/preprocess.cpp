@@ -29,8 +29,8 @@ Camera half(const Camera& cam) {
           (cam.cy + 0.5f) * 0.5f - 0.5f, cam.width / 2, cam.height / 2};
 }
 
-int downsample_frame(const runtime::DepthImage& depth_m, const runtime::IntensityImage& grey,
-                     int ratio, float cutoff_m, runtime::DepthImage& depth_out,
+int downsample_frame(const slamadapt::DepthImage& depth_m, const slamadapt::IntensityImage& grey,
+                     int ratio, float cutoff_m, slamadapt::DepthImage& depth_out,
                      std::vector<float>& grey_out) {
   const int w = depth_m.width / ratio;
   const int h = depth_m.height / ratio;
@@ -66,7 +66,7 @@ int downsample_frame(const runtime::DepthImage& depth_m, const runtime::Intensit
   return valid_total.load();
 }
 
-void bilateral_filter(const runtime::DepthImage& in, runtime::DepthImage& out) {
+void bilateral_filter(const slamadapt::DepthImage& in, slamadapt::DepthImage& out) {
   constexpr int kRadius = 2;
   constexpr float kInvSigmaSpace2 = 1.0f / (2.0f * 2.0f * 2.0f);
   constexpr float kInvSigmaDepth2 = 1.0f / (2.0f * 0.04f * 0.04f);

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "slamadapt/runtime/frame.hpp"
+#include "slamadapt/slam/frame.hpp"
 #include "tsdf_volume.hpp"
 
 namespace slamadapt::slam::detail {
@@ -14,7 +14,7 @@ namespace slamadapt::slam::detail {
 /// has NaN x in `vertex`.
 struct LiveLevel {
   Camera cam;
-  runtime::DepthImage depth_m;
+  slamadapt::DepthImage depth_m;
   std::vector<float> intensity;
   std::vector<Eigen::Vector3f> vertex;
   std::vector<Eigen::Vector3f> normal;
@@ -33,12 +33,12 @@ struct ModelLevel {
 /// Block-averages depth (`ratio` x `ratio`, valid samples within 5 cm of the block's first valid
 /// one; values beyond `cutoff_m` or NaN count as missing) and intensity. Returns the number of
 /// valid depth pixels in the output.
-int downsample_frame(const runtime::DepthImage& depth_m, const runtime::IntensityImage& grey,
-                     int ratio, float cutoff_m, runtime::DepthImage& depth_out,
+int downsample_frame(const slamadapt::DepthImage& depth_m, const slamadapt::IntensityImage& grey,
+                     int ratio, float cutoff_m, slamadapt::DepthImage& depth_out,
                      std::vector<float>& grey_out);
 
 /// Edge-preserving smoothing of depth (5x5, sigma 2 px in space, 4 cm in depth).
-void bilateral_filter(const runtime::DepthImage& in, runtime::DepthImage& out);
+void bilateral_filter(const slamadapt::DepthImage& in, slamadapt::DepthImage& out);
 
 /// 2x2 block average for the next pyramid level (depth as downsample_frame, intensity mean).
 void pyr_down(const LiveLevel& fine, LiveLevel& coarse);

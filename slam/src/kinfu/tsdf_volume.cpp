@@ -106,7 +106,7 @@ bool TsdfVolume::sample(const Eigen::Vector3f& p_vol, float& tsdf, float& intens
   return true;
 }
 
-void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector<float>& intensity,
+void TsdfVolume::integrate(const slamadapt::DepthImage& depth_m, const std::vector<float>& intensity,
                            const Camera& cam, const Eigen::Isometry3f& T_vol_cam, float mu,
                            float depth_cutoff_m, int max_weight) {
   const Eigen::Isometry3f T_cam_vol = T_vol_cam.inverse();
@@ -186,7 +186,7 @@ void TsdfVolume::integrate(const runtime::DepthImage& depth_m, const std::vector
 
 void TsdfVolume::raycast(const Camera& cam, const Eigen::Isometry3f& T_vol_cam, float mu,
                          float near_m, float far_m, ModelView& out,
-                         const runtime::DepthImage* depth_hint) const {
+                         const slamadapt::DepthImage* depth_hint) const {
   out.resize(cam.width, cam.height);
   const Eigen::Matrix3f R = T_vol_cam.linear();
   const Eigen::Vector3f o = T_vol_cam.translation();

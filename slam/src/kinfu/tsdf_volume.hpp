@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "slamadapt/runtime/frame.hpp"
+#include "slamadapt/slam/frame.hpp"
 
 namespace slamadapt::slam::detail {
 
@@ -55,7 +55,7 @@ class TsdfVolume {
   [[nodiscard]] float voxel_m() const { return voxel_m_; }
 
   /// Fuses a depth image (metres, 0/NaN = none) and its intensity seen from T_vol_cam.
-  void integrate(const runtime::DepthImage& depth_m, const std::vector<float>& intensity,
+  void integrate(const slamadapt::DepthImage& depth_m, const std::vector<float>& intensity,
                  const Camera& camera, const Eigen::Isometry3f& T_vol_cam, float mu,
                  float depth_cutoff_m, int max_weight);
 
@@ -65,7 +65,7 @@ class TsdfVolume {
   /// z = 0.8 d - 2 mu instead of near_m (skipping most of the free space in front of the surface),
   /// and where it has none the pixel is not raycast (tracking finds no live point to pair there).
   void raycast(const Camera& camera, const Eigen::Isometry3f& T_vol_cam, float mu, float near_m,
-               float far_m, ModelView& out, const runtime::DepthImage* depth_hint = nullptr) const;
+               float far_m, ModelView& out, const slamadapt::DepthImage* depth_hint = nullptr) const;
 
   /// Zero-crossing points (volume frame) with intensity, for export.
   void extract_surface(std::vector<Eigen::Vector3f>& points, std::vector<std::uint8_t>& grey,

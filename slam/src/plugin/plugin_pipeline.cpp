@@ -17,7 +17,7 @@
 namespace slamadapt::slam {
 namespace {
 
-static_assert(sizeof(runtime::Rgb8) == 3, "colour pixels must be packed R G B for the ABI");
+static_assert(sizeof(slamadapt::Rgb8) == 3, "colour pixels must be packed R G B for the ABI");
 
 constexpr std::size_t kErrorSize = 512;
 
@@ -294,6 +294,7 @@ TrackResult PluginPipeline::process(const Frame& frame) {
   result.timings.integrate_ms = out.integrate_ms;
   result.timings.raycast_ms = out.raycast_ms;
   result.timings.total_ms = out.total_ms;
+  // slamadapt_track_result carries no tracking measurements: result.quality stays NaN (unknown).
   if (out.note[0] != '\0') result.note = out.note;
   return result;
 }

@@ -26,8 +26,8 @@ struct SimulatedBatteryOptions {
   /// energy per frame: energy = time_per_frame_ms / 1000 * processing_power_w.
   double processing_power_w = 5.0;
 
-  /// Empty when valid, else one line per broken rule.
-  [[nodiscard]] std::string validate() const;
+  /// Throws std::invalid_argument with one line per broken rule.
+  void validate() const;
 };
 
 /// Energy in joules to process one frame with a profile that measured `energy_j_per_frame`

@@ -12,13 +12,27 @@
 // so tau is non-increasing in b, non-decreasing in q, and never above kappa * M_X (the cap wins over
 // tau_min too). While paused (the DDS pause command), every frame is kept.
 //
+// The budget mode (GateMode::kBudget) holds a stated keep fraction instead of fixed thresholds: the
+// caller gives one motion measure per frame against the last kept frame (GateInput::measure, any
+// units), and a KeepBudget (keep_budget.hpp) moves its tau online so that the kept fraction holds
+// the budget that the battery and the backlog scale; a TrackingGuard (tracking_guard.hpp) fed with
+// SLAM's tracking quality (report_tracking) keeps the next frames, or lowers tau, when tracking
+// degrades. The kappa cap does not apply there (the measure is not in the bound's units).
+//
+// Besides these, the gate has the modes that it is compared with: keep every frame, and keep one
+// frame in K of the stream (the naive throttle, at a phase). Thresholds of the divergence rule are
+// computed in every mode, so logs show what the divergence gate would have used.
+//
 // Pure logic: no I/O, no threads, no allocation in decide(). One gate per stream, one thread.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <string>
 
+#include "slamadapt/policies/keep_budget.hpp"
+#include "slamadapt/policies/tracking_guard.hpp"
 #include "slamadapt/policies/types.hpp"
 
 namespace slamadapt::policies {
@@ -32,7 +46,30 @@ enum class ThresholdLaw {
   kCustom,    ///< GateOptions::custom_law(b), clamped to [0, 1]
 };
 
+/// Which rule keeps frames.
+enum class GateMode {
+  kDivergence,  ///< the rule at the top of this file (default)
+  kEveryFrame,  ///< every frame is kept
+  kFixedRate,   ///< frames P, P + K, P + 2K, ... are kept (K = keep_every, P = keep_phase)
+  kBudget,      ///< GateInput::measure against a tau that holds the keep budget (see above)
+};
+
+/// Stable lower-case name ("divergence", "every", "fixed", "budget").
+[[nodiscard]] const char* to_string(GateMode mode);
+
 struct GateOptions {
+  GateMode mode = GateMode::kDivergence;
+  /// kFixedRate: K, keep one frame in K of the stream (GateInput::sequence). >= 1.
+  int keep_every = 1;
+  /// kFixedRate: P in [0, K), the first kept frame (the throttle at each phase is a different
+  /// choice of frames; comparisons report all of them).
+  int keep_phase = 0;
+  /// kBudget: the budget and its controller.
+  KeepBudgetOptions budget;
+  /// kBudget: SLAM's tracking quality steers the gate (off: report_tracking is ignored).
+  bool tracking_guard = true;
+  TrackingGuardOptions guard;
+
   /// Threshold range for intensity divergence (nats). Defaults sized from TUM fr1_rpy raw KL
   /// (median ~0.012, p95 ~0.14 between consecutive frames): at full charge a frame with ~ the median
   /// change since the last kept frame is dropped, a clearly new one is kept.
@@ -57,8 +94,9 @@ struct GateOptions {
   /// A frame is kept when more than this passed since the last kept frame (seconds, > 0).
   double max_gap_s = 0.5;
 
-  /// Empty when valid, else one line per broken rule ("GateOptions.kappa = 1.5: must be in (0, 1]").
-  [[nodiscard]] std::string validate() const;
+  /// Throws std::invalid_argument with one line per broken rule ("GateOptions.kappa = 1.5: must be
+  /// in (0, 1]").
+  void validate() const;
 };
 
 /// Why the gate kept or dropped a frame.
@@ -69,15 +107,25 @@ enum class GateReason {
   kDepth,           ///< delta_D >= tau_D (and not delta_I >= tau_I)
   kGap,             ///< time since the last kept frame > max_gap_s (and neither divergence reached)
   kBelowThreshold,  ///< dropped: both divergences below their thresholds, gap within the limit
+  kEveryFrame,      ///< GateMode::kEveryFrame: kept
+  kFixedRateKeep,   ///< GateMode::kFixedRate: the one frame in K that is kept
+  kFixedRate,       ///< GateMode::kFixedRate: dropped
+  kMotion,          ///< GateMode::kBudget: the measure reached tau, or the max gap was reached
+  kTrackingGuard,   ///< GateMode::kBudget: kept because tracking degraded
+  kBudgetThrottle,  ///< GateMode::kBudget: no measure; kept by the throttle at the budget
 };
 
-/// Stable lower-case name ("first_frame", "paused", "intensity", "depth", "gap", "below_threshold").
+/// Stable lower-case name ("first_frame", "paused", "intensity", "depth", "gap", "below_threshold",
+/// "every_frame", "fixed_rate_keep", "fixed_rate", "motion", "tracking_guard", "budget_throttle").
 [[nodiscard]] const char* to_string(GateReason reason);
 
 /// What the gate is told about one frame.
 struct GateInput {
-  double t_s = 0.0;        ///< frame timestamp (source clock, seconds)
-  Divergence divergence;   ///< against the last frame passed to SLAM
+  double t_s = 0.0;              ///< frame timestamp (source clock, seconds)
+  std::uint64_t sequence = 0;    ///< position of the frame in the stream, 0-based (kFixedRate)
+  Divergence divergence;         ///< against the last frame passed to SLAM
+  /// kBudget: the motion measure against the last kept frame; NaN = not measured.
+  double measure = std::numeric_limits<double>::quiet_NaN();
   double state_of_charge = 1.0;  ///< b; clamped to [0, 1], NaN treated as 0 (empty)
   double backlog = 0.0;          ///< SLAM queue fill fraction; clamped to [0, 1], NaN as 1 (full)
   /// MS bound of the active profile; the default (inf) means no cap.
@@ -93,7 +141,11 @@ struct GateDecision {
   bool capped_intensity = false;  ///< tau_I was lowered by the kappa cap
   bool capped_depth = false;      ///< tau_D was lowered by the kappa cap
   double pressure = 0.0;          ///< p in [0, 1] of the law (battery + backlog)
-  double gap_s = 0.0;             ///< time since the last kept frame (0 for a first frame)
+  double gap_s = 0.0;
+  /// kBudget: the tau the measure was compared with (NaN before it is known) and the keep
+  /// fraction the budget held for this frame.
+  double budget_tau = std::numeric_limits<double>::quiet_NaN();
+  double budget_keep_fraction = std::numeric_limits<double>::quiet_NaN();             ///< time since the last kept frame (0 for a first frame)
 };
 
 /// Thresholds for state of charge b, backlog q and active bound, by the law above. Pure function;
@@ -115,14 +167,29 @@ class FrameGate {
   [[nodiscard]] bool paused() const { return paused_; }
 
   /// Forgets the last kept frame: the next frame is kept as kFirstFrame (e.g. after a re-init).
-  void reset() { has_kept_ = false; }
+  void reset() {
+    has_kept_ = false;
+    budget_.reset();
+  }
+
+  /// kBudget: SLAM's tracking quality of a processed frame (NaN fields: not measured). Never throws.
+  void report_tracking(const TrackingQuality& quality) {
+    if (options_.tracking_guard) guard_.report(quality);
+  }
+  /// kBudget: a new keep fraction in (0, 1] (e.g. a command); false (unchanged) when out of range.
+  [[nodiscard]] bool set_keep_fraction(double fraction) { return budget_.set_keep_fraction(fraction); }
 
   [[nodiscard]] const GateOptions& options() const { return options_; }
+  [[nodiscard]] const KeepBudget& budget() const { return budget_; }
   /// Time of the last kept frame; meaningless before the first decision.
   [[nodiscard]] double last_kept_t_s() const { return last_kept_t_s_; }
 
  private:
+  void decide_budget(const GateInput& input, bool first, GateDecision& d);
+
   GateOptions options_;
+  KeepBudget budget_;
+  TrackingGuard guard_;
   bool paused_ = false;
   bool has_kept_ = false;
   double last_kept_t_s_ = 0.0;

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstddef>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,25 +41,32 @@ enum class SwitchCost {
 };
 [[nodiscard]] const char* to_string(SwitchCost cost);  ///< "live", "resample", "reinit"
 
+/// A profile's measured metrics (profile files: `metrics:`).
 struct ProfileMetrics {
-  double ate_m = 0.0;              ///< absolute trajectory error at the profile's MS bound
-  double time_per_frame_ms = 0.0;  ///< SLAM time per processed frame
-  std::optional<double> memory_mb;
-  std::optional<double> energy_j_per_frame;
+  double ate_m = 0.0;               ///< absolute trajectory error at the profile's MS bound, >= 0
+  double time_per_frame_ms = 0.0;   ///< SLAM time per processed frame, > 0
+  std::optional<double> memory_mb;  ///< >= 0
+  std::optional<double> energy_j_per_frame;  ///< >= 0
+  std::optional<double> rpe_m;               ///< >= 0
+  /// Metrics with other names (kept so that profile files round-trip them).
+  std::map<std::string, double> extra;
+  bool operator==(const ProfileMetrics&) const = default;
 };
 
-/// One point of the front, as the switcher sees it (the parameters stay with the caller, indexed
-/// like this list).
+/// One point of the front as the switcher sees it. It is the policy part of the one profile type,
+/// profiles::Profile (which adds the pipeline parameters), so a profile file's profiles go to the
+/// switcher as they are.
 struct ProfilePoint {
   std::string name;
   MsBound ms_bound;
   ProfileMetrics metrics;
+  bool operator==(const ProfilePoint&) const = default;
 };
 
 struct ApplicationTargets {
   double max_ate_m = std::numeric_limits<double>::infinity();        ///< > 0
   double frame_budget_ms = std::numeric_limits<double>::infinity();  ///< > 0
-  [[nodiscard]] std::string validate() const;
+  void validate() const;  ///< throws std::invalid_argument, one line per broken rule
 };
 
 /// Which divergence of the kept frames is compared with the bounds.
@@ -94,7 +102,7 @@ struct SwitcherOptions {
 
   CostMetric cost = CostMetric::kTimePerFrame;
 
-  [[nodiscard]] std::string validate() const;
+  void validate() const;  ///< throws std::invalid_argument, one line per broken rule
 };
 
 enum class SwitchReason {

@@ -16,8 +16,9 @@ struct Divergence {
 
 /// Motion-and-structure bound (M_I, M_D) of a profile.
 struct MsBound {
-  double intensity = 0.0;  ///< M_I
+  double intensity = 0.0;  ///< M_I, >= 0, same units as the divergence measure it bounds
   double depth = 0.0;      ///< M_D
+  bool operator==(const MsBound&) const = default;
 };
 
 /// Frame-gate thresholds (tau_I, tau_D), same units as Divergence.

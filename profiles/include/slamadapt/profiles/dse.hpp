@@ -1,6 +1,6 @@
 // Design space exploration (DSE): the parameter space, the samplers, the objectives and the
 // results of each sample — everything of the DSE that does not need frames, SLAM or threads (the
-// execution lives in runtime/, see slamadapt/runtime/dse_runner.hpp).
+// execution lives in runtime/, see slamadapt/runtime/lab/dse_runner.hpp).
 //
 // A parameter-space file (YAML) says which parameters of a SLAM pipeline are explored and over
 // what, which are held fixed, and at which frame-drop rates the stream is fed:

@@ -24,34 +24,21 @@
 #include <string_view>
 #include <vector>
 
+#include "slamadapt/policies/profile_switcher.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 
 namespace slamadapt::profiles {
 
 inline constexpr std::string_view kProfileFormat = "slamadapt-profiles/1";
 
-struct MsBound {
-  double intensity = 0.0;  ///< M_I, >= 0, same units as the divergence measure named in the file
-  double depth = 0.0;      ///< M_D
-  bool operator==(const MsBound&) const = default;
-};
+using MsBound = policies::MsBound;        ///< `ms_bound:`, in the units of the file's measure
+using Metrics = policies::ProfileMetrics;  ///< `metrics:` (ate_m and time_per_frame_ms required)
 
-struct Metrics {
-  double ate_m = 0.0;              ///< required, >= 0
-  double time_per_frame_ms = 0.0;  ///< required, > 0
-  std::optional<double> memory_mb;           ///< >= 0
-  std::optional<double> energy_j_per_frame;  ///< >= 0
-  std::optional<double> rpe_m;               ///< >= 0
-  /// Metrics with other names (a warning each, kept so that write() round-trips them).
-  std::map<std::string, double> extra;
-  bool operator==(const Metrics&) const = default;
-};
-
-struct Profile {
-  std::string name;        ///< unique in the file, non-empty
-  slam::ParamSet params;   ///< values for the pipeline's parameters (missing: the pipeline's default)
-  MsBound ms_bound;
-  Metrics metrics;
+/// The one profile type, from file to switcher: name (unique in its file, non-empty), MS bound and
+/// metrics (the part the switcher sees, policies::ProfilePoint), plus the pipeline parameters
+/// (missing names: the pipeline's default).
+struct Profile : policies::ProfilePoint {
+  slam::ParamSet params;
   bool operator==(const Profile&) const = default;
 };
 

@@ -8,20 +8,16 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <variant>
 #include <vector>
 
-#include "slamadapt/runtime/frame.hpp"
+#include "slamadapt/slam/frame.hpp"
 
 namespace slamadapt::slam {
-
-using runtime::DepthImage;
-using runtime::Frame;
-using runtime::IntensityImage;
-using runtime::Intrinsics;
 
 /// A parameter value. Integers and reals are distinct so that "iterations: 2.5" is an error.
 using ParamValue = std::variant<bool, std::int64_t, double, std::string>;
@@ -73,12 +69,37 @@ struct StageTimings {
   double total_ms = 0.0;
 };
 
+/// How well one frame was tracked: the measurements behind `TrackingStatus`, for policies that
+/// react to tracking health before it fails (the frame gate's closed loop). A field is NaN when
+/// the pipeline does not measure it, or did not for this frame (a frame that was not tracked: the
+/// first of a map, one skipped by a tracking rate, a rejected one). Test with std::isnan.
+struct TrackingQuality {
+  static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+
+  /// Inliers of the pose estimate / live pixels with valid depth, at the finest level, [0, 1].
+  /// For ICP an inlier is a correspondence within the distance and normal thresholds; 0 when the
+  /// estimator gave up before the finest level (too few correspondences).
+  double inlier_fraction = kUnknown;
+  /// RMS point-to-plane residual of the inliers, metres (NaN without inliers).
+  double residual_m = kUnknown;
+  /// Live pixels with valid depth that land on the model's surface / live pixels with valid
+  /// depth, [0, 1]: how much of the view the map already explains.
+  double model_coverage = kUnknown;
+  /// Pixels with usable depth (valid and within the pipeline's depth range) / pixels, [0, 1].
+  double valid_depth_fraction = kUnknown;
+  /// Translation and rotation (degrees) from the last good pose to this frame's estimate, also
+  /// when the estimate was refused as a jump (NaN when estimation failed).
+  double pose_change_m = kUnknown;
+  double pose_change_deg = kUnknown;
+};
+
 struct TrackResult {
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
   TrackingStatus status = TrackingStatus::kOk;
   bool integrated = false;     ///< the frame was fused into the map
   bool map_restarted = false;  ///< recovery started a new map at the last good pose
   StageTimings timings;
+  TrackingQuality quality;     ///< NaN fields: not measured (see TrackingQuality)
   std::string note;            ///< why degraded/lost, or why the frame was rejected
 };
 

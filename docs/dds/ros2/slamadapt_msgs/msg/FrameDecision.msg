@@ -13,3 +13,6 @@ float64 tau_depth
 float64 battery_soc
 string profile
 float64 decision_latency_ms
+float64 gate_measure
+float64 gate_tau
+float64 keep_fraction

@@ -1,0 +1,44 @@
+// Finding and loading the profiles a run uses: a given profile file, a folder of them, or the
+// shipped files (the public path from "a Pareto profile file" to runtime profiles).
+//
+//   const slam::PipelineInfo ... ;
+//   profiles::LoadedProfiles loaded = profiles::load_profiles("", {p->name(), p->describe_params()},
+//                                                             "tum:/data/fr1_rpy");
+//   runtime::Runtime rt(options, std::move(p), loaded.profiles);
+//
+// Shipped files are searched in: $SLAMADAPT_PROFILES_DIR, <prefix>/share/slamadapt/profiles next to
+// the running program, profiles/shipped of a source tree above the program's folder (a build
+// tree), and profiles/shipped below the working directory. In a folder, the file for the pipeline
+// whose provenance matches the source best is taken (same dataset kind and target, then same
+// scheme); ties go to the first by name.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "slamadapt/profiles/profile_file.hpp"
+
+namespace slamadapt::profiles {
+
+struct LoadedProfiles {
+  std::vector<Profile> profiles;      ///< empty: none found, or "none" was asked for
+  std::string from;                   ///< the file loaded, or why none was
+  DivergenceInfo divergence;          ///< how the file's bounds were measured (empty when none)
+  std::vector<Diagnostic> warnings;   ///< the loaded file's warnings
+};
+
+/// Folders searched for shipped profile files, in order (see the top of this file).
+[[nodiscard]] std::vector<std::filesystem::path> shipped_profile_dirs();
+
+/// 2 when a profile file measured on `dataset` suits `source` exactly ("synthetic:handheld" for
+/// "synthetic:handheld?frames=90"), 1 for the same scheme ("tum:"), 0 otherwise.
+[[nodiscard]] int provenance_match(const std::string& dataset, const std::string& source);
+
+/// `spec`: "none" (no profiles), a profile file (loaded or ProfileFileError with every problem),
+/// a folder (the best file in it for `pipeline` and `source`), or "" (the shipped files). A folder
+/// without a usable file gives no profiles and says so in `from`.
+[[nodiscard]] LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeline,
+                                           const std::string& source = "");
+
+}  // namespace slamadapt::profiles

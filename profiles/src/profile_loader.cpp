@@ -1,0 +1,81 @@
+#include "slamadapt/profiles/profile_loader.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <system_error>
+
+namespace slamadapt::profiles {
+
+namespace fs = std::filesystem;
+
+std::vector<fs::path> shipped_profile_dirs() {
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("SLAMADAPT_PROFILES_DIR"); env && *env) dirs.emplace_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    dirs.push_back(exe.parent_path().parent_path() / "share" / "slamadapt" / "profiles");
+    fs::path p = exe.parent_path();
+    for (int i = 0; i < 6 && !p.empty() && p != p.root_path(); ++i, p = p.parent_path()) {
+      dirs.push_back(p / "profiles" / "shipped");
+    }
+  }
+  dirs.push_back(fs::current_path(ec) / "profiles" / "shipped");
+  return dirs;
+}
+
+int provenance_match(const std::string& dataset, const std::string& source) {
+  const std::string scheme = source.substr(0, source.find(':') + 1);
+  if (scheme.empty() || dataset.compare(0, scheme.size(), scheme) != 0) return 0;
+  const std::string target = source.substr(0, source.find_first_of("?/", scheme.size()));
+  return dataset.compare(0, target.size(), target) == 0 ? 2 : 1;
+}
+
+LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeline,
+                             const std::string& source) {
+  LoadedProfiles out;
+  if (spec == "none") {
+    out.from = "none (--profiles none)";
+    return out;
+  }
+  std::error_code ec;
+  if (!spec.empty() && !fs::is_directory(spec, ec)) {
+    const ProfileFile f = load_profile_file_or_throw(spec, &pipeline, &out.warnings);
+    out.profiles = f.profiles;
+    out.divergence = f.divergence;
+    out.from = spec;
+    return out;
+  }
+  const std::vector<fs::path> dirs =
+      spec.empty() ? shipped_profile_dirs() : std::vector<fs::path>{spec};
+  for (const auto& dir : dirs) {
+    if (!fs::is_directory(dir, ec)) continue;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      if (e.path().extension() == ".yaml" || e.path().extension() == ".yml") {
+        files.push_back(e.path());
+      }
+    }
+    std::sort(files.begin(), files.end());
+    int best_match = -1;
+    for (const auto& f : files) {
+      LoadResult r = load_profile_file(f.string(), &pipeline);
+      if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
+      const int match = provenance_match(r.file->provenance.dataset, source);
+      if (match <= best_match) continue;
+      best_match = match;
+      out.profiles = r.file->profiles;
+      out.divergence = r.file->divergence;
+      out.warnings.clear();
+      for (auto& d : r.diagnostics) out.warnings.push_back(std::move(d));
+      out.from = f.string();
+    }
+    if (best_match >= 0) return out;
+    if (!spec.empty()) break;
+  }
+  out.from = "none found for pipeline '" + pipeline.name +
+             "' (looked in $SLAMADAPT_PROFILES_DIR, share/slamadapt/profiles, profiles/shipped)";
+  return out;
+}
+
+}  // namespace slamadapt::profiles

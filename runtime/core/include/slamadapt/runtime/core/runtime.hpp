@@ -1,0 +1,255 @@
+// The runtime: sits between a camera (or any frame source) and a SLAM pipeline, drops frames that
+// carry too little new information for the battery and the SLAM backlog, switches the pipeline
+// between Pareto profiles when the motion gets harder or easier, and tells observers what it does.
+//
+//   push(Frame&&) ─▶ input queue ─▶ gate thread ───────────▶ SLAM queue ─▶ SLAM thread ─▶ poses
+//   (any thread,     (bounded,      divergence vs the last    (bounded,     owns the pipeline,
+//    never waits)     drop oldest)  kept frame, FrameGate,    drop oldest)  applies profile switches
+//                                   ProfileSwitcher, battery               at frame boundaries
+//                         │                 │                                   │
+//                         └──── decisions, poses, events, state ──▶ notifier thread ─▶ observers
+//
+// Threads: the runtime owns four, in three stages that each own their state (core/src/stages/):
+// the gate stage (gate thread), the SLAM stage (SLAM thread and its watchdog) and the event sink
+// (notifier thread); they share only the frame pool and the sink. Every thread is joined by stop()
+// (or the destructor). Observers are called on the notifier thread only, never on the frame path, so a
+// slow observer cannot stall a frame (its queue drops the oldest frame notice and counts it in
+// RunSummary::notices_dropped; adaptation events are never dropped).
+//
+// Frame buffers are pooled: push() swaps the caller's frame into a pool slot and hands back the
+// buffers of a frame the runtime has finished with, so a caller that refills the same Frame object
+// in its capture callback reaches a steady state with no allocation. The gate keeps the divergence
+// signature of the last kept frame (the reference), never the frame itself, and never recomputes it.
+//
+// Full policies (RuntimeOptions::block_when_full): live (default) — the input and SLAM queues drop
+// their oldest frame when full (reasons kInputQueueFull / kSlamQueueFull); offline playback —
+// push() and the gate wait for room, so every frame is gated and every kept frame processed.
+//
+// Faults: a Pipeline::process that throws, or that has not returned after
+// `slam_watchdog_timeout_s`, is reported (EventKind::kSlamFault); then the pipeline is restarted at
+// the last good pose (FaultPolicy::kRestartPipeline, up to `max_pipeline_restarts`) or the run stops
+// with a summary (kStop). A stalled call cannot be cancelled in C++: the watchdog reports it while it
+// runs, frames keep being gated (and dropped when the SLAM queue is full), and the result of the
+// stalled call is discarded when it returns.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "slamadapt/policies/battery.hpp"
+#include "slamadapt/policies/frame_gate.hpp"
+#include "slamadapt/policies/profile_switcher.hpp"
+#include "slamadapt/profiles/profile_file.hpp"
+#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/core/events.hpp"
+#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/runtime/sources/source.hpp"
+#include "slamadapt/slam/pipeline.hpp"
+
+namespace slamadapt::runtime {
+
+class BatteryReader;
+
+/// What the runtime does after a SLAM fault (a throwing or stalled process call).
+enum class FaultPolicy {
+  kRestartPipeline,  ///< Pipeline::start at the last good pose with the active profile; go on
+  kStop,             ///< end the run (outputs and summary are still written)
+};
+
+struct RuntimeOptions {
+  /// Frames waiting between push() and the gate (>= 1). Small: a live stream should be gated fresh.
+  std::size_t input_queue_capacity = 4;
+  /// Kept frames waiting for SLAM (>= 1). Its fill fraction is the gate's backlog input.
+  std::size_t slam_queue_capacity = 2;
+  /// false (live): queues drop their oldest frame when full, push() never waits.
+  /// true (offline playback): push() and the gate wait for room; nothing is dropped for lack of it.
+  bool block_when_full = false;
+
+  /// The gate, including its mode: the divergence rule (the product), every frame, or 1 in K.
+  policies::GateOptions gate;
+  DivergenceOptions divergence;
+  /// Which intensity measure is delta_I for the gate and the switcher (must be in
+  /// divergence.measures). The profiles' M_I must be in the same measure. Default: the paper's KL.
+  Measure intensity_measure = Measure::kIntensityKl;
+  /// GateMode::kBudget: the measures (against the last kept frame) whose combination is the gate's
+  /// measure. With several, each is divided by its running typical change between consecutive
+  /// frames and the largest ratio is the measure (docs/runtime.md); they are added to
+  /// divergence.measures. `flow` uses the motion SLAM predicts (constant velocity from its last
+  /// two tracked poses). Default chosen by measurement on tum_fr1_rpy (docs/results-gate.md).
+  std::vector<Measure> budget_measures{Measure::kPhotometric};
+
+  /// Automatic profile switching. Off: the initial profile stays unless a command forces another.
+  bool switching = true;
+  policies::SwitcherOptions switcher;
+  policies::ApplicationTargets targets;
+  /// Profile to start with (by name); empty: the switcher's choice (the cheapest eligible one).
+  std::string initial_profile;
+
+  /// Start the pipeline at the first frame's ground-truth pose when it has one (else identity).
+  bool start_at_ground_truth = true;
+
+  /// A process() call running longer than this is reported as stalled (seconds, > 0).
+  double slam_watchdog_timeout_s = 5.0;
+  FaultPolicy on_slam_fault = FaultPolicy::kRestartPipeline;
+  int max_pipeline_restarts = 10;  ///< after this many restarts a further fault stops the run
+
+  /// Energy charged to the battery per processed frame: the active profile's measured energy per
+  /// frame, else its time_per_frame_ms at battery processing power; when the profile has neither
+  /// (e.g. the fallback default profile), the frame's measured SLAM time at that power.
+  policies::SimulatedBatteryOptions energy_model;
+
+  /// Commands from submit() are validated and applied (true) or all rejected (false).
+  bool accept_commands = true;
+  /// RuntimeState is published on every change and at least this often (seconds of wall time).
+  double state_period_s = 0.5;
+  /// Frame notices (decisions, poses) waiting for observers; full: drop oldest (live) or wait.
+  std::size_t notice_queue_capacity = 4096;
+
+  /// Throws std::invalid_argument naming every field that is out of range (one line each).
+  void validate() const;
+};
+
+/// Receives what the runtime does. Called on the runtime's notifier thread only (one at a time, in
+/// the order added); must not call back into Runtime::stop().
+class RuntimeObserver {
+ public:
+  virtual ~RuntimeObserver() = default;
+  virtual void on_decision(const FrameDecision& /*decision*/) {}
+  virtual void on_pose(const FramePose& /*pose*/) {}
+  virtual void on_event(const AdaptationEvent& /*event*/) {}
+  virtual void on_state(const RuntimeState& /*state*/) {}
+};
+
+/// An observer made of callbacks (any may be empty).
+struct CallbackObserver final : RuntimeObserver {
+  std::function<void(const FrameDecision&)> decision;
+  std::function<void(const FramePose&)> pose;
+  std::function<void(const AdaptationEvent&)> event;
+  std::function<void(const RuntimeState&)> state;
+  void on_decision(const FrameDecision& d) override { if (decision) decision(d); }
+  void on_pose(const FramePose& p) override { if (pose) pose(p); }
+  void on_event(const AdaptationEvent& e) override { if (event) event(e); }
+  void on_state(const RuntimeState& s) override { if (state) state(s); }
+};
+
+/// Where commands come from besides submit() (e.g. the DDS bridge's inbox). Polled by the gate
+/// thread between frames; must not block.
+class CommandInbox {
+ public:
+  virtual ~CommandInbox() = default;
+  /// Takes the oldest pending command; false when there is none.
+  [[nodiscard]] virtual bool pop(Command& out) = 0;
+};
+
+/// Latency and cost distribution of one quantity over a run (milliseconds).
+struct LatencyStats {
+  std::size_t count = 0;
+  double mean_ms = 0.0;
+  double p50_ms = 0.0;
+  double p99_ms = 0.0;
+  double max_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+/// Why a run ended.
+enum class StopReason {
+  kRequested,     ///< stop() / finish() by the embedding code (or SIGINT in the CLI)
+  kSourceEnded,   ///< run_source(): the source reached its end
+  kSourceFailed,  ///< run_source(): the source failed for good
+  kSlamFault,     ///< FaultPolicy::kStop (or too many restarts)
+};
+[[nodiscard]] std::string_view to_string(StopReason r);
+
+/// What a run did, returned by stop().
+struct RunSummary {
+  StopReason stop_reason = StopReason::kRequested;
+  std::string stop_detail;          ///< one line: the source's or the fault's message
+  FrameCounters counters;
+  std::uint64_t pipeline_restarts = 0;
+  std::uint64_t notices_dropped = 0;  ///< frame notices observers never saw (slow observers)
+  std::vector<std::uint64_t> frames_per_profile;  ///< processed frames, indexed like profiles()
+  std::string final_profile;
+  double stream_duration_s = 0.0;   ///< last minus first frame time
+  double wall_duration_s = 0.0;     ///< start() to stop()
+  LatencyStats slam_ms;             ///< Pipeline::process per processed frame
+  LatencyStats gate_work_ms;        ///< divergence + decision per gated frame (the runtime's work)
+  LatencyStats decision_latency_ms; ///< push() to decision
+  LatencyStats pose_latency_ms;     ///< push() to pose, processed frames
+  double energy_used_j = 0.0;       ///< the battery model's (NaN when the reader does not know)
+  double frame_energy_j = 0.0;      ///< energy charged for processed frames (energy_model)
+  double final_state_of_charge = kNotComputed;
+  std::string battery;              ///< BatteryReader::describe()
+};
+
+/// What push() did with a frame.
+enum class PushResult {
+  kQueued,               ///< in the input queue
+  kQueuedDroppedOldest,  ///< in the input queue; the oldest queued frame was dropped (counted)
+  kDropped,              ///< taken and dropped at once: every pool slot in flight (counted)
+  kRefused,              ///< not started, or stopping: the frame was not taken (still the caller's)
+};
+
+class Runtime {
+ public:
+  /// Takes ownership of the pipeline (not started yet) and the battery reader (nullptr: a fixed
+  /// full battery). `profiles` empty: one profile "default" with the pipeline's default parameters
+  /// and no bound (RunSummary and the kStarted event say so). Validates everything: options,
+  /// profile parameters against the pipeline (slam::ParamError), the initial profile's name, the
+  /// switcher's inputs (std::invalid_argument).
+  Runtime(RuntimeOptions options, std::unique_ptr<slam::Pipeline> pipeline,
+          std::vector<profiles::Profile> profiles, std::unique_ptr<BatteryReader> battery = nullptr);
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+  /// stop() if still running.
+  ~Runtime();
+
+  /// Before start(): adds an observer (shared: the caller may keep a handle to read it later).
+  void add_observer(std::shared_ptr<RuntimeObserver> observer);
+  /// Before start(): a second command inbox polled by the gate thread (e.g. the DDS bridge's).
+  void add_command_inbox(std::shared_ptr<CommandInbox> inbox);
+
+  /// Starts the threads. Throws std::logic_error when called twice.
+  void start();
+
+  /// Hands one frame to the runtime. Never waits unless block_when_full. On return `frame` holds
+  /// the buffers of an older frame (content unspecified): refill it. Thread-safe, but frames must
+  /// come in time order from one producer for the gate to make sense.
+  PushResult push(Frame&& frame);
+
+  /// Validates and queues a command for the gate thread; the answer also comes as an event.
+  /// Any thread. Rejected at once when invalid or when commands are disabled.
+  CommandResult submit(const Command& command);
+
+  /// Ends the run: no more frames are taken, what is queued is gated and processed (drain), every
+  /// thread is joined, the final state and the kStopped event reach the observers. Idempotent.
+  RunSummary stop(StopReason reason = StopReason::kRequested, std::string detail = {});
+
+  /// Pulls `source` on the calling thread, pushing every frame, until the source ends or fails,
+  /// `interrupt` becomes true, or the runtime stops itself (fault). Then stop()s with the matching
+  /// reason and returns the summary. Starts the runtime if needed. Skipped frames are counted.
+  RunSummary run_source(FrameSource& source, const std::atomic<bool>* interrupt = nullptr);
+
+  /// True once the runtime stopped itself (FaultPolicy::kStop) or stop() ran.
+  [[nodiscard]] bool stopping() const;
+  /// The latest state (any thread; copies a snapshot under a lock).
+  [[nodiscard]] RuntimeState state() const;
+  [[nodiscard]] const std::vector<profiles::Profile>& profiles() const;
+  [[nodiscard]] const RuntimeOptions& options() const;
+  /// True when no profile was given and the pipeline's defaults are used.
+  [[nodiscard]] bool using_default_profile() const;
+
+  class Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slamadapt::runtime

@@ -1,0 +1,96 @@
+#include "slamadapt/runtime/core/gate_spec.hpp"
+
+#include <charconv>
+#include <stdexcept>
+
+namespace slamadapt::runtime {
+namespace {
+
+int parse_int(std::string_view spec, std::string_view text, const char* what) {
+  int v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size()) {
+    throw std::invalid_argument("gate '" + std::string(spec) + "': " + what + " '" +
+                                std::string(text) + "' is not an integer");
+  }
+  return v;
+}
+
+}  // namespace
+
+void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
+  std::string_view spec = spec_in;
+  constexpr std::string_view kNoGuard = "@noguard";
+  const bool no_guard = spec.size() > kNoGuard.size() && spec.ends_with(kNoGuard);
+  if (no_guard) spec.remove_suffix(kNoGuard.size());
+  if (no_guard && !spec.starts_with("budget")) {
+    throw std::invalid_argument("gate '" + std::string(spec_in) +
+                                "': @noguard applies to budget gates only");
+  }
+  const auto colon = spec.find(':');
+  const std::string_view kind = spec.substr(0, colon);
+  const std::string_view rest = colon == std::string_view::npos ? "" : spec.substr(colon + 1);
+  if (kind == "divergence" && rest.empty()) {
+    o.gate.mode = policies::GateMode::kDivergence;
+  } else if (kind == "every" && rest.empty()) {
+    o.gate.mode = policies::GateMode::kEveryFrame;
+  } else if (kind == "fixed" && !rest.empty()) {
+    const auto c2 = rest.find(':');
+    const int k = parse_int(spec, rest.substr(0, c2), "K");
+    const int p = c2 == std::string_view::npos ? 0 : parse_int(spec, rest.substr(c2 + 1), "P");
+    if (k < 1 || p < 0 || p >= k) {
+      throw std::invalid_argument("gate '" + std::string(spec) +
+                                  "': expected fixed:K[:P] with K >= 1 and 0 <= P < K");
+    }
+    o.gate.mode = policies::GateMode::kFixedRate;
+    o.gate.keep_every = k;
+    o.gate.keep_phase = p;
+  } else if (kind == "budget") {
+    o.gate.mode = policies::GateMode::kBudget;
+    if (!rest.empty()) {
+      o.budget_measures.clear();
+      std::size_t start = 0;
+      while (start <= rest.size()) {
+        const auto plus = std::min(rest.find('+', start), rest.size());
+        const std::string_view name = rest.substr(start, plus - start);
+        const auto m = parse_measure(name);
+        if (!m) {
+          throw std::invalid_argument("gate '" + std::string(spec) + "': unknown measure '" +
+                                      std::string(name) + "' (see slamadapt divergence --help)");
+        }
+        o.budget_measures.push_back(*m);
+        start = plus + 1;
+      }
+    }
+    o.gate.tracking_guard = !no_guard;
+  } else {
+    throw std::invalid_argument("gate '" + std::string(spec) +
+                                "': expected divergence, every, fixed:K[:P] or budget[:M1+M2...]");
+  }
+}
+
+std::string gate_spec(const RuntimeOptions& o) {
+  switch (o.gate.mode) {
+    case policies::GateMode::kDivergence: return "divergence";
+    case policies::GateMode::kEveryFrame: return "every";
+    case policies::GateMode::kFixedRate:
+    {
+      std::string s = "fixed:";
+      s.append(std::to_string(o.gate.keep_every));
+      if (o.gate.keep_phase != 0) s.append(":").append(std::to_string(o.gate.keep_phase));
+      return s;
+    }
+    case policies::GateMode::kBudget: {
+      std::string s = "budget:";
+      for (std::size_t i = 0; i < o.budget_measures.size(); ++i) {
+        if (i != 0) s.push_back('+');
+        s.append(to_string(o.budget_measures[i]));
+      }
+      if (!o.gate.tracking_guard) s.append("@noguard");
+      return s;
+    }
+  }
+  return "unknown";
+}
+
+}  // namespace slamadapt::runtime

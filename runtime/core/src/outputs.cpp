@@ -1,0 +1,376 @@
+// RunRecorder (streams a run's files), accuracy evaluation and the summary JSON.
+#include "slamadapt/runtime/core/outputs.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "slamadapt/slam/metrics.hpp"
+#include "slamadapt/slam/trajectory.hpp"
+
+namespace slamadapt::runtime {
+
+namespace {
+
+/// A number for CSV: empty for NaN (a reader then sees "missing", not a fake zero).
+void put_number(std::ostream& out, double v) {
+  if (std::isnan(v)) return;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  out << buf;
+}
+
+void put_pose_line(std::ostream& out, double t_s, const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.rotation());
+  const Eigen::Vector3d t = T.translation();
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", t_s, t.x(), t.y(),
+                t.z(), q.x(), q.y(), q.z(), q.w());
+  out << buf;
+}
+
+std::ofstream open_out(const std::string& path) {
+  std::ofstream f(path, std::ios::out | std::ios::trunc);
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  return f;
+}
+
+nlohmann::json number_or_null(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
+}
+
+nlohmann::json stats_json(const LatencyStats& s) {
+  return {{"count", s.count},          {"mean", number_or_null(s.mean_ms)},
+          {"p50", number_or_null(s.p50_ms)}, {"p99", number_or_null(s.p99_ms)},
+          {"max", number_or_null(s.max_ms)}, {"total", number_or_null(s.total_ms)}};
+}
+
+}  // namespace
+
+RunOutputPaths RunOutputPaths::in(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  RunOutputPaths p;
+  p.dir = dir;
+  p.trajectory = (d / "trajectory.txt").string();
+  p.groundtruth = (d / "groundtruth.txt").string();
+  p.frames_csv = (d / "frames.csv").string();
+  p.events_jsonl = (d / "events.jsonl").string();
+  p.summary_json = (d / "summary.json").string();
+  p.plot_png = (d / "plot.png").string();
+  return p;
+}
+
+RunRecorder::RunRecorder(RunOutputPaths paths) : paths_(std::move(paths)) {
+  std::error_code ec;
+  std::filesystem::create_directories(paths_.dir, ec);
+  if (ec) throw std::runtime_error(paths_.dir + ": cannot create the output folder: " + ec.message());
+  trajectory_ = open_out(paths_.trajectory);
+  groundtruth_ = open_out(paths_.groundtruth);
+  frames_ = open_out(paths_.frames_csv);
+  events_ = open_out(paths_.events_jsonl);
+  trajectory_ << "# slamadapt run: estimated T_world_cam of processed frames (TUM format)\n";
+  groundtruth_ << "# slamadapt run: ground truth of the processed frames (TUM format)\n";
+  frames_ << kFramesCsvHeader << '\n';
+}
+
+RunRecorder::~RunRecorder() { finish(); }
+
+void RunRecorder::on_decision(const FrameDecision& d) {
+  std::lock_guard lock(mutex_);
+  if (finished_) return;
+  if (d.reason == DecisionReason::kSlamQueueFull || d.reason == DecisionReason::kRuntimeStopped) {
+    for (auto& row : pending_) {
+      if (row.decision.sequence == d.sequence) {
+        row.decision.kept = false;
+        row.decision.reason = d.reason;
+        row.complete = true;
+        flush_complete_rows();
+        return;
+      }
+    }
+  }
+  Row row;
+  row.decision = d;
+  row.gate_reason = d.reason;
+  row.complete = !d.kept;
+  pending_.push_back(row);
+  peak_pending_ = std::max(peak_pending_, pending_.size());
+  flush_complete_rows();
+}
+
+void RunRecorder::on_pose(const FramePose& p) {
+  std::lock_guard lock(mutex_);
+  if (finished_) return;
+  if (p.status != PoseStatus::kFailed) {
+    put_pose_line(trajectory_, p.t_s, p.T_world_cam);
+    ++poses_;
+    if (p.has_ground_truth) {
+      put_pose_line(groundtruth_, p.t_s, p.T_world_cam_gt);
+      ++gt_;
+    }
+  }
+  Row* row = nullptr;
+  for (auto& r : pending_) {
+    if (r.decision.sequence == p.sequence) {
+      row = &r;
+      break;
+    }
+  }
+  if (row == nullptr) {  // its decision notice was dropped (slow observer): keep what we know
+    Row r;
+    r.decision.sequence = p.sequence;
+    r.decision.index = p.index;
+    r.decision.t_s = p.t_s;
+    r.decision.kept = true;
+    r.decision.active_profile = p.profile;
+    r.gate_reason = DecisionReason::kFirstFrame;
+    pending_.push_back(r);
+    row = &pending_.back();
+  }
+  row->has_pose = true;
+  row->pose_status = p.status;
+  row->slam_ms = p.slam_ms;
+  row->pose_latency_ms = p.pose_latency_ms;
+  row->energy_j = p.energy_j;
+  row->inlier_fraction = p.inlier_fraction;
+  row->residual_m = p.residual_m;
+  row->complete = true;
+  flush_complete_rows();
+}
+
+void RunRecorder::on_event(const AdaptationEvent& e) {
+  nlohmann::json j = {{"sequence", e.sequence},
+                      {"kind", std::string(to_string(e.kind))},
+                      {"t_s", number_or_null(e.t_s)},
+                      {"frame_index", e.frame_index},
+                      {"wall_ns", e.wall_ns},
+                      {"reason", e.reason}};
+  if (!e.from_profile.empty()) j["from_profile"] = e.from_profile;
+  if (!e.to_profile.empty()) j["to_profile"] = e.to_profile;
+  if (!std::isnan(e.delta_I) || !std::isnan(e.delta_D)) {
+    j["divergence"] = {{"intensity", number_or_null(e.delta_I)},
+                       {"depth", number_or_null(e.delta_D)}};
+  }
+  if (!std::isnan(e.bound_I) || !std::isnan(e.bound_D)) {
+    j["bound"] = {{"intensity", number_or_null(e.bound_I)}, {"depth", number_or_null(e.bound_D)}};
+  }
+  if (!e.apply_cost.empty()) j["apply_cost"] = e.apply_cost;
+  if (e.kind == EventKind::kCommandAccepted || e.kind == EventKind::kCommandRejected) {
+    j["command"] = std::string(to_string(e.command));
+    j["command_id"] = e.command_id;
+    j["command_origin"] = e.command_origin;
+  }
+  std::lock_guard lock(mutex_);
+  if (finished_) return;
+  events_ << j.dump() << '\n';
+  events_.flush();  // events are rare; a crash should still leave them on disk
+}
+
+void RunRecorder::on_state(const RuntimeState& s) {
+  std::lock_guard lock(mutex_);
+  last_state_ = s;
+}
+
+void RunRecorder::flush_complete_rows() {
+  // Rows leave in arrival order; a kept frame waits for its pose. A bound on the wait protects
+  // memory if a pose never comes (it would only be missing its SLAM columns).
+  while (!pending_.empty() && (pending_.front().complete || pending_.size() > 4096)) {
+    write_row(pending_.front());
+    pending_.pop_front();
+  }
+}
+
+void RunRecorder::write_row(const Row& r) {
+  const FrameDecision& d = r.decision;
+  std::ostream& o = frames_;
+  o << d.sequence << ',' << d.index << ',';
+  char t[32];
+  std::snprintf(t, sizeof t, "%.6f", d.t_s);
+  o << t << ',';
+  put_number(o, d.delta_I);
+  o << ',';
+  put_number(o, d.delta_D);
+  o << ',';
+  put_number(o, d.delta_I_consecutive);
+  o << ',';
+  put_number(o, d.delta_D_consecutive);
+  o << ',';
+  put_number(o, d.tau_I);
+  o << ',';
+  put_number(o, d.tau_D);
+  o << ',';
+  put_number(o, d.battery_soc);
+  o << ',' << (d.kept ? "kept" : "dropped") << ',' << to_string(d.reason) << ','
+    << to_string(r.gate_reason) << ',' << d.active_profile.view() << ',';
+  put_number(o, d.decision_latency_ms);
+  o << ',';
+  put_number(o, d.gate_work_ms);
+  o << ',';
+  if (r.has_pose) o << to_string(r.pose_status);
+  o << ',';
+  put_number(o, r.slam_ms);
+  o << ',';
+  put_number(o, r.pose_latency_ms);
+  o << ',';
+  put_number(o, r.energy_j);
+  o << ',';
+  put_number(o, d.gate_measure);
+  o << ',';
+  put_number(o, d.gate_tau);
+  o << ',';
+  put_number(o, d.keep_fraction);
+  o << ',';
+  put_number(o, r.inlier_fraction);
+  o << ',';
+  put_number(o, r.residual_m);
+  o << '\n';
+  ++rows_;
+}
+
+void RunRecorder::finish() {
+  std::lock_guard lock(mutex_);
+  if (finished_) return;
+  while (!pending_.empty()) {
+    write_row(pending_.front());
+    pending_.pop_front();
+  }
+  finished_ = true;
+  trajectory_.close();
+  groundtruth_.close();
+  frames_.close();
+  events_.close();
+}
+
+std::uint64_t RunRecorder::rows_written() const {
+  std::lock_guard lock(mutex_);
+  return rows_;
+}
+std::uint64_t RunRecorder::poses_written() const {
+  std::lock_guard lock(mutex_);
+  return poses_;
+}
+std::uint64_t RunRecorder::ground_truth_written() const {
+  std::lock_guard lock(mutex_);
+  return gt_;
+}
+std::size_t RunRecorder::peak_pending_rows() const {
+  std::lock_guard lock(mutex_);
+  return peak_pending_;
+}
+RuntimeState RunRecorder::last_state() const {
+  std::lock_guard lock(mutex_);
+  return last_state_;
+}
+
+AccuracyResult evaluate_accuracy(const RunOutputPaths& paths) {
+  AccuracyResult r;
+  try {
+    const slam::Trajectory gt = slam::read_tum_trajectory(paths.groundtruth);
+    const slam::Trajectory est = slam::read_tum_trajectory(paths.trajectory);
+    if (gt.empty()) {
+      r.why_not = "the source has no ground truth";
+      return r;
+    }
+    const slam::AteResult ate = slam::compute_ate(gt, est);
+    r.available = true;
+    r.ate_pairs = ate.translation_m.count;
+    r.ate_rmse_m = ate.translation_m.rmse;
+    r.ate_mean_m = ate.translation_m.mean;
+    r.ate_max_m = ate.translation_m.max;
+    try {
+      const slam::RpeResult rpe = slam::compute_rpe(gt, est);
+      r.rpe_pairs = rpe.translation_m.count;
+      r.rpe_rmse_m = rpe.translation_m.rmse;
+      r.rpe_rot_rmse_deg = rpe.rotation_deg.rmse;
+    } catch (const std::exception&) {
+      r.rpe_pairs = 0;  // too few poses for RPE; ATE stands
+    }
+  } catch (const std::exception& e) {
+    r.available = false;
+    r.why_not = e.what();
+  }
+  return r;
+}
+
+std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
+                              const std::vector<profiles::Profile>& profiles,
+                              const std::string& extra) {
+  const FrameCounters& c = s.counters;
+  nlohmann::json j;
+  j["stop_reason"] = std::string(to_string(s.stop_reason));
+  j["stop_detail"] = s.stop_detail;
+  j["frames"] = {{"in", c.frames_in},
+                 {"kept", c.kept_by_gate},
+                 {"processed", c.processed},
+                 {"dropped",
+                  {{"below_threshold", c.dropped_below_threshold},
+                   {"input_queue_full", c.dropped_input_queue_full},
+                   {"slam_queue_full", c.dropped_slam_queue_full},
+                   {"invalid_frame", c.dropped_invalid},
+                   {"fixed_rate", c.dropped_fixed_rate},
+                   {"runtime_stopped", c.dropped_runtime_stopped}}},
+                 {"source_skipped", c.source_skipped},
+                 {"slam_failures", c.slam_failures},
+                 {"tracking_lost", c.tracking_lost}};
+  j["switches"] = c.profile_switches;
+  j["pipeline_restarts"] = s.pipeline_restarts;
+  j["final_profile"] = s.final_profile;
+  nlohmann::json ps = nlohmann::json::array();
+  for (std::size_t i = 0; i < profiles.size(); ++i) {
+    const auto& p = profiles[i];
+    ps.push_back({{"name", p.name},
+                  {"frames", i < s.frames_per_profile.size() ? s.frames_per_profile[i] : 0},
+                  {"ms_bound",
+                   {{"intensity", number_or_null(p.ms_bound.intensity)},
+                    {"depth", number_or_null(p.ms_bound.depth)}}},
+                  {"metrics",
+                   {{"ate_m", p.metrics.ate_m},
+                    {"time_per_frame_ms", p.metrics.time_per_frame_ms}}}});
+  }
+  j["profiles"] = ps;
+  j["time"] = {{"stream_s", s.stream_duration_s},
+               {"wall_s", s.wall_duration_s},
+               {"slam_ms_per_frame", stats_json(s.slam_ms)},
+               {"gate_work_ms", stats_json(s.gate_work_ms)},
+               {"decision_latency_ms", stats_json(s.decision_latency_ms)},
+               {"pose_latency_ms", stats_json(s.pose_latency_ms)}};
+  const double used = std::isfinite(s.energy_used_j) ? s.energy_used_j : s.frame_energy_j;
+  j["energy"] = {{"battery", s.battery},
+                 {"used_j", number_or_null(s.energy_used_j)},
+                 {"frame_energy_j", s.frame_energy_j},
+                 {"power_w", s.stream_duration_s > 0 ? number_or_null(used / s.stream_duration_s)
+                                                     : nlohmann::json(nullptr)},
+                 {"final_state_of_charge", number_or_null(s.final_state_of_charge)}};
+  if (a.available) {
+    j["accuracy"] = {{"ate_pairs", a.ate_pairs},
+                     {"ate_rmse_m", a.ate_rmse_m},
+                     {"ate_mean_m", a.ate_mean_m},
+                     {"ate_max_m", a.ate_max_m},
+                     {"rpe_pairs", a.rpe_pairs},
+                     {"rpe_rmse_m", a.rpe_pairs ? nlohmann::json(a.rpe_rmse_m) : nullptr},
+                     {"rpe_rot_rmse_deg",
+                      a.rpe_pairs ? nlohmann::json(a.rpe_rot_rmse_deg) : nullptr}};
+  } else {
+    j["accuracy"] = nullptr;
+    j["accuracy_unavailable"] = a.why_not;
+  }
+  j["notices_dropped"] = s.notices_dropped;
+  if (!extra.empty()) {
+    const nlohmann::json e = nlohmann::json::parse(extra);
+    for (auto it = e.begin(); it != e.end(); ++it) j[it.key()] = it.value();
+  }
+  return j.dump(2);
+}
+
+void write_summary_json(const std::string& path, const RunSummary& s, const AccuracyResult& a,
+                        const std::vector<profiles::Profile>& profiles, const std::string& extra) {
+  std::ofstream out = open_out(path);
+  out << summary_json_text(s, a, profiles, extra) << '\n';
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace slamadapt::runtime

@@ -1,0 +1,261 @@
+// The divergence timeline plot of a run (plot.png), drawn with OpenCV from frames.csv.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "slamadapt/runtime/core/outputs.hpp"
+
+namespace slamadapt::runtime {
+
+namespace {
+
+struct Point {
+  double t = 0.0;
+  double delta_i = NAN, delta_d = NAN, tau_i = NAN, tau_d = NAN;
+  bool kept = false;
+  bool slam_drop = false;
+  int profile = 0;
+};
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+double to_number(const std::string& s) {
+  if (s.empty()) return NAN;
+  try {
+    return std::stod(s);
+  } catch (const std::exception&) {
+    return NAN;
+  }
+}
+
+/// A "nice" tick step (1, 2 or 5 times a power of ten) giving about `n` ticks over `range`.
+double nice_step(double range, int n) {
+  if (!(range > 0)) return 1.0;
+  const double raw = range / n;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  const double m = raw / p;
+  return (m < 1.5 ? 1.0 : m < 3.5 ? 2.0 : m < 7.5 ? 5.0 : 10.0) * p;
+}
+
+std::string label(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", std::abs(v) < 1e-12 ? 0.0 : v);
+  return buf;
+}
+
+const cv::Scalar kBlack(0, 0, 0), kGrey(170, 170, 170), kGreen(40, 160, 40), kRed(30, 30, 220),
+    kBlue(200, 90, 20), kLight(235, 235, 235);
+
+cv::Scalar band_colour(int i) {
+  static const cv::Scalar palette[] = {{250, 230, 200}, {200, 230, 250}, {210, 250, 210},
+                                       {240, 210, 240}, {200, 240, 250}, {230, 230, 200}};
+  return palette[i % 6];
+}
+
+void dashed_line(cv::Mat& img, cv::Point a, cv::Point b, const cv::Scalar& c) {
+  const double len = std::hypot(b.x - a.x, b.y - a.y);
+  const int dashes = std::max(1, int(len / 8));
+  for (int k = 0; k < dashes; k += 2) {
+    const double s0 = double(k) / dashes, s1 = std::min(1.0, double(k + 1) / dashes);
+    cv::line(img, {int(a.x + (b.x - a.x) * s0), int(a.y + (b.y - a.y) * s0)},
+             {int(a.x + (b.x - a.x) * s1), int(a.y + (b.y - a.y) * s1)}, c, 2, cv::LINE_AA);
+  }
+}
+
+struct Panel {
+  cv::Rect area;
+  double t0, t1, y_max;
+  int x(double t) const {
+    return area.x + int(std::lround((t - t0) / std::max(1e-9, t1 - t0) * area.width));
+  }
+  int y(double v) const {
+    const double c = std::clamp(v / y_max, 0.0, 1.0);
+    return area.y + area.height - int(std::lround(c * area.height));
+  }
+};
+
+void draw_panel(cv::Mat& img, const Panel& p, const std::vector<Point>& pts, bool intensity,
+                const std::string& ylabel, const std::vector<std::string>& profile_names) {
+  // Profile bands behind everything.
+  for (std::size_t i = 0; i < pts.size();) {
+    std::size_t j = i;
+    while (j + 1 < pts.size() && pts[j + 1].profile == pts[i].profile) ++j;
+    const double ta = i == 0 ? p.t0 : 0.5 * (pts[i - 1].t + pts[i].t);
+    const double tb = j + 1 == pts.size() ? p.t1 : 0.5 * (pts[j].t + pts[j + 1].t);
+    cv::rectangle(img, {p.x(ta), p.area.y}, {p.x(tb), p.area.y + p.area.height},
+                  band_colour(pts[i].profile), cv::FILLED);
+    i = j + 1;
+  }
+  (void)profile_names;
+  // Grid and axes.
+  const double ys = nice_step(p.y_max, 5);
+  for (double v = 0; v <= p.y_max * 1.0001; v += ys) {
+    cv::line(img, {p.area.x, p.y(v)}, {p.area.x + p.area.width, p.y(v)}, kLight, 1);
+    cv::putText(img, label(v), {p.area.x - 60, p.y(v) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack,
+                1, cv::LINE_AA);
+  }
+  const double xs = nice_step(p.t1 - p.t0, 10);
+  for (double rel = 0.0; p.t0 + rel <= p.t1 + 1e-9; rel += xs) {
+    const double t = p.t0 + rel;
+    cv::line(img, {p.x(t), p.area.y + p.area.height}, {p.x(t), p.area.y + p.area.height + 5},
+             kBlack, 1);
+    cv::putText(img, label(t - p.t0), {p.x(t) - 12, p.area.y + p.area.height + 20},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, p.area, kBlack, 1);
+  cv::putText(img, ylabel, {p.area.x + 8, p.area.y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.55, kBlack, 1,
+              cv::LINE_AA);
+  // Threshold line (tau per frame, dashed).
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    const double a = intensity ? pts[i - 1].tau_i : pts[i - 1].tau_d;
+    const double b = intensity ? pts[i].tau_i : pts[i].tau_d;
+    if (std::isnan(a) || std::isnan(b)) continue;
+    dashed_line(img, {p.x(pts[i - 1].t), p.y(a)}, {p.x(pts[i].t), p.y(b)}, kBlue);
+  }
+  // Frames: dropped first (small grey), then kept (green), then SLAM-queue drops (red x).
+  for (const auto& q : pts) {
+    const double v = intensity ? q.delta_i : q.delta_d;
+    if (std::isnan(v) || q.kept || q.slam_drop) continue;
+    cv::circle(img, {p.x(q.t), p.y(v)}, 2, kGrey, cv::FILLED, cv::LINE_AA);
+  }
+  for (const auto& q : pts) {
+    const double v = intensity ? q.delta_i : q.delta_d;
+    if (std::isnan(v) || !q.kept) continue;
+    cv::circle(img, {p.x(q.t), p.y(v)}, 4, kGreen, cv::FILLED, cv::LINE_AA);
+  }
+  for (const auto& q : pts) {
+    const double v = intensity ? q.delta_i : q.delta_d;
+    if (std::isnan(v) || !q.slam_drop) continue;
+    const cv::Point c{p.x(q.t), p.y(v)};
+    cv::line(img, c + cv::Point(-4, -4), c + cv::Point(4, 4), kRed, 2, cv::LINE_AA);
+    cv::line(img, c + cv::Point(-4, 4), c + cv::Point(4, -4), kRed, 2, cv::LINE_AA);
+  }
+}
+
+double robust_max(std::vector<double> v, double floor_value) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
+  if (v.empty()) return floor_value;
+  std::sort(v.begin(), v.end());
+  const double q = v[std::min(v.size() - 1, std::size_t(0.98 * double(v.size())))];
+  return std::max(floor_value, q * 1.25);
+}
+
+}  // namespace
+
+void write_divergence_plot(const std::string& frames_csv, const std::string& png_path,
+                           const PlotOptions& options) {
+  std::ifstream in(frames_csv);
+  if (!in) throw std::runtime_error(frames_csv + ": cannot open for the plot");
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error(frames_csv + ": empty (no header)");
+  const std::vector<std::string> header = split_csv(line);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  for (const char* need : {"t_s", "delta_i", "delta_d", "tau_i", "tau_d", "decision", "reason",
+                           "profile"}) {
+    if (!col.count(need)) {
+      throw std::runtime_error(frames_csv + ":1: no column '" + std::string(need) + "'");
+    }
+  }
+  std::vector<Point> pts;
+  std::vector<std::string> profile_names;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const auto cells = split_csv(line);
+    if (cells.size() < header.size()) {
+      throw std::runtime_error(frames_csv + ":" + std::to_string(line_no) + ": " +
+                               std::to_string(cells.size()) + " fields, expected " +
+                               std::to_string(header.size()));
+    }
+    Point q;
+    q.t = to_number(cells[col["t_s"]]);
+    q.delta_i = to_number(cells[col["delta_i"]]);
+    q.delta_d = to_number(cells[col["delta_d"]]);
+    q.tau_i = to_number(cells[col["tau_i"]]);
+    q.tau_d = to_number(cells[col["tau_d"]]);
+    q.kept = cells[col["decision"]] == "kept";
+    q.slam_drop = cells[col["reason"]] == "slam_queue_full";
+    const std::string& prof = cells[col["profile"]];
+    auto it = std::find(profile_names.begin(), profile_names.end(), prof);
+    if (it == profile_names.end()) {
+      profile_names.push_back(prof);
+      it = profile_names.end() - 1;
+    }
+    q.profile = int(it - profile_names.begin());
+    if (!std::isnan(q.t)) pts.push_back(q);
+  }
+  std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.t < b.t; });
+
+  cv::Mat img(options.height_px, options.width_px, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int left = 90, right = 30, top = 70, gap = 60, bottom = 60;
+  const int panel_h = (options.height_px - top - gap - bottom) / 2;
+  const double t0 = pts.empty() ? 0.0 : pts.front().t;
+  const double t1 = pts.empty() ? 1.0 : std::max(pts.back().t, t0 + 1e-3);
+  std::vector<double> vi, vd;
+  for (const auto& q : pts) {
+    vi.push_back(q.delta_i);
+    vi.push_back(q.tau_i);
+    vd.push_back(q.delta_d);
+    vd.push_back(q.tau_d);
+  }
+  const Panel pi{{left, top, options.width_px - left - right, panel_h}, t0, t1,
+                 robust_max(vi, 1e-3)};
+  const Panel pd{{left, top + panel_h + gap, options.width_px - left - right, panel_h}, t0, t1,
+                 robust_max(vd, 1e-3)};
+  draw_panel(img, pi, pts, true, "intensity divergence delta_I (nats)", profile_names);
+  draw_panel(img, pd, pts, false, "depth divergence delta_D (nats)", profile_names);
+  cv::putText(img, "time since the first frame (s)",
+              {options.width_px / 2 - 120, options.height_px - 15}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+              kBlack, 1, cv::LINE_AA);
+  std::string title = options.title.empty() ? "slamadapt run" : options.title;
+  std::size_t kept = 0;
+  for (const auto& q : pts) kept += q.kept;
+  title += "  (" + std::to_string(kept) + " of " + std::to_string(pts.size()) + " frames kept)";
+  cv::putText(img, title, {left, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.7, kBlack, 2, cv::LINE_AA);
+
+  // Legend (top right): markers, then one swatch per profile.
+  int lx = left, ly = 52;
+  auto legend_text = [&](const std::string& s) {
+    cv::putText(img, s, {lx, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack, 1, cv::LINE_AA);
+    int base = 0;
+    lx += cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &base).width + 22;
+  };
+  cv::circle(img, {lx, ly}, 4, kGreen, cv::FILLED, cv::LINE_AA);
+  lx += 10;
+  legend_text("kept");
+  cv::circle(img, {lx, ly}, 2, kGrey, cv::FILLED, cv::LINE_AA);
+  lx += 10;
+  legend_text("dropped");
+  cv::line(img, {lx - 4, ly - 4}, {lx + 4, ly + 4}, kRed, 2);
+  cv::line(img, {lx - 4, ly + 4}, {lx + 4, ly - 4}, kRed, 2);
+  lx += 10;
+  legend_text("dropped: SLAM queue full");
+  dashed_line(img, {lx, ly}, {lx + 30, ly}, kBlue);
+  lx += 36;
+  legend_text("threshold tau");
+  for (std::size_t i = 0; i < profile_names.size(); ++i) {
+    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, band_colour(int(i)), cv::FILLED);
+    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, kGrey, 1);
+    lx += 28;
+    legend_text("profile " + profile_names[i]);
+  }
+  if (!cv::imwrite(png_path, img)) throw std::runtime_error(png_path + ": cannot write the plot");
+}
+
+}  // namespace slamadapt::runtime

@@ -1,0 +1,306 @@
+#include "slam_stage.hpp"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+
+#include "slamadapt/policies/battery.hpp"
+
+namespace slamadapt::runtime::detail {
+namespace {
+
+PoseStatus to_pose_status(slam::TrackingStatus s) {
+  switch (s) {
+    case slam::TrackingStatus::kOk: return PoseStatus::kOk;
+    case slam::TrackingStatus::kDegraded: return PoseStatus::kDegraded;
+    case slam::TrackingStatus::kLost: return PoseStatus::kLost;
+  }
+  return PoseStatus::kLost;
+}
+
+}  // namespace
+
+SlamStage::SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeline> pipeline,
+                     const ProfileTable& profiles, FramePool& pool, EventSink& sink,
+                     std::function<void(std::string)> stop_run)
+    : options_(options),
+      pipeline_(std::move(pipeline)),
+      pipeline_name_(pipeline_->name()),
+      profiles_(profiles),
+      pool_(pool),
+      sink_(sink),
+      stop_run_(std::move(stop_run)),
+      queue_(options.slam_queue_capacity),
+      reports_(16),
+      frames_per_profile_(profiles.size(), 0),
+      slam_hist_(std::make_unique<LatencyHistogram>()),
+      pose_hist_(std::make_unique<LatencyHistogram>()) {}
+
+SlamStage::~SlamStage() { finish(); }
+
+void SlamStage::start() {
+  watchdog_thread_ = std::thread([this] { watchdog_loop(); });
+  slam_thread_ = std::thread([this] { slam_loop(); });
+}
+
+void SlamStage::finish() {
+  queue_.close();
+  if (slam_thread_.joinable()) slam_thread_.join();  // drains the queue
+  {
+    std::lock_guard lock(watchdog_mutex_);
+    watchdog_stop_ = true;
+  }
+  watchdog_cv_.notify_all();
+  if (watchdog_thread_.joinable()) watchdog_thread_.join();
+}
+
+void SlamStage::enqueue(SlamEntry&& entry) {
+  SlamEntry dropped;
+  const PushStatus st = options_.block_when_full ? queue_.push_wait(std::move(entry))
+                                                 : queue_.push_drop_oldest(std::move(entry), dropped);
+  if (st == PushStatus::kClosed) {
+    sink_.post_unprocessed(entry, DecisionReason::kRuntimeStopped, profiles_.names[entry.profile]);
+    pool_.release(entry.slot);
+  } else if (st == PushStatus::kDroppedOldest) {
+    sink_.post_unprocessed(dropped, DecisionReason::kSlamQueueFull, profiles_.names[dropped.profile]);
+    pool_.release(dropped.slot);
+  }
+}
+
+void SlamStage::report(TrackingReport&& r) {
+  TrackingReport dropped;
+  (void)reports_.push_drop_oldest(std::move(r), dropped);
+}
+
+double SlamStage::backlog() const {
+  return static_cast<double>(queue_.size()) / static_cast<double>(queue_.capacity());
+}
+
+bool SlamStage::take_energy(double& energy_j, double& t_s) {
+  std::lock_guard lock(energy_mutex_);
+  if (energy_pending_frames_ == 0) return false;
+  energy_j = energy_pending_j_;
+  t_s = energy_pending_t_s_;
+  energy_pending_j_ = 0.0;
+  energy_pending_frames_ = 0;
+  return true;
+}
+
+void SlamStage::slam_loop() {
+  SlamEntry entry;
+  while (queue_.pop(entry) == PopStatus::kValue) {
+    if (run_stopped_) {
+      sink_.post_unprocessed(entry, DecisionReason::kRuntimeStopped, profiles_.names[entry.profile]);
+    } else {
+      process_one(entry);
+    }
+    pool_.release(entry.slot);
+  }
+}
+
+void SlamStage::stop_run(std::string why) {
+  run_stopped_ = true;
+  stop_run_(std::move(why));
+}
+
+void SlamStage::fault(const std::string& what, const SlamEntry& entry) {
+  sink_.counters().slam_failures.fetch_add(1);
+  const std::uint32_t current = current_profile_.load();
+  {
+    AdaptationEvent e;
+    e.kind = EventKind::kSlamFault;
+    e.t_s = entry.t_s;
+    e.frame_index = entry.index;
+    e.from_profile = profiles_.names[current];
+    e.reason = what;
+    sink_.post_event(std::move(e));
+  }
+  if (options_.on_slam_fault == FaultPolicy::kStop) {
+    stop_run(what + " (on_slam_fault = stop)");
+    return;
+  }
+  if (restarts_ >= static_cast<std::uint64_t>(options_.max_pipeline_restarts)) {
+    stop_run(what + " (after " + std::to_string(restarts_) + " pipeline restarts: giving up)");
+    return;
+  }
+  try {
+    pipeline_->start(profiles_.profiles[current].params, last_good_pose_);
+  } catch (const std::exception& ex) {
+    stop_run(what + "; restarting the pipeline failed: " + ex.what());
+    return;
+  }
+  ++restarts_;
+  reset_gate_requested_ = true;
+  AdaptationEvent e;
+  e.kind = EventKind::kPipelineRestarted;
+  e.t_s = entry.t_s;
+  e.frame_index = entry.index;
+  e.from_profile = profiles_.names[current];
+  e.reason = "restarted at the last good pose after: " + what;
+  sink_.post_event(std::move(e));
+}
+
+// Starts the pipeline on the first frame, or applies the profile the gate asked for. False when
+// the run cannot go on (the frame was reported).
+bool SlamStage::prepare_pipeline(const SlamEntry& entry) {
+  const Frame& frame = pool_[entry.slot];
+  if (!started_) {
+    last_good_pose_ = (options_.start_at_ground_truth && frame.T_world_cam_gt)
+                          ? *frame.T_world_cam_gt
+                          : Eigen::Isometry3d::Identity();
+    current_profile_ = entry.profile;
+    try {
+      pipeline_->start(profiles_.profiles[entry.profile].params, last_good_pose_);
+    } catch (const std::exception& ex) {
+      stop_run(std::string("Pipeline::start failed: ") + ex.what());
+      sink_.post_unprocessed(entry, DecisionReason::kRuntimeStopped, profiles_.names[entry.profile]);
+      return false;
+    }
+    started_ = true;
+  } else if (entry.profile != current_profile_.load()) {
+    try {
+      (void)pipeline_->apply_params(profiles_.profiles[entry.profile].params);
+      current_profile_ = entry.profile;
+    } catch (const std::exception& ex) {
+      AdaptationEvent e;
+      e.kind = EventKind::kSlamFault;
+      e.t_s = entry.t_s;
+      e.frame_index = entry.index;
+      e.from_profile = profiles_.names[current_profile_.load()];
+      e.to_profile = profiles_.names[entry.profile];
+      e.reason = std::string("apply_params failed; staying on the previous profile: ") + ex.what();
+      sink_.post_event(std::move(e));
+    }
+  }
+  return true;
+}
+
+void SlamStage::process_one(const SlamEntry& entry) {
+  if (!prepare_pipeline(entry)) return;
+  const Frame& frame = pool_[entry.slot];
+  const std::uint32_t current = current_profile_.load();
+
+  std::uint64_t call = 0;
+  const std::int64_t t0 = steady_ns();
+  {
+    std::lock_guard lock(watchdog_mutex_);
+    call = ++call_id_;
+    busy_call_ = call;
+    busy_since_ns_ = t0;
+    busy_index_ = entry.index;
+  }
+  slam::TrackResult result;
+  std::string error;
+  try {
+    result = pipeline_->process(frame);
+  } catch (const std::exception& ex) {
+    error = std::string("Pipeline::process threw: ") + ex.what();
+  } catch (...) {
+    error = "Pipeline::process threw a non-standard exception";
+  }
+  const std::int64_t t1 = steady_ns();
+  bool stalled = false;
+  {
+    std::lock_guard lock(watchdog_mutex_);
+    busy_call_ = 0;
+    stalled = stalled_call_ == call;
+  }
+  stalled_ = false;
+  sink_.counters().processed.fetch_add(1);
+  frames_per_profile_[current] += 1;
+
+  Notice n;
+  n.kind = Notice::Kind::kPose;
+  FramePose& p = n.pose;
+  p.t_s = frame.t_s;
+  p.index = frame.index;
+  p.sequence = entry.sequence;
+  p.profile = profiles_.names[current];
+  p.slam_ms = ms_between(t0, t1);
+  p.pose_latency_ms = ms_between(entry.arrival_ns, t1);
+  if (frame.T_world_cam_gt) {
+    p.has_ground_truth = true;
+    p.T_world_cam_gt = *frame.T_world_cam_gt;
+  }
+  slam_hist_->add(p.slam_ms);
+  pose_hist_->add(p.pose_latency_ms);
+
+  const policies::ProfileMetrics& m = profiles_.profiles[current].metrics;
+  const bool profile_has_cost = (m.energy_j_per_frame && std::isfinite(*m.energy_j_per_frame)) ||
+                                m.time_per_frame_ms > 0.0;
+  p.energy_j = profile_has_cost
+                   ? policies::frame_energy_j(options_.energy_model, m.energy_j_per_frame,
+                                              m.time_per_frame_ms)
+                   : p.slam_ms * 1e-3 * options_.energy_model.processing_power_w;
+  {
+    std::lock_guard lock(energy_mutex_);
+    energy_pending_j_ += p.energy_j;
+    energy_pending_t_s_ = frame.t_s;
+    ++energy_pending_frames_;
+  }
+
+  if (!error.empty() || stalled) {
+    p.status = PoseStatus::kFailed;
+    p.T_world_cam = last_good_pose_;
+    if (error.empty()) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "Pipeline::process stalled: took %.3f s (watchdog timeout %.3g s); result "
+                    "discarded",
+                    p.slam_ms * 1e-3, options_.slam_watchdog_timeout_s);
+      error = buf;
+    }
+    p.wall_ns = wall_ns();
+    sink_.post_notice(std::move(n));
+    report({{kNotComputed, kNotComputed, true}, frame.t_s, last_good_pose_, false});
+    fault(error, entry);
+    return;
+  }
+  p.status = to_pose_status(result.status);
+  p.T_world_cam = result.T_world_cam;
+  p.inlier_fraction = result.quality.inlier_fraction;
+  p.residual_m = result.quality.residual_m;
+  report({{result.quality.inlier_fraction, result.quality.residual_m,
+           p.status == PoseStatus::kLost},
+          frame.t_s, result.T_world_cam, p.status != PoseStatus::kLost});
+  if (p.status == PoseStatus::kLost) {
+    sink_.counters().tracking_lost.fetch_add(1);
+  } else {
+    last_good_pose_ = result.T_world_cam;
+  }
+  p.wall_ns = wall_ns();
+  sink_.post_notice(std::move(n));
+}
+
+void SlamStage::watchdog_loop() {
+  const auto timeout_ns = static_cast<std::int64_t>(options_.slam_watchdog_timeout_s * 1e9);
+  const auto period = std::chrono::nanoseconds(
+      std::clamp<std::int64_t>(timeout_ns / 4, 1'000'000, 50'000'000));
+  std::unique_lock lock(watchdog_mutex_);
+  while (!watchdog_stop_) {
+    watchdog_cv_.wait_for(lock, period);
+    if (watchdog_stop_) break;
+    if (busy_call_ == 0 || stalled_call_ == busy_call_) continue;
+    const std::int64_t running = steady_ns() - busy_since_ns_;
+    if (running <= timeout_ns) continue;
+    stalled_call_ = busy_call_;
+    const std::int64_t index = busy_index_;
+    lock.unlock();
+    stalled_ = true;
+    AdaptationEvent e;
+    e.kind = EventKind::kSlamFault;
+    e.frame_index = index;
+    e.from_profile = profiles_.names[current_profile_.load()];
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "Pipeline::process on frame %" PRId64
+                  " still running after %.3g s (watchdog timeout); frames are gated meanwhile",
+                  index, static_cast<double>(running) * 1e-9);
+    e.reason = buf;
+    sink_.post_event(std::move(e));
+    lock.lock();
+  }
+}
+
+}  // namespace slamadapt::runtime::detail

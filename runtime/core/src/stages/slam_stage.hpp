@@ -1,0 +1,126 @@
+// Internal: the SLAM stage. Owns the pipeline, the queue of kept frames, the SLAM thread that
+// processes them (applying profile switches at frame boundaries) and the watchdog that reports a
+// process() call that does not return. Faults follow RuntimeOptions::on_slam_fault: restart the
+// pipeline at the last good pose, or ask the runtime to stop (the `stop_run` callback).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "event_sink.hpp"
+#include "frame_pool.hpp"
+#include "latency_histogram.hpp"
+#include "profile_table.hpp"
+#include "slamadapt/runtime/core/queue.hpp"
+#include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/policies/tracking_guard.hpp"
+#include "slamadapt/slam/pipeline.hpp"
+
+namespace slamadapt::runtime::detail {
+
+class SlamStage {
+ public:
+  SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeline> pipeline,
+            const ProfileTable& profiles, FramePool& pool, EventSink& sink,
+            std::function<void(std::string)> stop_run);
+  SlamStage(const SlamStage&) = delete;
+  SlamStage& operator=(const SlamStage&) = delete;
+  ~SlamStage();
+
+  void start();
+  /// No more frames: the SLAM thread drains the queue, then both threads are joined.
+  void finish();
+
+  /// Hands a kept frame over (gate thread). Full queue: drops the oldest (live) or waits; a frame
+  /// that will never be processed is reported and its slot released.
+  void enqueue(SlamEntry&& entry);
+
+  /// Queue fill fraction in [0, 1] (the gate's backlog input).
+  [[nodiscard]] double backlog() const;
+  [[nodiscard]] std::size_t queue_depth() const { return queue_.size(); }
+  [[nodiscard]] std::size_t queue_capacity() const { return queue_.capacity(); }
+  [[nodiscard]] bool stalled() const { return stalled_.load(); }
+  /// The SLAM stage asked the runtime to stop (a fault it cannot recover from). Any thread.
+  [[nodiscard]] bool run_stopped() const { return run_stopped_.load(); }
+  [[nodiscard]] const std::string& pipeline_name() const { return pipeline_name_; }
+
+  /// Energy charged for frames processed since the last call (gate thread). False when none.
+  bool take_energy(double& energy_j, double& t_s);
+  /// What the SLAM stage tells the gate after each processed frame: the tracking quality (the
+  /// gate's closed loop) and the last two good poses (its constant-velocity motion prediction).
+  struct TrackingReport {
+    policies::TrackingQuality quality;
+    double t_s = 0.0;
+    Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+    bool good = false;  ///< the pose is a tracked one (not lost, not failed)
+  };
+  /// The oldest report not taken yet (gate thread). False when none. A full queue drops the oldest.
+  bool take_report(TrackingReport& out) { return reports_.try_pop(out) == PopStatus::kValue; }
+
+  /// True once after each pipeline restart: the gate must forget its reference.
+  bool take_reset_request() { return reset_gate_requested_.exchange(false); }
+
+  // After finish():
+  [[nodiscard]] std::uint64_t restarts() const { return restarts_; }
+  [[nodiscard]] const std::vector<std::uint64_t>& frames_per_profile() const {
+    return frames_per_profile_;
+  }
+  [[nodiscard]] LatencyStats slam_ms() const { return slam_hist_->stats(); }
+  [[nodiscard]] LatencyStats pose_latency_ms() const { return pose_hist_->stats(); }
+
+ private:
+  void slam_loop();
+  void process_one(const SlamEntry& entry);
+  bool prepare_pipeline(const SlamEntry& entry);
+  void fault(const std::string& what, const SlamEntry& entry);
+  void watchdog_loop();
+  void stop_run(std::string why);
+  void report(TrackingReport&& r);
+
+  const RuntimeOptions& options_;
+  std::unique_ptr<slam::Pipeline> pipeline_;
+  const std::string pipeline_name_;
+  const ProfileTable& profiles_;
+  FramePool& pool_;
+  EventSink& sink_;
+  std::function<void(std::string)> stop_run_;
+  BoundedQueue<SlamEntry> queue_;
+  BoundedQueue<TrackingReport> reports_;
+  std::thread slam_thread_, watchdog_thread_;
+
+  // SLAM thread only.
+  bool started_ = false;
+  std::atomic<std::uint32_t> current_profile_{0};  // read by the watchdog for its events
+  Eigen::Isometry3d last_good_pose_ = Eigen::Isometry3d::Identity();
+  std::uint64_t restarts_ = 0;
+  std::atomic<bool> run_stopped_{false};
+  std::vector<std::uint64_t> frames_per_profile_;
+  std::unique_ptr<LatencyHistogram> slam_hist_, pose_hist_;
+
+  // SLAM thread -> gate thread.
+  std::mutex energy_mutex_;
+  double energy_pending_j_ = 0.0;
+  double energy_pending_t_s_ = 0.0;
+  int energy_pending_frames_ = 0;
+  std::atomic<bool> reset_gate_requested_{false};
+
+  // SLAM thread <-> watchdog.
+  std::mutex watchdog_mutex_;
+  std::condition_variable watchdog_cv_;
+  bool watchdog_stop_ = false;
+  std::uint64_t call_id_ = 0;
+  std::uint64_t busy_call_ = 0;
+  std::uint64_t stalled_call_ = 0;
+  std::int64_t busy_since_ns_ = 0;
+  std::int64_t busy_index_ = -1;
+  std::atomic<bool> stalled_{false};
+};
+
+}  // namespace slamadapt::runtime::detail

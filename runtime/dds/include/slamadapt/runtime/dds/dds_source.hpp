@@ -1,0 +1,98 @@
+// Frames from DDS and back: a FrameSource that reads ROS 2 sensor_msgs/Image colour and depth
+// topics (as a ROS 2 camera driver publishes them) and pairs them by stamp, and a publisher that
+// republishes the frames the runtime kept, so that slamadapt can sit between a camera driver and a
+// SLAM node in a ROS 2 graph.
+//
+// Encodings: colour rgb8, bgr8 or mono8; depth 16UC1 (millimetres, 0 = no measurement) or 32FC1
+// (metres, 0 or NaN = no measurement); is_bigendian is honoured for 16UC1. A colour image and a
+// depth image form a frame when their header stamps differ by at most `max_difference_s`; images
+// that find no partner are dropped (counted). Intrinsics are not on the Image topic: give them
+// (URI keys fx, fy, cx, cy), for the image size the driver publishes.
+//
+// URI form (for open_source once registered as the `dds:` scheme):
+//   dds:DOMAIN?colour=rt/camera/color/image_raw&depth=rt/camera/depth/image_rect_raw
+//              &config=FILE&fx=..&fy=..&cx=..&cy=..&max_difference=0.005&idle_timeout=5
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "slamadapt/runtime/dds/dds.hpp"
+#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/runtime/sources/source.hpp"
+
+namespace slamadapt::runtime {
+
+struct DdsSourceOptions {
+  DdsOptions dds;
+  std::string colour_topic = "rt/camera/color/image_raw";
+  std::string depth_topic = "rt/camera/depth/image_rect_raw";
+  Intrinsics intrinsics;
+  /// Largest |stamp_colour - stamp_depth| of a pair, seconds (>= 0).
+  double max_difference_s = 0.005;
+  /// next() returns kEnd after this long without a complete frame (seconds; 0 = wait forever).
+  double idle_timeout_s = 5.0;
+  /// Unpaired images kept per topic while waiting for a partner (>= 1).
+  std::size_t pending_per_topic = 8;
+  /// Frame::colour is filled for rgb8/bgr8 input when true.
+  bool load_colour = true;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// Counters of a DDS frame source (for logs and tests).
+struct DdsSourceCounters {
+  std::uint64_t colour_images = 0;
+  std::uint64_t depth_images = 0;
+  std::uint64_t frames = 0;             ///< pairs delivered
+  std::uint64_t unpaired_dropped = 0;   ///< images that never found a partner
+  std::uint64_t invalid_images = 0;     ///< bad encoding or size (reported by next() as kSkipped)
+};
+
+/// Opens the source (participant, readers). Throws DdsError / std::invalid_argument.
+[[nodiscard]] std::unique_ptr<FrameSource> make_dds_source(const DdsSourceOptions& options);
+
+/// Counters of a source made by make_dds_source (nullptr for any other source).
+[[nodiscard]] const DdsSourceCounters* dds_source_counters(const FrameSource& source);
+
+/// The `dds:` scheme for open_source: `target` is the domain id, `params` the URI's keys (keys it
+/// uses are erased; a key it does not know throws SourceError naming it).
+[[nodiscard]] std::unique_ptr<FrameSource> open_dds_source(const std::string& uri,
+                                                           const std::string& target,
+                                                           std::map<std::string, std::string>& params);
+
+/// Registers open_dds_source as open_source's `dds:` scheme. Done when this library is loaded;
+/// call it only if your program links slamadapt::dds without using any other symbol of it.
+void register_dds_source_scheme();
+
+struct DdsFramePublisherOptions {
+  DdsOptions dds;
+  /// Topics of the republished kept frames (empty: rt/<ns>/slamadapt/kept/image_color and
+  /// rt/<ns>/slamadapt/kept/image_depth). Colour is rgb8 (mono8 when a frame has no colour),
+  /// depth 32FC1 metres. Best-effort, keep-last 2 (ROS 2 sensor data).
+  std::string colour_topic;
+  std::string depth_topic;
+  std::string frame_id = "camera";
+};
+
+/// Republishes kept frames. publish() is called by the thread that owns the SLAM side, once per
+/// kept frame; it serialises into buffers reused from call to call.
+class DdsFramePublisher {
+ public:
+  explicit DdsFramePublisher(DdsFramePublisherOptions options);
+  DdsFramePublisher(const DdsFramePublisher&) = delete;
+  DdsFramePublisher& operator=(const DdsFramePublisher&) = delete;
+  ~DdsFramePublisher();
+  /// Writes colour (or intensity) and depth with the frame's stamp. Returns false when a write
+  /// failed (counted by the caller; never throws on the frame path).
+  bool publish(const Frame& frame) noexcept;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slamadapt::runtime

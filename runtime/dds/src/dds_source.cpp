@@ -1,0 +1,404 @@
+// DDS frame source and kept-frame publisher (see dds_source.hpp).
+#include "slamadapt/runtime/dds/dds_source.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <stdexcept>
+#include <vector>
+
+#include "dds_core.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
+#include "dds_mapping.hpp"
+
+namespace slamadapt::runtime {
+
+using namespace dds_detail;
+
+void DdsSourceOptions::validate() const {
+  dds.validate();
+  for (const auto* t : {&colour_topic, &depth_topic}) {
+    if (t->empty()) throw std::invalid_argument("dds source: colour and depth topics must be set");
+  }
+  if (!(max_difference_s >= 0.0)) {
+    throw std::invalid_argument("dds source: max_difference must be >= 0 seconds");
+  }
+  if (!(idle_timeout_s >= 0.0)) throw std::invalid_argument("dds source: idle_timeout must be >= 0");
+  if (pending_per_topic < 1) throw std::invalid_argument("dds source: pending_per_topic must be >= 1");
+  if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
+    throw std::invalid_argument("dds source: fx and fy must be > 0");
+  }
+}
+
+namespace {
+
+/// One received image, copied out of the DDS sample into a buffer reused from image to image.
+struct Pending {
+  double t_s = 0.0;
+  std::uint32_t width = 0, height = 0, step = 0;
+  bool big_endian = false;
+  char encoding[16] = {};
+  std::vector<std::uint8_t> data;
+};
+
+bool encoding_is(const Pending& p, const char* e) { return std::strcmp(p.encoding, e) == 0; }
+
+std::uint8_t grey_bt601(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+  // OpenCV's COLOR_RGB2GRAY fixed-point weights (0.299, 0.587, 0.114) with rounding.
+  return static_cast<std::uint8_t>((r * 4899u + g * 9617u + b * 1868u + 8192u) >> 14);
+}
+
+class DdsFrameSource final : public FrameSource {
+ public:
+  explicit DdsFrameSource(const DdsSourceOptions& options)
+      : options_((options.validate(), options)), participant_(options_.dds) {
+    info_.uri = "dds:" + std::to_string(options_.dds.domain_id);
+    info_.description = "DDS images " + options_.colour_topic + " + " + options_.depth_topic +
+                        " on domain " + std::to_string(options_.dds.domain_id);
+    info_.intrinsics = options_.intrinsics;
+    info_.width = int(std::lround((options_.intrinsics.cx + 0.5) * 2.0));
+    info_.height = int(std::lround((options_.intrinsics.cy + 0.5) * 2.0));
+    waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
+    open(colour_, options_.colour_topic, 1);
+    open(depth_, options_.depth_topic, 2);
+  }
+
+  const SourceInfo& info() const override { return info_; }
+
+  PullResult next(Frame& frame) override {
+    const auto start = std::chrono::steady_clock::now();
+    while (true) {
+      if (!skip_reason_.empty()) {
+        PullResult r{PullStatus::kSkipped, skip_reason_};
+        skip_reason_.clear();
+        return r;
+      }
+      if (try_pair(frame)) return {PullStatus::kFrame, {}};
+      if (!skip_reason_.empty()) continue;
+      const double waited =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (options_.idle_timeout_s > 0.0 && waited >= options_.idle_timeout_s) {
+        return {PullStatus::kEnd, {}};
+      }
+      dds_attach_t triggered[2];
+      dds_waitset_wait(waitset_.get(), triggered, 2, DDS_MSECS(50));
+      take(colour_, counters_.colour_images);
+      take(depth_, counters_.depth_images);
+    }
+  }
+
+  SourceCounters counters() const override {
+    SourceCounters c;
+    c.delivered = std::int64_t(counters_.frames);
+    c.skipped = std::int64_t(counters_.invalid_images);
+    c.untaken = std::int64_t(counters_.unpaired_dropped);
+    return c;
+  }
+  const DdsSourceCounters& dds_counters() const { return counters_; }
+
+ private:
+  struct Stream {
+    Entity topic, reader, condition;
+    std::deque<Pending> pending;
+    std::vector<Pending> spare;  ///< recycled buffers
+  };
+
+  void open(Stream& s, const std::string& name, dds_attach_t tag) {
+    Qos q;
+    set_sensor_reader_qos(q, int(options_.pending_per_topic));
+    s.topic = create_topic(participant_, &sensor_msgs_msg_dds__Image__desc, name);
+    s.reader = make_entity(dds_create_reader(participant_.get(), s.topic.get(), q.get(), nullptr),
+                           "dds_create_reader(" + name + ")");
+    s.condition = make_entity(dds_create_readcondition(s.reader.get(), DDS_ANY_STATE),
+                              "dds_create_readcondition(" + name + ")");
+    check(dds_waitset_attach(waitset_.get(), s.condition.get(), tag), "dds_waitset_attach(" + name + ")");
+  }
+
+  void take(Stream& s, std::uint64_t& count) {
+    void* samples[4] = {};
+    dds_sample_info_t infos[4];
+    while (true) {
+      const dds_return_t n = dds_take(s.reader.get(), samples, infos, 4, 4);
+      if (n <= 0) return;
+      for (int i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto& img = *static_cast<const ImageSample*>(samples[i]);
+        ++count;
+        if (s.pending.size() >= options_.pending_per_topic) {
+          s.spare.push_back(std::move(s.pending.front()));
+          s.pending.pop_front();
+          ++counters_.unpaired_dropped;
+        }
+        Pending p;
+        if (!s.spare.empty()) {
+          p = std::move(s.spare.back());
+          s.spare.pop_back();
+        }
+        p.t_s = stamp_seconds(img.header.stamp.sec, img.header.stamp.nanosec);
+        p.width = img.width;
+        p.height = img.height;
+        p.step = img.step;
+        p.big_endian = img.is_bigendian != 0;
+        std::snprintf(p.encoding, sizeof p.encoding, "%s", img.encoding ? img.encoding : "");
+        p.data.assign(img.data._buffer, img.data._buffer + img.data._length);
+        s.pending.push_back(std::move(p));
+      }
+      dds_return_loan(s.reader.get(), samples, n);
+    }
+  }
+
+  /// Pairs the oldest colour image with a depth image within max_difference_s; drops images
+  /// older than any possible partner.
+  bool try_pair(Frame& frame) {
+    auto& cq = colour_.pending;
+    auto& dq = depth_.pending;
+    while (!cq.empty() && !dq.empty()) {
+      const double dt = cq.front().t_s - dq.front().t_s;
+      if (std::abs(dt) <= options_.max_difference_s) {
+        const bool ok = convert(cq.front(), dq.front(), frame);
+        recycle(colour_);
+        recycle(depth_);
+        if (ok) {
+          ++counters_.frames;
+          return true;
+        }
+        ++counters_.invalid_images;
+        return false;  // skip_reason_ set
+      }
+      ++counters_.unpaired_dropped;
+      recycle(dt < 0.0 ? colour_ : depth_);  // the older one can no longer be paired
+    }
+    return false;
+  }
+
+  static void recycle(Stream& s) {
+    s.spare.push_back(std::move(s.pending.front()));
+    s.pending.pop_front();
+  }
+
+  bool fail(const std::string& why) {
+    skip_reason_ = why;
+    return false;
+  }
+
+  bool convert(const Pending& c, const Pending& d, Frame& frame) {
+    const int w = int(c.width), h = int(c.height);
+    if (w <= 0 || h <= 0) return fail("colour image " + options_.colour_topic + " is empty");
+    if (d.width != c.width || d.height != c.height) {
+      return fail("colour " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+                  " and depth " + std::to_string(d.width) + "x" + std::to_string(d.height) +
+                  " differ in size (depth must be registered to colour)");
+    }
+    int channels = 0;
+    if (encoding_is(c, "rgb8") || encoding_is(c, "bgr8")) {
+      channels = 3;
+    } else if (encoding_is(c, "mono8")) {
+      channels = 1;
+    } else {
+      return fail("colour encoding '" + std::string(c.encoding) + "' (want rgb8, bgr8 or mono8)");
+    }
+    if (c.step < c.width * std::uint32_t(channels) || c.data.size() < std::size_t(c.step) * c.height) {
+      return fail("colour image: step " + std::to_string(c.step) + " / data size " +
+                  std::to_string(c.data.size()) + " too small for " + std::to_string(w) + "x" +
+                  std::to_string(h) + " " + c.encoding);
+    }
+    const bool mm = encoding_is(d, "16UC1") || encoding_is(d, "mono16");
+    const bool metres = encoding_is(d, "32FC1");
+    if (!mm && !metres) {
+      return fail("depth encoding '" + std::string(d.encoding) + "' (want 16UC1 mm or 32FC1 m)");
+    }
+    const std::uint32_t bpp = mm ? 2 : 4;
+    if (d.step < d.width * bpp || d.data.size() < std::size_t(d.step) * d.height) {
+      return fail("depth image: step " + std::to_string(d.step) + " / data size " +
+                  std::to_string(d.data.size()) + " too small for " + std::to_string(w) + "x" +
+                  std::to_string(h) + " " + d.encoding);
+    }
+    frame.t_s = c.t_s;
+    frame.index = std::int64_t(counters_.frames);
+    frame.intrinsics = options_.intrinsics;
+    frame.T_world_cam_gt.reset();
+    frame.intensity.resize(w, h);
+    const bool want_colour = options_.load_colour && channels == 3;
+    if (want_colour) {
+      frame.colour.resize(w, h);
+    } else {
+      frame.colour.resize(0, 0);
+    }
+    const bool bgr = encoding_is(c, "bgr8");
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* src = c.data.data() + std::size_t(y) * c.step;
+      std::uint8_t* grey = frame.intensity.row(y);
+      if (channels == 1) {
+        std::memcpy(grey, src, std::size_t(w));
+        continue;
+      }
+      Rgb8* colour = want_colour ? frame.colour.row(y) : nullptr;
+      for (int x = 0; x < w; ++x) {
+        const std::uint8_t a = src[3 * x], b = src[3 * x + 1], cc = src[3 * x + 2];
+        const std::uint8_t r = bgr ? cc : a, g = b, bl = bgr ? a : cc;
+        grey[x] = grey_bt601(r, g, bl);
+        if (colour != nullptr) colour[x] = Rgb8{r, g, bl};
+      }
+    }
+    frame.depth_m.resize(w, h);
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* src = d.data.data() + std::size_t(y) * d.step;
+      float* out = frame.depth_m.row(y);
+      for (int x = 0; x < w; ++x) {
+        if (mm) {
+          const std::uint16_t v = d.big_endian ? std::uint16_t((src[2 * x] << 8) | src[2 * x + 1])
+                                               : std::uint16_t(src[2 * x] | (src[2 * x + 1] << 8));
+          out[x] = float(v) * 0.001f;
+        } else {
+          std::memcpy(&out[x], src + 4 * x, 4);
+        }
+      }
+    }
+    return true;
+  }
+
+  DdsSourceOptions options_;
+  Participant participant_;
+  Entity waitset_;
+  Stream colour_, depth_;
+  SourceInfo info_;
+  DdsSourceCounters counters_;
+  std::string skip_reason_;
+};
+
+double parse_double(const std::string& uri, const std::string& key, const std::string& value) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != value.size() || value.empty()) {
+    throw SourceError("source '" + uri + "': key '" + key + "' wants a number, got '" + value + "'");
+  }
+  return v;
+}
+
+}  // namespace
+
+std::unique_ptr<FrameSource> make_dds_source(const DdsSourceOptions& options) {
+  return std::make_unique<DdsFrameSource>(options);
+}
+
+// open_source learns the `dds:` scheme when this library is loaded (any program that links
+// slamadapt::dds); register_dds_source_scheme() does the same explicitly.
+void register_dds_source_scheme() { register_source_scheme("dds", &open_dds_source); }
+namespace {
+[[maybe_unused]] const bool dds_scheme_registered = (register_dds_source_scheme(), true);
+}  // namespace
+
+const DdsSourceCounters* dds_source_counters(const FrameSource& source) {
+  const auto* s = dynamic_cast<const DdsFrameSource*>(&source);
+  return s != nullptr ? &s->dds_counters() : nullptr;
+}
+
+std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::string& target,
+                                             std::map<std::string, std::string>& params) {
+  DdsSourceOptions o;
+  if (target.empty()) {
+    throw SourceError("source '" + uri + "': give the DDS domain id explicitly, e.g. dds:0");
+  }
+  o.dds.domain_id = int(parse_double(uri, "domain", target));
+  const auto take = [&](const char* key, auto&& apply) {
+    if (const auto it = params.find(key); it != params.end()) {
+      apply(it->second);
+      params.erase(it);
+    }
+  };
+  take("ns", [&](const std::string& v) { o.dds.ns = v; });
+  take("config", [&](const std::string& v) { o.dds.config_file = v; });
+  take("colour", [&](const std::string& v) { o.colour_topic = v; });
+  take("depth", [&](const std::string& v) { o.depth_topic = v; });
+  take("fx", [&](const std::string& v) { o.intrinsics.fx = parse_double(uri, "fx", v); });
+  take("fy", [&](const std::string& v) { o.intrinsics.fy = parse_double(uri, "fy", v); });
+  take("cx", [&](const std::string& v) { o.intrinsics.cx = parse_double(uri, "cx", v); });
+  take("cy", [&](const std::string& v) { o.intrinsics.cy = parse_double(uri, "cy", v); });
+  take("max_difference", [&](const std::string& v) {
+    o.max_difference_s = parse_double(uri, "max_difference", v);
+  });
+  take("idle_timeout", [&](const std::string& v) {
+    o.idle_timeout_s = parse_double(uri, "idle_timeout", v);
+  });
+  if (!params.empty()) {
+    throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first +
+                      "' for dds (known: ns, config, colour, depth, fx, fy, cx, cy, "
+                      "max_difference, idle_timeout)");
+  }
+  try {
+    o.validate();
+    return make_dds_source(o);
+  } catch (const std::invalid_argument& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  } catch (const DdsError& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+class DdsFramePublisher::Impl {
+ public:
+  explicit Impl(DdsFramePublisherOptions o) : options_(std::move(o)), participant_(options_.dds) {
+    Qos q;
+    q.best_effort().volatile_durability().keep_last(2);
+    const std::string ct = options_.colour_topic.empty() ? options_.dds.topic(dds_topics::kKeptColour)
+                                                         : options_.colour_topic;
+    const std::string dt = options_.depth_topic.empty() ? options_.dds.topic(dds_topics::kKeptDepth)
+                                                        : options_.depth_topic;
+    colour_topic_ = create_topic(participant_, &sensor_msgs_msg_dds__Image__desc, ct);
+    depth_topic_ = create_topic(participant_, &sensor_msgs_msg_dds__Image__desc, dt);
+    colour_writer_ = make_entity(dds_create_writer(participant_.get(), colour_topic_.get(), q.get(), nullptr),
+                                 "dds_create_writer(" + ct + ")");
+    depth_writer_ = make_entity(dds_create_writer(participant_.get(), depth_topic_.get(), q.get(), nullptr),
+                                "dds_create_writer(" + dt + ")");
+  }
+
+  bool publish(const Frame& f) noexcept {
+    const auto w = std::uint32_t(f.width()), h = std::uint32_t(f.height());
+    ImageSample img{};
+    seconds_stamp(f.t_s, img.header.stamp.sec, img.header.stamp.nanosec);
+    img.header.frame_id = dds_str(options_.frame_id);
+    img.width = w;
+    img.height = h;
+    img.is_bigendian = 0;
+    const bool colour = !f.colour.empty();
+    img.encoding = dds_str(colour ? "rgb8" : "mono8");
+    img.step = colour ? 3 * w : w;
+    // Rgb8 is three packed bytes, so the colour image already is rgb8 row-major.
+    static_assert(sizeof(Rgb8) == 3);
+    const void* pixels = colour ? static_cast<const void*>(f.colour.data())
+                                : static_cast<const void*>(f.intensity.data());
+    img.data._buffer = static_cast<std::uint8_t*>(const_cast<void*>(pixels));
+    img.data._length = img.step * h;
+    img.data._maximum = img.data._length;
+    img.data._release = false;
+    bool ok = dds_write(colour_writer_.get(), &img) >= 0;
+    img.encoding = dds_str("32FC1");
+    img.step = 4 * w;
+    img.data._buffer = reinterpret_cast<std::uint8_t*>(const_cast<float*>(f.depth_m.data()));
+    img.data._length = img.step * h;
+    img.data._maximum = img.data._length;
+    ok = dds_write(depth_writer_.get(), &img) >= 0 && ok;
+    return ok;
+  }
+
+ private:
+  DdsFramePublisherOptions options_;
+  Participant participant_;
+  Entity colour_topic_, depth_topic_, colour_writer_, depth_writer_;
+};
+
+DdsFramePublisher::DdsFramePublisher(DdsFramePublisherOptions options)
+    : impl_(std::make_unique<Impl>(std::move(options))) {}
+DdsFramePublisher::~DdsFramePublisher() = default;
+bool DdsFramePublisher::publish(const Frame& frame) noexcept { return impl_->publish(frame); }
+
+}  // namespace slamadapt::runtime

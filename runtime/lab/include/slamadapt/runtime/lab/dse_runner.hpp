@@ -1,0 +1,140 @@
+// Executing a design space exploration: run the SLAM pipeline on a stream at a frame-drop rate,
+// measure the objectives and the stream's MS parameters, over many samples, in parallel worker
+// processes, appending every finished sample to the results file. The sampling, the front and the
+// file formats are in slamadapt/profiles/dse.hpp; this is the part that needs frames and SLAM.
+//
+// What one sample measures (run_sample):
+// - the stream SLAM gets: frames 0, k, 2k, ... of the loaded frames (k = keep_every);
+// - MS parameters: statistics (max, mean, variance, p50, p95, p99) of the divergence between
+//   consecutive frames of that stream, for every divergence measure (DESIGN.md: "The max is
+//   fragile" — the quantiles are recorded beside the max);
+// - ATE: RMSE after rigid alignment (slam::compute_ate) of the poses of the frames SLAM got against
+//   their ground truth; the pipeline starts at the ground-truth pose of the first frame;
+// - time per frame: mean time of Pipeline::process per frame SLAM got, as CPU time of the process
+//   (default: on a machine shared with other work, wall time measures the others too) or as wall
+//   time (`time_clock`); the wall time is recorded either way;
+// - memory: peak resident memory during the run above the level just before it (Linux: the
+//   process's high-water mark is reset through /proc/self/clear_refs before the run; NaN when that
+//   is not possible). Meaningful per sample only when one sample runs per process at a time, which
+//   is what the worker processes guarantee;
+// - energy: MODELLED, not measured — CPU time of the process during the run (all threads, user +
+//   system) x `cpu_power_w`, divided by the frames of the stream before dropping (so that dropping
+//   frames saves energy per input frame). This machine has no power sensor.
+// A sample fails (recorded with the reason, never dropped) when the pipeline throws, the worker
+// process dies or times out, fewer than 3 poses associate with ground truth, or tracking is lost on
+// more than `max_lost_fraction` of the frames SLAM got (its metrics are then still recorded).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "slamadapt/profiles/dse.hpp"
+#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/sources/source.hpp"
+
+namespace slamadapt::runtime {
+
+/// The frames of a source held in memory (read once per process; samples run on it many times).
+struct LoadedStream {
+  std::string uri;
+  SourceInfo info;
+  std::vector<Frame> frames;
+  std::int64_t skipped = 0;  ///< frames the source skipped as bad
+};
+
+/// Opens `uri` and reads up to `max_frames` frames (all when unset), without colour. Throws
+/// SourceError (bad string, unreadable dataset) or std::runtime_error (source failed, fewer than
+/// 2 frames).
+[[nodiscard]] LoadedStream load_stream(const std::string& uri,
+                                       std::optional<std::int64_t> max_frames = std::nullopt);
+
+struct SampleRunOptions {
+  std::string pipeline = "kinfu";  ///< slam::make_pipeline name
+  /// Energy model: joules per CPU-second (watts of one busy core). 2.0 W is the order of one
+  /// big core of an embedded ARM SoC (the paper's ODROID-XU3 class); set it for your board.
+  double cpu_power_w = 2.0;
+  enum class Clock { kCpu, kWall };
+  /// The clock of time_per_frame_ms (the `time` objective): process CPU time (all threads) or wall.
+  Clock time_clock = Clock::kCpu;
+  /// A sample whose tracking is lost on more than this fraction of frames fails. In [0, 1].
+  double max_lost_fraction = 0.5;
+  /// The divergence measures recorded as MS parameters: all of them by default.
+  DivergenceOptions divergence = all_divergence_measures();
+
+  [[nodiscard]] static DivergenceOptions all_divergence_measures();
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// Names of the measures recorded (to_string of each, in Measure order): results-file columns.
+[[nodiscard]] std::vector<std::string> dse_measure_names(const DivergenceOptions& options);
+
+/// Runs one sample in this process (see the header comment). Never throws for a SLAM failure: the
+/// record says it failed and why.
+[[nodiscard]] profiles::SampleRecord run_sample(const LoadedStream& stream,
+                                                const profiles::SamplePoint& point,
+                                                const SampleRunOptions& options);
+
+struct DseOptions {
+  std::int64_t budget = 0;        ///< total samples over all shards, > 0
+  int workers = 1;                ///< parallel samples (worker processes), >= 1
+  profiles::Shard shard;          ///< the ids this run owns
+  profiles::SamplerOptions sampler;
+  SampleRunOptions run;
+  std::optional<std::int64_t> max_frames;  ///< frames of the source used (all when unset)
+  /// Kill a sample's worker after this many seconds and record it as failed (0 = no limit).
+  double sample_timeout_s = 0.0;
+  /// argv that starts a worker process (`slamadapt dse-worker ...` minus the stream arguments,
+  /// which run_dse appends). Empty: run every sample in this process, one at a time (workers must
+  /// then be 1; used by tests and by --workers 1 --in-process).
+  std::vector<std::string> worker_command;
+  bool progress = true;           ///< a progress bar with ETA on stderr
+  /// Throws profiles::DseError naming the option.
+  void validate() const;
+};
+
+struct DseSummary {
+  std::int64_t owned = 0;     ///< ids of this shard below the budget
+  std::int64_t resumed = 0;   ///< already in the results file (not run again)
+  std::int64_t ran = 0;       ///< run now
+  std::int64_t failed = 0;    ///< of those, failed
+  double wall_s = 0.0;
+};
+
+/// Runs every id this shard owns that `results` does not hold yet, appending each as it finishes.
+/// `stream` is used for in-process runs (worker_command empty) and may be null otherwise.
+DseSummary run_dse(const profiles::ParamSpace& space, const std::string& source_uri,
+                   const DseOptions& options, profiles::ResultsFile& results,
+                   const LoadedStream* stream);
+
+/// The worker side of run_dse: loads the stream, then for each results row read from stdin (a
+/// sample to run) writes the finished record's row to the original stdout and flushes. Everything
+/// else the process prints goes to stderr. Returns the process exit code.
+int run_dse_worker(const std::string& source_uri, std::optional<std::int64_t> max_frames,
+                   const SampleRunOptions& options);
+
+// ---- Plots (PNG, OpenCV) and analysis text ----
+
+/// Figure 6: ATE against time per frame, every successful sample grey, the front (by `objectives`)
+/// red and joined, the default configuration (id 0) marked blue.
+void plot_ate_vs_time(const std::vector<profiles::SampleRecord>& records,
+                      const std::vector<profiles::Objective>& objectives, const std::string& path,
+                      const std::string& title);
+/// Figure 3: ATE against the `statistic` of each divergence measure for the default configuration
+/// at each drop rate (one panel per measure; points labelled with keep_every; samples that failed
+/// by losing track are drawn hollow; the Spearman figure in each heading is over all points).
+void plot_ate_vs_divergence(const std::vector<profiles::SampleRecord>& records,
+                            const std::vector<std::string>& measures, const std::string& statistic,
+                            const std::string& path, const std::string& title);
+
+/// Markdown: per measure and statistic the Spearman correlation with ATE (over the default
+/// configuration's drop-rate sweep, and over all successful samples), the front, and the
+/// figure-6 check (fastest front member with ATE no worse than the default, and the most accurate
+/// one at no more time).
+[[nodiscard]] std::string dse_report(const std::vector<profiles::SampleRecord>& records,
+                                     const std::vector<profiles::Objective>& objectives,
+                                     const std::vector<std::string>& measures);
+
+}  // namespace slamadapt::runtime

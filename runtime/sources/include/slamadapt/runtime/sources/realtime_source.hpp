@@ -1,0 +1,40 @@
+// Real-time playback: frames of a recorded source delivered at their recorded times, whether or not
+// the consumer is ready, like a live camera.
+//
+//   producer thread (owned, joined)              consumer (caller of next())
+//   inner.next() -> wait until t0 + (t - t_first)/speed -> push ─▶ [ring of `capacity` slots] ─▶ pop
+//                                                 full: overwrite the oldest, ++untaken
+//
+// Slots are Frames allocated once; push and pop swap buffers with the caller's Frame, so the steady
+// state does not allocate (after the first `capacity + 2` frames). Skipped frames and the end of
+// the stream travel through the same queue, in order.
+#pragma once
+
+#include <memory>
+
+#include "slamadapt/runtime/sources/source.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
+
+namespace slamadapt::runtime {
+
+class RealTimeSource final : public FrameSource {
+ public:
+  /// Starts the producer thread at once; the schedule starts from the first frame produced.
+  RealTimeSource(std::unique_ptr<FrameSource> inner, const SourceOptions& options);
+  /// Stops and joins the producer thread.
+  ~RealTimeSource() override;
+  RealTimeSource(const RealTimeSource&) = delete;
+  RealTimeSource& operator=(const RealTimeSource&) = delete;
+
+  const SourceInfo& info() const override;
+  /// Blocks until the queue has an entry. Thread-safe against the producer; one consumer only.
+  PullResult next(Frame& frame) override;
+  /// delivered/skipped as taken by the consumer; untaken = frames overwritten in the queue.
+  SourceCounters counters() const override;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace slamadapt::runtime

@@ -1,0 +1,201 @@
+// open_source: parses the source string and dispatches to the scheme's factory.
+#include <charconv>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+#include "slamadapt/runtime/sources/sources.hpp"
+#include "source_factories.hpp"
+
+namespace slamadapt::runtime {
+namespace {
+
+struct SchemeRegistry {
+  std::mutex mutex;
+  std::map<std::string, SchemeOpener> openers;
+};
+
+SchemeRegistry& scheme_registry() {
+  static SchemeRegistry registry;
+  return registry;
+}
+
+SchemeOpener registered_opener(const std::string& scheme) {
+  SchemeRegistry& r = scheme_registry();
+  const std::lock_guard lock(r.mutex);
+  const auto it = r.openers.find(scheme);
+  return it == r.openers.end() ? nullptr : it->second;
+}
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+bool parse_bool(const std::string& value, bool& out) {
+  const std::string v = lower(value);
+  if (v == "1" || v == "true" || v == "on" || v == "yes") return out = true, true;
+  if (v == "0" || v == "false" || v == "off" || v == "no") return out = false, true;
+  return false;
+}
+
+[[noreturn]] void bad_value(const std::string& uri, const std::string& key, const std::string& value,
+                            const std::string& expected) {
+  throw SourceError(uri + ": bad value '" + value + "' for '" + key + "' (expected " + expected + ")");
+}
+
+// Applies the keys every scheme understands to `options`; leaves the others in `params`.
+void apply_common(const std::string& uri, detail::QueryParams& params, SourceOptions& options) {
+  for (auto it = params.begin(); it != params.end();) {
+    const std::string& key = it->first;
+    const std::string& value = it->second;
+    bool known = true;
+    if (key == "playback") {
+      const std::string v = lower(value);
+      if (v == "fast") options.playback = PlaybackMode::kAsFastAsConsumed;
+      else if (v == "realtime" || v == "real-time") options.playback = PlaybackMode::kRealTime;
+      else bad_value(uri, key, value, "fast or realtime");
+    } else if (key == "speed") {
+      char* end = nullptr;
+      options.speed = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(options.speed > 0.0) || !std::isfinite(options.speed))
+        bad_value(uri, key, value, "a number > 0");
+    } else if (key == "intrinsics") {
+      const auto preset = parse_intrinsics_preset(value);
+      if (!preset) bad_value(uri, key, value, "auto, tum, freiburg1, freiburg2, freiburg3 or icl");
+      options.intrinsics = *preset;
+    } else if (key == "undistort") {
+      if (!parse_bool(value, options.undistort)) bad_value(uri, key, value, "0 or 1");
+    } else if (key == "undistort_depth") {
+      if (!parse_bool(value, options.undistort_depth)) bad_value(uri, key, value, "0 or 1");
+    } else if (key == "colour" || key == "color") {
+      if (!parse_bool(value, options.load_colour)) bad_value(uri, key, value, "0 or 1");
+    } else if (key == "max_frames") {
+      std::int64_t n = 0;
+      const auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
+      if (ec != std::errc() || ptr != value.data() + value.size() || n < 0)
+        bad_value(uri, key, value, "an integer >= 0");
+      options.max_frames = n;
+    } else {
+      known = false;
+    }
+    it = known ? params.erase(it) : std::next(it);
+  }
+}
+
+}  // namespace
+
+void register_source_scheme(std::string scheme, SchemeOpener opener) {
+  SchemeRegistry& r = scheme_registry();
+  const std::lock_guard lock(r.mutex);
+  r.openers[lower(scheme)] = opener;
+}
+
+Calibration calibration_of(IntrinsicsPreset preset) {
+  switch (preset) {
+    case IntrinsicsPreset::kTumRecommended:
+      return {{525.0, 525.0, 319.5, 239.5}};
+    case IntrinsicsPreset::kFreiburg1:
+      return {{517.3, 516.5, 318.6, 255.3}, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633};
+    case IntrinsicsPreset::kFreiburg2:
+      return {{520.9, 521.0, 325.1, 249.7}, 0.2312, -0.7849, -0.0033, -0.0001, 0.9172};
+    case IntrinsicsPreset::kFreiburg3:
+      return {{535.4, 539.2, 320.1, 247.6}};
+    case IntrinsicsPreset::kIclNuim:
+      // ICL-NUIM publishes fy = -480.0 (POV-Ray's y-up camera); its TUM-layout PNGs are stored
+      // top row first and its TUM-layout poses use the y-down camera, so the pinhole model with
+      // the usual axes has fy = +480.0. See docs/sources.md.
+      return {{481.20, 480.00, 319.50, 239.50}};
+    case IntrinsicsPreset::kAuto:
+      break;
+  }
+  throw std::invalid_argument("calibration_of: kAuto is resolved per scheme and has no calibration");
+}
+
+std::optional<IntrinsicsPreset> parse_intrinsics_preset(std::string_view name) {
+  const std::string n = lower(name);
+  if (n == "auto") return IntrinsicsPreset::kAuto;
+  if (n == "tum" || n == "recommended") return IntrinsicsPreset::kTumRecommended;
+  if (n == "freiburg1" || n == "fr1") return IntrinsicsPreset::kFreiburg1;
+  if (n == "freiburg2" || n == "fr2") return IntrinsicsPreset::kFreiburg2;
+  if (n == "freiburg3" || n == "fr3") return IntrinsicsPreset::kFreiburg3;
+  if (n == "icl" || n == "icl-nuim" || n == "iclnuim") return IntrinsicsPreset::kIclNuim;
+  return std::nullopt;
+}
+
+void SourceOptions::validate() const {
+  if (!(speed > 0.0) || !std::isfinite(speed))
+    throw std::invalid_argument("SourceOptions::speed must be a finite number > 0, got " + std::to_string(speed));
+  if (queue_capacity < 1) throw std::invalid_argument("SourceOptions::queue_capacity must be >= 1");
+  if (!(max_difference_s > 0.0) || !std::isfinite(max_difference_s))
+    throw std::invalid_argument("SourceOptions::max_difference_s must be > 0, got " +
+                                std::to_string(max_difference_s));
+  if (max_frames && *max_frames < 0)
+    throw std::invalid_argument("SourceOptions::max_frames must be >= 0");
+}
+
+std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const SourceOptions& options_in) {
+  const std::string uri(uri_view);
+  const auto colon = uri.find(':');
+  if (colon == std::string::npos) {
+    throw SourceError("source '" + uri +
+                      "': expected SCHEME:TARGET, e.g. tum:PATH, icl:PATH, synthetic:handheld, "
+                      "openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID");
+  }
+  const std::string scheme = lower(uri.substr(0, colon));
+  std::string target = uri.substr(colon + 1);
+  detail::QueryParams params;
+  if (const auto q = target.find('?'); q != std::string::npos) {
+    const std::string query = target.substr(q + 1);
+    target.resize(q);
+    std::size_t start = 0;
+    while (start <= query.size()) {
+      const auto amp = std::min(query.find('&', start), query.size());
+      const std::string item = query.substr(start, amp - start);
+      start = amp + 1;
+      if (item.empty()) continue;
+      const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw SourceError("source '" + uri + "': malformed option '" + item + "' (expected key=value)");
+      }
+      params[item.substr(0, eq)] = item.substr(eq + 1);
+    }
+  }
+  SourceOptions options = options_in;
+  apply_common(uri, params, options);
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  }
+
+  std::unique_ptr<FrameSource> source;
+  if (scheme == "tum" || scheme == "icl") {
+    if (!params.empty()) {
+      throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first + "' for " + scheme);
+    }
+    source = detail::open_tum_folder(uri, target, scheme == "icl" ? detail::DatasetKind::kIclNuim : detail::DatasetKind::kTum, options);
+  } else if (scheme == "synthetic") {
+    source = detail::open_synthetic(uri, target, params, options);
+    if (!params.empty()) {
+      throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first +
+                        "' for synthetic (known: seed, width, height, frames, noise, rate)");
+    }
+  } else if (scheme == "openni2") {
+    if (!params.empty()) {
+      throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first + "' for openni2");
+    }
+    source = detail::open_openni2(uri, target, options);
+  } else if (const SchemeOpener opener = registered_opener(scheme)) {
+    source = opener(uri, target, params);
+  } else {
+    throw SourceError("source '" + uri + "': unknown scheme '" + scheme +
+                      "' (known: tum, icl, synthetic, openni2, and dds when the program links "
+                      "slamadapt::dds)");
+  }
+  if (options.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options);
+  return source;
+}
+
+}  // namespace slamadapt::runtime

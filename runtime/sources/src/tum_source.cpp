@@ -1,0 +1,305 @@
+// TUM RGB-D (and ICL-NUIM in TUM layout) folder source.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "slamadapt/runtime/sources/tum.hpp"
+#include "source_factories.hpp"
+
+namespace slamadapt::runtime::detail {
+namespace {
+
+static_assert(sizeof(Rgb8) == 3, "Rgb8 must be tightly packed to wrap it in a cv::Mat");
+
+constexpr double kTumDepthScale = 5000.0;  // 16-bit value / 5000 = metres
+
+struct FramePair {
+  double t_rgb_s = 0.0;
+  double t_depth_s = 0.0;
+  std::filesystem::path rgb_path;
+  std::filesystem::path depth_path;
+  std::optional<Eigen::Isometry3d> T_world_cam_gt;
+};
+
+// Reads a whole file into a reused buffer; false when it cannot be opened.
+bool read_file(const std::filesystem::path& path, std::vector<uchar>& buffer) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return false;
+  buffer.clear();
+  uchar chunk[1 << 16];
+  size_t n = 0;
+  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) buffer.insert(buffer.end(), chunk, chunk + n);
+  const bool ok = std::ferror(f) == 0;
+  std::fclose(f);
+  return ok;
+}
+
+class TumSource final : public FrameSource {
+ public:
+  TumSource(SourceInfo info, std::vector<FramePair> pairs, const Calibration& calibration,
+            const SourceOptions& options)
+      : info_(std::move(info)), pairs_(std::move(pairs)), options_(options) {
+    K_ = (cv::Mat_<double>(3, 3) << calibration.intrinsics.fx, 0, calibration.intrinsics.cx, 0,
+          calibration.intrinsics.fy, calibration.intrinsics.cy, 0, 0, 1);
+    D_ = (cv::Mat_<double>(1, 5) << calibration.k1, calibration.k2, calibration.p1, calibration.p2,
+          calibration.k3);
+    undistort_ = options.undistort && calibration.has_distortion();
+    if (undistort_) {
+      cv::initUndistortRectifyMap(K_, D_, cv::Mat(), K_, cv::Size(info_.width, info_.height),
+                                  CV_16SC2, map1_, map2_);
+    }
+  }
+
+  const SourceInfo& info() const override { return info_; }
+  SourceCounters counters() const override { return counters_; }
+
+  PullResult next(Frame& frame) override {
+    if (next_ >= pairs_.size()) return {PullStatus::kEnd, {}};
+    const std::size_t k = next_++;
+    const FramePair& pair = pairs_[k];
+    std::string reason;
+    if (!load_colour(pair.rgb_path, reason) || !load_depth(pair.depth_path, reason)) {
+      ++counters_.skipped;
+      return {PullStatus::kSkipped, "frame " + std::to_string(k) + " (t=" + stamp(pair.t_rgb_s) +
+                                        "): " + reason};
+    }
+    if (depth16_.cols != bgr_.cols || depth16_.rows != bgr_.rows) {
+      ++counters_.skipped;
+      return {PullStatus::kSkipped,
+              "frame " + std::to_string(k) + ": " + pair.depth_path.string() + " is " +
+                  std::to_string(depth16_.cols) + "x" + std::to_string(depth16_.rows) +
+                  " but the colour image " + pair.rgb_path.string() + " is " +
+                  std::to_string(bgr_.cols) + "x" + std::to_string(bgr_.rows)};
+    }
+    if (bgr_.cols != info_.width || bgr_.rows != info_.height) {
+      ++counters_.skipped;
+      return {PullStatus::kSkipped, "frame " + std::to_string(k) + ": " + pair.rgb_path.string() +
+                                        " is " + std::to_string(bgr_.cols) + "x" +
+                                        std::to_string(bgr_.rows) + ", the sequence is " +
+                                        std::to_string(info_.width) + "x" +
+                                        std::to_string(info_.height)};
+    }
+    const cv::Mat* bgr = &bgr_;
+    const cv::Mat* depth16 = &depth16_;
+    if (undistort_) {
+      cv::remap(bgr_, bgr_undistorted_, map1_, map2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      bgr = &bgr_undistorted_;
+      if (options_.undistort_depth) {
+        cv::remap(depth16_, depth16_undistorted_, map1_, map2_, cv::INTER_NEAREST,
+                  cv::BORDER_CONSTANT);
+        depth16 = &depth16_undistorted_;
+      }
+    }
+    const int w = bgr->cols, h = bgr->rows;
+    frame.t_s = pair.t_rgb_s;
+    frame.index = std::int64_t(k);
+    frame.intrinsics = info_.intrinsics;
+    frame.T_world_cam_gt = pair.T_world_cam_gt;
+    frame.intensity.resize(w, h);
+    cv::Mat grey(h, w, CV_8UC1, frame.intensity.data());
+    cv::cvtColor(*bgr, grey, cv::COLOR_BGR2GRAY);  // == RGB2GRAY on RGB: BT.601 weights
+    if (options_.load_colour) {
+      frame.colour.resize(w, h);
+      cv::Mat rgb(h, w, CV_8UC3, frame.colour.data());
+      cv::cvtColor(*bgr, rgb, cv::COLOR_BGR2RGB);
+    } else {
+      frame.colour.resize(0, 0);
+    }
+    frame.depth_m.resize(w, h);
+    cv::Mat depth(h, w, CV_32FC1, frame.depth_m.data());
+    depth16->convertTo(depth, CV_32F, 1.0 / kTumDepthScale);
+    ++counters_.delivered;
+    return {PullStatus::kFrame, {}};
+  }
+
+ private:
+  static std::string stamp(double t) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.6f", t);
+    return buf;
+  }
+
+  bool decode(const std::filesystem::path& path, cv::Mat& out, std::string& reason) {
+    if (!read_file(path, file_buffer_)) {
+      reason = path.string() + ": missing image file (cannot open it)";
+      return false;
+    }
+    if (file_buffer_.empty()) {
+      reason = path.string() + ": empty image file";
+      return false;
+    }
+    // imdecode leaves `out` untouched when it fails: release it first so that a bad file can never
+    // come back as the previous frame's image.
+    out.release();
+    try {
+      cv::imdecode(file_buffer_, cv::IMREAD_UNCHANGED, &out);
+    } catch (const cv::Exception& e) {
+      out.release();
+    }
+    if (out.empty()) {
+      reason = path.string() + ": cannot decode image (corrupt or truncated PNG)";
+      return false;
+    }
+    return true;
+  }
+
+  bool load_colour(const std::filesystem::path& path, std::string& reason) {
+    if (!decode(path, bgr_, reason)) return false;
+    if (bgr_.depth() != CV_8U) {
+      reason = path.string() + ": colour image has " + std::to_string(8 * bgr_.elemSize1()) +
+               "-bit channels, expected 8-bit";
+      return false;
+    }
+    if (bgr_.channels() == 1) {
+      cv::cvtColor(bgr_, bgr_converted_, cv::COLOR_GRAY2BGR);
+      std::swap(bgr_, bgr_converted_);
+    } else if (bgr_.channels() == 4) {
+      cv::cvtColor(bgr_, bgr_converted_, cv::COLOR_BGRA2BGR);
+      std::swap(bgr_, bgr_converted_);
+    } else if (bgr_.channels() != 3) {
+      reason = path.string() + ": colour image has " + std::to_string(bgr_.channels()) +
+               " channels, expected 3";
+      return false;
+    }
+    return true;
+  }
+
+  bool load_depth(const std::filesystem::path& path, std::string& reason) {
+    if (!decode(path, depth16_, reason)) return false;
+    if (depth16_.type() != CV_16UC1) {
+      reason = path.string() + ": depth image is " + std::to_string(8 * depth16_.elemSize1()) +
+               "-bit with " + std::to_string(depth16_.channels()) +
+               " channel(s), expected 16-bit single channel (value / 5000 = metres)";
+      return false;
+    }
+    return true;
+  }
+
+  SourceInfo info_;
+  std::vector<FramePair> pairs_;
+  SourceOptions options_;
+  SourceCounters counters_;
+  std::size_t next_ = 0;
+  bool undistort_ = false;
+  cv::Mat K_, D_, map1_, map2_;
+  std::vector<uchar> file_buffer_;
+  cv::Mat bgr_, bgr_converted_, bgr_undistorted_, depth16_, depth16_undistorted_;
+};
+
+// Image size of the first decodable colour image (640x480 when none decodes: frames are then
+// skipped one by one with their own reasons).
+cv::Size probe_size(const std::vector<FramePair>& pairs) {
+  for (std::size_t k = 0; k < pairs.size() && k < 8; ++k) {
+    const cv::Mat img = cv::imread(pairs[k].rgb_path.string(), cv::IMREAD_UNCHANGED);
+    if (!img.empty()) return img.size();
+  }
+  return {640, 480};
+}
+
+}  // namespace
+
+std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
+                                             const std::filesystem::path& folder, DatasetKind kind,
+                                             const SourceOptions& options) {
+  const std::string what = uri + ": ";
+  std::error_code ec;
+  if (folder.empty()) throw SourceError(what + "no folder given (expected e.g. tum:/data/fr1_rpy)");
+  if (!std::filesystem::exists(folder, ec)) throw SourceError(what + "folder " + folder.string() + " does not exist");
+  if (!std::filesystem::is_directory(folder, ec)) throw SourceError(what + folder.string() + " is not a folder");
+  const auto rgb_list = folder / "rgb.txt";
+  const auto depth_list = folder / "depth.txt";
+  if (!std::filesystem::exists(rgb_list) || !std::filesystem::exists(depth_list)) {
+    throw SourceError(what + "folder " + folder.string() +
+                      " is not a TUM RGB-D sequence: it needs rgb.txt and depth.txt" +
+                      (std::filesystem::is_empty(folder, ec) ? " (the folder is empty)" : ""));
+  }
+  SourceInfo info;
+  info.uri = uri;
+  TumListReadOptions list_options;
+  list_options.expected_fields = 1;
+  list_options.skip_bad_lines = options.skip_bad_list_lines;
+  const auto rgb = read_tum_list(rgb_list, list_options, &info.warnings);
+  const auto depth = read_tum_list(depth_list, list_options, &info.warnings);
+  if (rgb.empty()) throw SourceError(what + rgb_list.string() + " lists no images");
+  if (depth.empty()) throw SourceError(what + depth_list.string() + " lists no images");
+
+  std::vector<double> t_rgb, t_depth;
+  for (const auto& e : rgb) t_rgb.push_back(e.t_s);
+  for (const auto& e : depth) t_depth.push_back(e.t_s);
+  const auto matches = associate_timestamps(t_rgb, t_depth, options.max_difference_s);
+  if (matches.empty()) {
+    throw SourceError(what + "no colour image in " + rgb_list.string() +
+                      " has a depth image in " + depth_list.string() + " within " +
+                      std::to_string(options.max_difference_s) + " s");
+  }
+  std::vector<FramePair> pairs;
+  pairs.reserve(matches.size());
+  for (const auto& [i, j] : matches) {
+    pairs.push_back({rgb[i].t_s, depth[j].t_s, folder / rgb[i].fields[0], folder / depth[j].fields[0], {}});
+  }
+  if (options.max_frames && std::int64_t(pairs.size()) > *options.max_frames) {
+    pairs.resize(std::size_t(*options.max_frames));
+  }
+
+  // Ground truth, associated to the colour stamps by the same rule (no interpolation).
+  std::int64_t with_gt = 0;
+  const auto gt_list = folder / "groundtruth.txt";
+  if (std::filesystem::exists(gt_list)) {
+    TumListReadOptions gt_options;
+    gt_options.expected_fields = 7;
+    gt_options.skip_bad_lines = options.skip_bad_list_lines;
+    const auto gt = read_tum_list(gt_list, gt_options, &info.warnings);
+    std::vector<double> t_frames, t_gt;
+    for (const auto& p : pairs) t_frames.push_back(p.t_rgb_s);
+    for (const auto& e : gt) t_gt.push_back(e.t_s);
+    for (const auto& [i, j] : associate_timestamps(t_frames, t_gt, options.max_difference_s)) {
+      double v[7];
+      for (int f = 0; f < 7; ++f) {
+        const std::string& s = gt[j].fields[std::size_t(f)];
+        char* end = nullptr;
+        v[f] = std::strtod(s.c_str(), &end);
+        if (end != s.c_str() + s.size() || !std::isfinite(v[f])) {
+          throw SourceError(what + gt_list.string() + ":" + std::to_string(gt[j].line) +
+                            ": malformed line: field " + std::to_string(f + 2) + " '" + s +
+                            "' is not a number");
+        }
+      }
+      pairs[i].T_world_cam_gt = tum_pose(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
+      ++with_gt;
+    }
+  }
+
+  const cv::Size size = probe_size(pairs);
+  IntrinsicsPreset preset = options.intrinsics;
+  if (preset == IntrinsicsPreset::kAuto) {
+    preset = kind == DatasetKind::kIclNuim ? IntrinsicsPreset::kIclNuim
+                                           : IntrinsicsPreset::kTumRecommended;
+  }
+  Calibration calibration = calibration_of(preset);
+  if (size.width != 640) {
+    // The presets are for 640x480; a downscaled recording keeps the same field of view.
+    calibration.intrinsics = calibration.intrinsics.scaled(size.width / 640.0);
+  }
+  info.width = size.width;
+  info.height = size.height;
+  info.intrinsics = calibration.intrinsics;
+  info.frame_count = std::int64_t(pairs.size());
+  info.has_ground_truth = with_gt > 0;
+  if (pairs.size() >= 2) {
+    info.nominal_rate_hz = double(pairs.size() - 1) / (pairs.back().t_rgb_s - pairs.front().t_rgb_s);
+  }
+  std::ostringstream description;
+  description << (kind == DatasetKind::kIclNuim ? "ICL-NUIM" : "TUM RGB-D") << " folder "
+              << folder.string() << ", " << pairs.size() << " frames (" << rgb.size()
+              << " colour, " << depth.size() << " depth listed), " << size.width << "x"
+              << size.height << ", ground truth for " << with_gt;
+  info.description = description.str();
+  return std::make_unique<TumSource>(std::move(info), std::move(pairs), calibration, options);
+}
+
+}  // namespace slamadapt::runtime::detail
