@@ -414,8 +414,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many source frames");
   cmd->add_option("--gate", args->gate,
                   "divergence (default) | every | fixed:K[:P] (keep 1 in K from frame P) | "
-                  "budget[:M1+M2] (hold --keep-fraction with motion measures; default measure "
-                  "photometric)");
+                  "budget[:M1+M2][@guard] (hold --keep-fraction with motion measures; default "
+                  "measure photometric; @guard: SLAM's tracking quality forces keeps)");
   cmd->add_option("--keep-fraction", args->keep_fraction,
                   "Budget gate: keep this fraction of the frames, in (0, 1] (implies --gate budget)");
   cmd->add_option("--max-slam-fps", args->max_slam_fps,

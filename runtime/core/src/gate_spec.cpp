@@ -20,12 +20,12 @@ int parse_int(std::string_view spec, std::string_view text, const char* what) {
 
 void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
   std::string_view spec = spec_in;
-  constexpr std::string_view kNoGuard = "@noguard";
-  const bool no_guard = spec.size() > kNoGuard.size() && spec.ends_with(kNoGuard);
-  if (no_guard) spec.remove_suffix(kNoGuard.size());
-  if (no_guard && !spec.starts_with("budget")) {
+  constexpr std::string_view kGuard = "@guard";
+  const bool guard = spec.size() > kGuard.size() && spec.ends_with(kGuard);
+  if (guard) spec.remove_suffix(kGuard.size());
+  if (guard && !spec.starts_with("budget")) {
     throw std::invalid_argument("gate '" + std::string(spec_in) +
-                                "': @noguard applies to budget gates only");
+                                "': @guard applies to budget gates only");
   }
   const auto colon = spec.find(':');
   const std::string_view kind = spec.substr(0, colon);
@@ -62,7 +62,7 @@ void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
         start = plus + 1;
       }
     }
-    o.gate.tracking_guard = !no_guard;
+    o.gate.tracking_guard = guard;
   } else {
     throw std::invalid_argument("gate '" + std::string(spec) +
                                 "': expected divergence, every, fixed:K[:P] or budget[:M1+M2...]");
@@ -86,7 +86,7 @@ std::string gate_spec(const RuntimeOptions& o) {
         if (i != 0) s.push_back('+');
         s.append(to_string(o.budget_measures[i]));
       }
-      if (!o.gate.tracking_guard) s.append("@noguard");
+      if (o.gate.tracking_guard) s.append("@guard");
       return s;
     }
   }

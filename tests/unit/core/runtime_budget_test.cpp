@@ -123,7 +123,7 @@ INSTANTIATE_TEST_SUITE_P(Measures, BudgetGate,
 
 TEST(BudgetGate, KeepsFramesAfterTrackingIsLost) {
   auto decisions = std::make_shared<Decisions>();
-  const RunSummary s = run(budget_options("budget:photometric", 0.25),
+  const RunSummary s = run(budget_options("budget:photometric@guard", 0.25),
                            std::make_unique<LossyPipeline>(5, true), decisions);
   EXPECT_GT(decisions->count(DecisionReason::kTrackingGuard), 0);
   EXPECT_GT(s.counters.tracking_lost, 0u);
@@ -131,7 +131,7 @@ TEST(BudgetGate, KeepsFramesAfterTrackingIsLost) {
 
 TEST(BudgetGate, APipelineWithoutQualityLeavesTheBudgetAlone) {
   auto decisions = std::make_shared<Decisions>();
-  const RunSummary s = run(budget_options("budget:photometric", 0.25),
+  const RunSummary s = run(budget_options("budget:photometric@guard", 0.25),
                            std::make_unique<LossyPipeline>(0, false), decisions);
   EXPECT_EQ(decisions->count(DecisionReason::kTrackingGuard), 0);
   EXPECT_LT(double(s.counters.kept_by_gate) / double(kFrames), 0.25 + 0.2);
@@ -158,13 +158,14 @@ TEST(GateSpec, ParsesEveryModeAndRefusesBadSpecs) {
   apply_gate_spec("budget:photometric+flow", o);
   EXPECT_EQ(o.gate.mode, policies::GateMode::kBudget);
   EXPECT_EQ(gate_spec(o), "budget:photometric+flow");
-  apply_gate_spec("budget:align@noguard", o);
   EXPECT_FALSE(o.gate.tracking_guard);
-  EXPECT_EQ(gate_spec(o), "budget:align@noguard");
+  apply_gate_spec("budget:align@guard", o);
+  EXPECT_TRUE(o.gate.tracking_guard);
+  EXPECT_EQ(gate_spec(o), "budget:align@guard");
   apply_gate_spec("every", o);
   EXPECT_EQ(gate_spec(o), "every");
   for (const char* bad :
-       {"fixed:0", "fixed:3:3", "fixed:2x", "budget:nope", "sometimes", "", "every@noguard"}) {
+       {"fixed:0", "fixed:3:3", "fixed:2x", "budget:nope", "sometimes", "", "every@guard"}) {
     EXPECT_THROW(apply_gate_spec(bad, o), std::invalid_argument) << bad;
   }
 }

@@ -66,8 +66,10 @@ struct GateOptions {
   int keep_phase = 0;
   /// kBudget: the budget and its controller.
   KeepBudgetOptions budget;
-  /// kBudget: SLAM's tracking quality steers the gate (off: report_tracking is ignored).
-  bool tracking_guard = true;
+  /// kBudget: SLAM's tracking quality steers the gate (off: report_tracking is ignored). Off by
+  /// default, by measurement: with the built-in SLAM on TUM fr1_rpy it fired on 40-60 % of the kept
+  /// frames and pushed the kept count 14-48 % over the budget (docs/results-gate.md).
+  bool tracking_guard = false;
   TrackingGuardOptions guard;
 
   /// Threshold range for intensity divergence (nats). Defaults sized from TUM fr1_rpy raw KL
