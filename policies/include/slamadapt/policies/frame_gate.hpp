@@ -67,8 +67,8 @@ struct GateOptions {
   /// kBudget: the budget and its controller.
   KeepBudgetOptions budget;
   /// kBudget: SLAM's tracking quality steers the gate (off: report_tracking is ignored). Off by
-  /// default, by measurement: with the built-in SLAM on TUM fr1_rpy it fired on 40-60 % of the kept
-  /// frames and pushed the kept count 14-48 % over the budget (docs/results-gate.md).
+  /// default, by measurement: with the built-in SLAM on TUM fr1_rpy it forced 20-60 % of the kept
+  /// frames and the kept count ended up to 48 % over the budget (docs/results-gate.md).
   bool tracking_guard = false;
   TrackingGuardOptions guard;
 

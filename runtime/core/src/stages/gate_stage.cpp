@@ -463,8 +463,11 @@ void GateStage::gate_frame(const InputEntry& entry) {
   while (cur == ref_ || cur == prev_) ++cur;
   FrameSignature& sig = signatures_[cur];
   const DivergenceStatus status = engine_.compute_signature(frame, sig);
+  std::int64_t waited_ns = 0;  // waiting for SLAM is not the gate's work
   if (budget_mode_ && options_.block_when_full) {
+    const std::int64_t w0 = steady_ns();
     wait_for_slam_reports();
+    waited_ns = steady_ns() - w0;
   } else {
     take_slam_reports();
   }
@@ -540,7 +543,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
   d.kept = keep;
   d.active_profile = profiles_.names[active_.load()];
   const std::int64_t t1 = steady_ns();
-  d.gate_work_ms = ms_between(t0, t1);
+  d.gate_work_ms = ms_between(t0, t1 - waited_ns);
   d.decision_latency_ms = ms_between(entry.arrival_ns, t1);
   d.wall_ns = wall_ns();
   gate_work_hist_->add(d.gate_work_ms);
