@@ -455,7 +455,8 @@ TEST(DdsBattery, UnknownPercentageIsReportedAsUnknownNotAsEmpty) {
   ChildProcess child("battery", {{"DDS_DOMAIN", "47"}, {"DDS_VALUES", "0.5,nan"}});
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.5");
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "nan");
-  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_samples >= 2; }, 3s));
+  // 10 s: on a loaded 2-core machine delivery took over 3 s once (the run passed alone).
+  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_samples >= 2; }, 10s));
   ASSERT_TRUE(bridge.latest_battery().has_value());
   EXPECT_FALSE(bridge.latest_battery()->known()) << "NaN percentage means unknown";
   EXPECT_EQ(bridge.stats().battery_invalid, 0u);
