@@ -455,10 +455,16 @@ TEST(DdsBattery, UnknownPercentageIsReportedAsUnknownNotAsEmpty) {
   ChildProcess child("battery", {{"DDS_DOMAIN", "47"}, {"DDS_VALUES", "0.5,nan"}});
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.5");
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "nan");
-  // 10 s: on a loaded 2-core machine delivery took over 3 s once (the run passed alone).
-  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_samples >= 2; }, 10s));
-  ASSERT_TRUE(bridge.latest_battery().has_value());
-  EXPECT_FALSE(bridge.latest_battery()->known()) << "NaN percentage means unknown";
+  // Wait for the NaN sample itself, not for a count of two: the battery topic is best-effort, and
+  // a sample written right after the writer saw the reader can be lost before the reader has matched
+  // the writer (seen on a bare Debian CI run: 1 of 2 samples arrived).
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto b = bridge.latest_battery();
+        return b.has_value() && !b->known();
+      },
+      10s))
+      << "NaN percentage means unknown";
   EXPECT_EQ(bridge.stats().battery_invalid, 0u);
   EXPECT_EQ(child.wait(5s), 0);
 }
