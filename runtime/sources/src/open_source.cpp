@@ -141,10 +141,20 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
   if (colon == std::string::npos) {
     throw SourceError("source '" + uri +
                       "': expected SCHEME:TARGET, e.g. tum:PATH, icl:PATH, synthetic:handheld, "
-                      "openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID");
+                      "openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID, concat:SRC1,SRC2");
   }
   const std::string scheme = lower(uri.substr(0, colon));
   std::string target = uri.substr(colon + 1);
+  if (scheme == "concat") {  // its parts carry their own keys: no query of its own
+    try {
+      options_in.validate();
+    } catch (const std::invalid_argument& e) {
+      throw SourceError("source '" + uri + "': " + e.what());
+    }
+    auto source = detail::open_concat(uri, target, options_in);
+    if (options_in.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options_in);
+    return source;
+  }
   detail::QueryParams params;
   if (const auto q = target.find('?'); q != std::string::npos) {
     const std::string query = target.substr(q + 1);
@@ -191,7 +201,7 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
     source = opener(uri, target, params);
   } else {
     throw SourceError("source '" + uri + "': unknown scheme '" + scheme +
-                      "' (known: tum, icl, synthetic, openni2, and dds when the program links "
+                      "' (known: tum, icl, synthetic, openni2, concat, and dds when the program links "
                       "slamadapt::dds)");
   }
   if (options.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options);

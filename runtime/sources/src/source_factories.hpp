@@ -30,4 +30,9 @@ std::unique_ptr<FrameSource> open_openni2(const std::string& uri,
                                           const std::string& target,
                                           const SourceOptions& options);
 
+/// `concat:SRC1,SRC2,...` (`list` is what follows "concat:"); see concat_source.cpp.
+std::unique_ptr<FrameSource> open_concat(const std::string& uri,
+                                         const std::string& list,
+                                         const SourceOptions& options);
+
 }  // namespace slamadapt::runtime::detail

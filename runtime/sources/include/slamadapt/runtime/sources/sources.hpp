@@ -7,6 +7,8 @@
 //                    (keys: seed, width, height, frames, noise, rate)
 //   openni2:DEVICE_OR_ONI_FILE  live OpenNI2 camera ("openni2:" or "openni2:any" = first device)
 //                    or an .oni recording; only when built with libopenni2
+//   concat:SRC1,SRC2,...  the sources back to back as one stream, time continuous (each part a
+//                    whole source string with its own keys; pacing and max_frames are the stream's)
 // Keys common to every scheme override the matching SourceOptions field: `playback=fast|realtime`,
 // `speed=X`, `intrinsics=auto|tum|freiburg1|freiburg2|freiburg3|icl`, `undistort=0|1`,
 // `colour=0|1`, `max_frames=N`. An unknown scheme or key, a bad value, or a missing path throws
