@@ -1,6 +1,7 @@
 # Helpers shared by every folder's CMakeLists.txt.
 
-# Warnings (and -Werror with SLAMADAPT_WERROR) and sanitizers, applied per target, never globally.
+# Warnings (and -Werror with SLAMADAPT_WERROR), sanitizers and libFuzzer's coverage, applied per
+# target, never globally.
 function(slamadapt_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
   if(SLAMADAPT_WERROR)
@@ -10,6 +11,10 @@ function(slamadapt_target_defaults target)
     target_compile_options(${target} PRIVATE -fsanitize=${SLAMADAPT_SANITIZERS} -fno-omit-frame-pointer
                                              -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=${SLAMADAPT_SANITIZERS})
+  endif()
+  if(SLAMADAPT_LIBFUZZER)
+    # Coverage feedback from every library, not only from the fuzz target's own file.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

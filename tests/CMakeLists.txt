@@ -69,27 +69,43 @@ if(SLAMADAPT_BUILD_TESTS)
   slamadapt_add_gtests(integration integration slamadapt::runtime slamadapt::idl_types
                        CycloneDDS::ddsc)
 
-  # Fuzz targets: built with libFuzzer under clang (SLAMADAPT_LIBFUZZER=ON), otherwise linked with a
-  # replay driver so that CTest runs every seed of the corpus through the target.
-  option(SLAMADAPT_LIBFUZZER "Build fuzz targets with -fsanitize=fuzzer (clang)" OFF)
+  # Fuzz targets: built with libFuzzer under clang (SLAMADAPT_LIBFUZZER=ON, preset `fuzz`,
+  # scripts/fuzz.sh), otherwise linked with a replay driver so that CTest runs every seed of the
+  # corpus through the target. Each target names the one library whose parser it fuzzes.
+  set(slamadapt_fuzz_links_profile_file slamadapt::profiles)
+  set(slamadapt_fuzz_links_param_space slamadapt::profiles)
+  set(slamadapt_fuzz_links_trajectory slamadapt::slam)
+  set(slamadapt_fuzz_links_tum_list slamadapt::sources)
+  set(slamadapt_fuzz_links_source_string slamadapt::sources)
+  set(slamadapt_fuzz_links_battery_csv slamadapt::sources)
+  # dds_sample decodes as the bridge does, with its internal mapping (runtime/dds/src).
+  set(slamadapt_fuzz_links_dds_sample slamadapt::dds slamadapt::idl_types CycloneDDS::ddsc)
+  set(slamadapt_fuzz_includes_dds_sample ${PROJECT_SOURCE_DIR}/runtime/dds/src)
   file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
   foreach(src ${fuzz_sources})
     get_filename_component(stem ${src} NAME_WE)
     string(REGEX REPLACE "_fuzz$" "" name ${stem})
+    if(NOT DEFINED slamadapt_fuzz_links_${name})
+      message(FATAL_ERROR "fuzz/${stem}.cpp: set slamadapt_fuzz_links_${name} in tests/CMakeLists.txt "
+                          "to the library it fuzzes")
+    endif()
     if(SLAMADAPT_LIBFUZZER)
       add_executable(fuzz_${name} ${src})
-      target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-      target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+      target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
     else()
       add_executable(fuzz_${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay_main.cpp)
     endif()
-    target_link_libraries(fuzz_${name} PRIVATE slamadapt::profiles slamadapt_test_support)
+    target_link_libraries(fuzz_${name} PRIVATE ${slamadapt_fuzz_links_${name}} slamadapt_test_support)
+    target_include_directories(fuzz_${name} PRIVATE ${slamadapt_fuzz_includes_${name}})
     slamadapt_target_defaults(fuzz_${name})
     set_property(GLOBAL APPEND PROPERTY SLAMADAPT_UNIT_TEST_TARGETS fuzz_${name})
+    set_property(GLOBAL APPEND PROPERTY SLAMADAPT_FUZZ_TARGETS fuzz_${name})
     add_test(NAME fuzz_replay_${name}
              COMMAND fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
     set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS fuzz)
   endforeach()
+  get_property(fuzz_targets GLOBAL PROPERTY SLAMADAPT_FUZZ_TARGETS)
+  add_custom_target(slamadapt_fuzz_targets DEPENDS ${fuzz_targets})
 
   # What the sanitizer run needs: unit tests, fuzz replays, and the program some unit tests call.
   get_property(unit_targets GLOBAL PROPERTY SLAMADAPT_UNIT_TEST_TARGETS)

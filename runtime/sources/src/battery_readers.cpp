@@ -57,7 +57,11 @@ class ScriptedBattery final : public BatteryReader {
     const auto it = std::upper_bound(t_s_.begin(), t_s_.end(), t_s);
     const std::size_t hi = static_cast<std::size_t>(it - t_s_.begin());
     const std::size_t lo = hi - 1;
-    const double w = (t_s - t_s_[lo]) / (t_s_[hi] - t_s_[lo]);
+    // Rows far apart (e.g. -1e308 and 1e308) overflow the difference: halve both sides then.
+    const double span = t_s_[hi] - t_s_[lo];
+    const double w = std::isfinite(span)
+                         ? (t_s - t_s_[lo]) / span
+                         : (0.5 * t_s - 0.5 * t_s_[lo]) / (0.5 * t_s_[hi] - 0.5 * t_s_[lo]);
     return {level_[lo] + w * (level_[hi] - level_[lo]), BatteryStatus::kOk, ""};
   }
   std::string describe() const override {

@@ -111,13 +111,22 @@ void write_tum_trajectory(std::ostream& out, const Trajectory& trajectory,
   if (!comment.empty()) {
     out << "# " << comment << '\n';
   }
-  char buffer[256];
+  // "%.6f" of a large stamp has hundreds of digits: a line that does not fit the buffer is
+  // formatted again into one that does (a truncated line would merge with the next).
+  std::string line(256, '\0');
   for (const StampedPose& p : trajectory) {
     const Eigen::Quaterniond& q = p.q_world_cam;
-    std::snprintf(buffer, sizeof(buffer), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", p.t_s,
-                  p.t_world_cam.x(), p.t_world_cam.y(), p.t_world_cam.z(), q.x(), q.y(), q.z(),
-                  q.w());
-    out << buffer;
+    const auto format = [&] {
+      return std::snprintf(line.data(), line.size(), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
+                           p.t_s, p.t_world_cam.x(), p.t_world_cam.y(), p.t_world_cam.z(), q.x(),
+                           q.y(), q.z(), q.w());
+    };
+    int length = format();
+    if (length >= int(line.size())) {
+      line.resize(std::size_t(length) + 1);
+      length = format();
+    }
+    out.write(line.data(), length);
   }
 }
 

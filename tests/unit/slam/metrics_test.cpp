@@ -308,5 +308,22 @@ TEST(TumTrajectory, WritesWhatItReads) {
   }
 }
 
+TEST(TumTrajectory, WritesOneLinePerPoseEvenForHugeStamps) {
+  // "%.6f" of 1e300 has 301 digits: a fixed 256-byte line buffer merged this pose with the next
+  // (found by fuzz_trajectory; corpus/trajectory/huge_values.txt).
+  Trajectory poses(2);
+  poses[0].t_s = 1e300;
+  poses[0].t_world_cam = {1e300, -1e300, 1.0};
+  poses[1].t_s = -1.7e308;
+  std::ostringstream out;
+  write_tum_trajectory(out, poses);
+  std::istringstream in(out.str());
+  const Trajectory again = parse_tum_trajectory(in, "written");
+  ASSERT_EQ(again.size(), 2u);
+  EXPECT_EQ(again[0].t_s, 1e300);
+  EXPECT_EQ(again[0].t_world_cam.x(), 1e300);
+  EXPECT_EQ(again[1].t_s, -1.7e308);
+}
+
 }  // namespace
 }  // namespace slamadapt::slam

@@ -59,6 +59,18 @@ TEST(BatteryReader, ScriptedLevelInterpolatesAndHoldsTheEnds) {
   EXPECT_EQ(r->read(99.0).status, BatteryStatus::kOk);
 }
 
+TEST(BatteryReader, ScriptedLevelStaysInRangeWhenRowsAreFarApart) {
+  // The rows' time difference overflows to inf; inf / inf was a NaN state of charge (found by
+  // fuzz_battery_csv; corpus/battery_csv/huge_span.csv).
+  const auto dir = test::scratch_dir("script_span");
+  write_file(dir / "levels.csv", "t_s,state_of_charge\n-1.7e308,0\n1.7e308,1\n");
+  auto r = runtime::make_scripted_battery((dir / "levels.csv").string());
+  EXPECT_DOUBLE_EQ(r->read(0.0).state_of_charge, 0.5);
+  const double late = r->read(1e308).state_of_charge;
+  EXPECT_GE(late, 0.5);
+  EXPECT_LE(late, 1.0);
+}
+
 TEST(BatteryReader, ScriptedFileErrorsNameFileAndLine) {
   const auto dir = test::scratch_dir("script_bad");
   const auto path = (dir / "bad.csv").string();
