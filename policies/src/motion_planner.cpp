@@ -90,6 +90,14 @@ std::string_view to_string(CandidateState s) {
   return "?";
 }
 
+std::string_view to_string(PlanCost c) { return c == PlanCost::kFlow ? "flow" : "kl"; }
+
+std::optional<PlanCost> parse_plan_cost(std::string_view s) {
+  if (s == "kl") return PlanCost::kHistogramKl;
+  if (s == "flow") return PlanCost::kFlow;
+  return std::nullopt;
+}
+
 void MotionSteps::validate() const {
   if (!(std::isfinite(translation_m) && translation_m > 0.0))
     throw std::invalid_argument("MotionSteps.translation_m: must be finite and > 0");
@@ -126,6 +134,8 @@ void PlannerOptions::validate() const {
       std::isfinite(ms_intensity) && ms_intensity > 0.0, "ms_intensity", "must be finite and > 0");
   require(std::isfinite(ms_depth) && ms_depth > 0.0, "ms_depth", "must be finite and > 0");
   require(finite_nonneg(lambda), "lambda", "must be finite and >= 0");
+  require(finite_nonneg(rho_flow), "rho_flow", "must be finite and >= 0");
+  require(std::isfinite(ms_flow_px) && ms_flow_px > 0.0, "ms_flow_px", "must be finite and > 0");
   require(min_valid_fraction >= 0.0 && min_valid_fraction <= 1.0,
           "min_valid_fraction",
           "must be in [0, 1]");
@@ -166,11 +176,15 @@ std::array<CandidateState, kCandidateCount> MotionPlanner::screen(
 double MotionPlanner::cost(const Eigen::Isometry3d& T_world_cam,
                            const Eigen::Isometry3d& pose,
                            const CandidatePrediction& p) const {
-  const double target_i = options_.rho_intensity * options_.ms_intensity;
-  const double target_d = options_.rho_depth * options_.ms_depth;
-  const double delta_d = p.depth_valid ? p.delta_depth : 0.0;
-  double c =
-      std::abs(p.delta_intensity - target_i) + options_.lambda * std::abs(delta_d - target_d);
+  double c = 0.0;
+  if (options_.cost_measure == PlanCost::kFlow) {
+    c = std::abs(p.flow_px - options_.rho_flow * options_.ms_flow_px);
+  } else {
+    const double target_i = options_.rho_intensity * options_.ms_intensity;
+    const double target_d = options_.rho_depth * options_.ms_depth;
+    const double delta_d = p.depth_valid ? p.delta_depth : 0.0;
+    c = std::abs(p.delta_intensity - target_i) + options_.lambda * std::abs(delta_d - target_d);
+  }
   if (options_.goal_weight > 0.0 && options_.goal_direction_world) {
     const Eigen::Vector3d d = pose.translation() - T_world_cam.translation();
     const double n = d.norm();
@@ -194,8 +208,10 @@ PlanResult MotionPlanner::plan(
     if (r.state[k] != CandidateState::kEligible) continue;
     const CandidatePrediction& p = predictions[k];
     r.prediction[k] = p;
+    const bool flow_ok = p.flow_valid && std::isfinite(p.flow_px);
     if (!p.ok || !std::isfinite(p.delta_intensity) ||
-        (p.depth_valid && !std::isfinite(p.delta_depth)) || !std::isfinite(p.valid_fraction)) {
+        (p.depth_valid && !std::isfinite(p.delta_depth)) || !std::isfinite(p.valid_fraction) ||
+        (options_.cost_measure == PlanCost::kFlow && !flow_ok)) {
       r.state[k] = CandidateState::kPredictionFailed;
       continue;
     }

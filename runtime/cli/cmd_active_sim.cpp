@@ -42,6 +42,9 @@ struct ActiveArgs {
   int height = 240;
   int downscale = 2;
   std::string reference = "predicted";
+  std::string cost = "kl";
+  double ms_flow_px = 0.0;  // 0 = planner default
+  std::string prediction = "warp";
   double actuation_sigma_m = 0.002;
   double actuation_sigma_rad = 0.002;
   bool no_map_metrics = false;
@@ -84,6 +87,12 @@ void run(const ActiveArgs& a) {
   } else {
     throw std::invalid_argument("--reference '" + a.reference + "': use predicted or frame");
   }
+  const auto cost = policies::parse_plan_cost(a.cost);
+  if (!cost) throw std::invalid_argument("--cost '" + a.cost + "': use kl or flow");
+  const auto prediction = runtime::parse_prediction_method(a.prediction);
+  if (!prediction)
+    throw std::invalid_argument("--prediction '" + a.prediction + "': use warp or raycast");
+  o.prediction_method = *prediction;
   if (a.seeds < 1) throw std::invalid_argument("--seeds: must be >= 1");
   if (a.out.empty()) throw std::invalid_argument("--out: required");
   o.steps = a.steps;
@@ -97,7 +106,9 @@ void run(const ActiveArgs& a) {
     o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
   if (a.size_ratio > 0) o.pipeline_params["compute_size_ratio"] = std::int64_t{a.size_ratio};
   auto& po = o.planner_options;
-  po.rho_intensity = po.rho_depth = a.rho;
+  po.cost_measure = *cost;
+  po.rho_intensity = po.rho_depth = po.rho_flow = a.rho;
+  if (a.ms_flow_px > 0.0) po.ms_flow_px = a.ms_flow_px;
   po.lambda = a.lambda;
   if (a.ms_intensity > 0.0) po.ms_intensity = a.ms_intensity;
   if (a.ms_depth > 0.0) po.ms_depth = a.ms_depth;
@@ -173,6 +184,9 @@ void run(const ActiveArgs& a) {
                                   {"translation_step_m", po.steps.translation_m},
                                   {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
                                   {"reference", a.reference},
+                                  {"cost", a.cost},
+                                  {"ms_flow_px", po.ms_flow_px},
+                                  {"prediction", a.prediction},
                                   {"ate_rmse_m", stats(ate)},
                                   {"rer_mean_m", stats(rer)},
                                   {"rcm", stats(rcm)},
@@ -216,6 +230,11 @@ void add_active_sim_command(CLI::App& app) {
   c->add_option("--ms-intensity", args->ms_intensity, "M_I (nats; 0 = default)");
   c->add_option("--ms-depth", args->ms_depth, "M_D (nats; 0 = default)");
   c->add_option("--min-valid", args->min_valid, "exclude predictions with less valid map");
+  c->add_option("--cost", args->cost, "planner cost: kl (histogram divergence) or flow")
+      ->capture_default_str();
+  c->add_option("--ms-flow", args->ms_flow_px, "M_F, camera pixels (0 = default)");
+  c->add_option("--prediction", args->prediction, "candidate views: warp (1 raycast) or raycast")
+      ->capture_default_str();
   c->add_option("--t-step", args->t_step_m, "translation step (m)");
   c->add_option("--r-step-deg", args->r_step_deg, "rotation step (degrees)");
   c->add_option("--width", args->width, "camera width")->capture_default_str();

@@ -107,6 +107,70 @@ TEST(MotionPlanner, ChoiceEqualsBruteForceArgminOnRandomPredictions) {
   }
 }
 
+TEST(MotionPlanner, FlowCostPicksTheMotionWhoseFlowIsClosestToRhoMF) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    PlannerOptions o;
+    o.cost_measure = PlanCost::kFlow;
+    o.rho_flow = u(rng);
+    o.ms_flow_px = 1.0 + 10.0 * u(rng);
+    o.min_valid_fraction = 0.3;
+    const MotionPlanner planner(o);
+    const Poses poses = candidate_poses(start_pose(), o.steps);
+    Predictions p{};
+    int oracle = -1;
+    double best = 0.0;
+    for (int i = 0; i < kCandidateCount; ++i) {
+      auto& q = p[std::size_t(i)];
+      q.delta_intensity = u(rng);  // the histogram terms must not matter
+      q.delta_depth = u(rng);
+      q.valid_fraction = u(rng);
+      q.flow_px = 12.0 * u(rng);
+      q.flow_valid = true;
+      const double c = std::abs(q.flow_px - o.rho_flow * o.ms_flow_px);
+      if (q.valid_fraction >= o.min_valid_fraction && (oracle < 0 || c < best)) {
+        oracle = i;
+        best = c;
+      }
+    }
+    const PlanResult r = planner.plan(start_pose(), poses, p);
+    if (oracle >= 0) {
+      EXPECT_EQ(r.index, oracle) << "trial " << trial;
+      EXPECT_NEAR(r.cost[std::size_t(oracle)], best, 1e-12);
+    } else {
+      EXPECT_TRUE(r.fallback);
+    }
+  }
+}
+
+TEST(MotionPlanner, FlowCostExcludesPredictionsWithoutFlow) {
+  PlannerOptions o;
+  o.cost_measure = PlanCost::kFlow;
+  o.ms_flow_px = 4.0;
+  const MotionPlanner planner(o);
+  const Poses poses = candidate_poses(start_pose(), o.steps);
+  Predictions p{};
+  for (auto& q : p) {
+    q.flow_px = 10.0;
+    q.flow_valid = true;
+  }
+  const int target = Motion{Translation::kUp, Rotation::kYawPlus}.index();
+  p[std::size_t(target)].flow_px = 2.0;  // exactly rho M_F, but not measured:
+  p[std::size_t(target)].flow_valid = false;
+  const PlanResult r = planner.plan(start_pose(), poses, p);
+  EXPECT_EQ(r.state[std::size_t(target)], CandidateState::kPredictionFailed);
+  EXPECT_NE(r.index, target);
+  p[std::size_t(target)].flow_valid = true;
+  EXPECT_EQ(planner.plan(start_pose(), poses, p).index, target);
+  EXPECT_EQ(parse_plan_cost("flow"), PlanCost::kFlow);
+  EXPECT_EQ(parse_plan_cost("kl"), PlanCost::kHistogramKl);
+  EXPECT_FALSE(parse_plan_cost("KL").has_value());
+  PlannerOptions bad = o;
+  bad.ms_flow_px = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(MotionPlanner, RhoZeroKeepsTheCameraStill) {
   PlannerOptions o;
   o.rho_intensity = 0.0;

@@ -10,14 +10,21 @@
 //     argmin_c  |delta_I(c) - rho_I M_I| + lambda |delta_D(c) - rho_D M_D|  (+ goal term, below)
 //
 // i.e. the motion whose new information is closest to a chosen fraction rho of the MS bound
-// (M_I, M_D): fast enough to explore, never so fast that tracking fails.
+// (M_I, M_D): fast enough to explore, never so fast that tracking fails. With
+// PlanCost::kFlow the new information is measured by the motion-aware measure instead: the
+// expected optical flow F(c) of the candidate motion over the current view (camera pixels), and
+//
+//     argmin_c  |F(c) - rho_F M_F|  (+ goal term)
+//
+// where M_F is the flow the SLAM pipeline tracks (docs/active-slam.md measures it for kinfu).
 //
 // Candidate rules (each candidate ends in exactly one CandidateState):
 //  - kMasked: its translation or rotation is switched off (allowed_translations/rotations; the
 //    fixed-translation mode switches off every translation but "none").
 //  - kOutsideBox: the candidate position leaves `allowed_box_world` (the keep-out constraint of the
 //    paper's note on global planning: the camera stays inside a workspace box).
-//  - kPredictionFailed: the prediction reported ok == false (e.g. a divergence status not ok).
+//  - kPredictionFailed: the prediction reported ok == false (e.g. a divergence status not ok), a
+//    non-finite value, or (kFlow) no valid flow.
 //  - kLowValid: the prediction's valid fraction (pixels the map could predict) is below
 //    `min_valid_fraction`: the map knows too little there for the divergence to mean anything.
 //  - kEligible / kChosen: everything else competes on the cost.
@@ -101,6 +108,10 @@ struct CandidatePrediction {
   double delta_depth = 0.0;      ///< delta_D (nats); ignored when !depth_valid
   bool depth_valid = true;
   double valid_fraction = 1.0;  ///< fraction of pixels the map could predict, [0, 1]
+  /// Expected optical flow of the candidate motion over the current view, camera pixels (>= 0);
+  /// used by PlanCost::kFlow, which treats a prediction without it as failed.
+  double flow_px = 0.0;
+  bool flow_valid = false;
 };
 
 enum class CandidateState : std::uint8_t {
@@ -118,7 +129,16 @@ enum class FallbackRule : std::uint8_t {
   kStayStill,  ///< none/none (if not masked / outside the box)
 };
 
+/// What the cost measures a candidate's new information with.
+enum class PlanCost : std::uint8_t {
+  kHistogramKl,  ///< the paper's: delta_I and delta_D against rho M_I, rho M_D
+  kFlow,         ///< the motion-aware one: expected flow against rho_flow M_F
+};
+[[nodiscard]] std::string_view to_string(PlanCost c);        ///< "kl", "flow"
+[[nodiscard]] std::optional<PlanCost> parse_plan_cost(std::string_view s);
+
 struct PlannerOptions {
+  PlanCost cost_measure = PlanCost::kHistogramKl;
   double rho_intensity = 0.5;  ///< target fraction of M_I; >= 0
   double rho_depth = 0.5;      ///< target fraction of M_D; >= 0
   /// M_I (nats); > 0. The defaults are the scale of predicted-vs-predicted divergence of one
@@ -126,6 +146,9 @@ struct PlannerOptions {
   double ms_intensity = 0.05;
   double ms_depth = 0.1;  ///< M_D (nats); > 0
   double lambda = 1.0;    ///< weight of the depth term; >= 0
+  double rho_flow = 0.5;  ///< target fraction of M_F (kFlow); >= 0
+  /// M_F (camera pixels, kFlow): the expected flow per frame that the SLAM pipeline tracks; > 0.
+  double ms_flow_px = 8.0;
   /// Candidates whose prediction covers less than this fraction of the image are kLowValid.
   double min_valid_fraction = 0.5;
   FallbackRule fallback = FallbackRule::kMostValid;

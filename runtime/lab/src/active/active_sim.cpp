@@ -22,21 +22,6 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-/// Nearest-neighbour downsampling by an integer factor (the last frame as a prediction-size
-/// reference).
-void downsample(const Frame& in, int factor, IntensityImage& intensity, DepthImage& depth) {
-  const int w = in.width() / factor;
-  const int h = in.height() / factor;
-  intensity.resize(w, h);
-  depth.resize(w, h);
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      intensity(x, y) = in.intensity(x * factor, y * factor);
-      depth(x, y) = in.depth_m.empty() ? 0.0f : in.depth_m(x * factor, y * factor);
-    }
-  }
-}
-
 double rotation_angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
 }
@@ -114,14 +99,23 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   ro.colour = false;
   ro.noise = options.sensor_noise;
   const Intrinsics k_cam = Intrinsics{}.scaled(options.width / 640.0);
-  const int pw = options.width / options.prediction_downscale;
-  const int ph = options.height / options.prediction_downscale;
-  const Intrinsics k_pred = Intrinsics{}.scaled(pw / 640.0);
+  CandidatePredictorOptions cpo;
+  cpo.method = options.prediction_method;
+  cpo.width = options.width / options.prediction_downscale;
+  cpo.height = options.height / options.prediction_downscale;
+  cpo.intrinsics = Intrinsics{}.scaled(cpo.width / 640.0);
+  cpo.camera_pixels_per_prediction_pixel = double(options.width) / cpo.width;
+  cpo.reference = options.reference;
+  CandidatePredictor predictor(*pipeline, cpo);
+  const bool histogram_cost = po.cost_measure == pol::PlanCost::kHistogramKl;
 
-  const DivergenceEngine engine;
-  FrameSignature sig_frame, sig_prev, sig_ref, sig_cand;
-  IntensityImage pred_i(pw, ph), ref_i(pw, ph);
-  DepthImage pred_d(pw, ph), ref_d(pw, ph);
+  // The camera frames' divergence (the paper's two) and the flow of the true motion between them.
+  DivergenceOptions frame_divergence;
+  frame_divergence.measures.add(Measure::kFlow);
+  frame_divergence.lowres_factor = 4;
+  const DivergenceEngine engine(frame_divergence);
+  FrameSignature sig_frame, sig_prev;
+  Eigen::Isometry3d T_true_prev = T_true;
   std::mt19937_64 actuation_rng(options.seed * 104729u + 3u);
   std::normal_distribution<double> gauss(0.0, 1.0);
 
@@ -142,6 +136,8 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
     const slam::TrackResult tr = pipeline->process(frame);
     rec.slam_ms = ms_since(t0);
     rec.status = tr.status;
+    rec.inlier_fraction = tr.quality.inlier_fraction;
+    rec.model_coverage = tr.quality.model_coverage;
     result.lost_frames += tr.status == slam::TrackingStatus::kLost;
     result.degraded_frames += tr.status == slam::TrackingStatus::kDegraded;
     const Eigen::Isometry3d T_est = tr.T_world_cam;
@@ -149,11 +145,15 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
     result.truth.push_back(slam::StampedPose::from_isometry(rec.t_s, T_true));
 
     if (engine.compute_signature(frame, sig_frame) == DivergenceStatus::kOk && step > 0) {
-      const Divergence d = engine.divergence(sig_frame, sig_prev);
+      MotionHint hint;
+      hint.T_ref_cur = T_true_prev.inverse() * T_true;
+      const Divergence d = engine.divergence(sig_frame, sig_prev, hint);
       rec.actual_delta_intensity = d.intensity;
       rec.actual_delta_depth = d.depth;
+      rec.actual_flow_px = d.flow;
     }
     std::swap(sig_frame, sig_prev);
+    T_true_prev = T_true;
 
     if (step + 1 == options.steps) {
       result.steps.push_back(rec);
@@ -163,17 +163,6 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
     // --- plan ---
     t0 = Clock::now();
     const auto poses = pol::candidate_poses(T_est, po.steps, fixed_step);
-    bool have_ref = false;
-    const auto prepare_reference = [&] {
-      if (have_ref) return;
-      have_ref = true;
-      if (options.reference == PredictionReference::kPredictedCurrent) {
-        (void)pipeline->render(T_est, k_pred, ref_i, ref_d);
-      } else {
-        downsample(frame, options.prediction_downscale, ref_i, ref_d);
-      }
-      (void)engine.compute_signature(ref_i, ref_d, k_pred, 0.0, sig_ref);
-    };
     const bool want_panel = step == options.panel_step;
     std::optional<PredictionPanel> panel;
     if (want_panel) {
@@ -181,32 +170,33 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
       panel->step = step;
     }
     const pol::PredictFn predict = [&](int index, const Eigen::Isometry3d& pose) {
-      prepare_reference();
-      pol::CandidatePrediction p;
-      p.valid_fraction = pipeline->render(pose, k_pred, pred_i, pred_d);
-      const DivergenceStatus st = engine.compute_signature(pred_i, pred_d, k_pred, 0.0, sig_cand);
-      const Divergence d = engine.divergence(sig_cand, sig_ref);
-      p.ok = st == DivergenceStatus::kOk && d.ok();
-      p.delta_intensity = d.intensity;
-      p.delta_depth = d.depth;
-      p.depth_valid = d.depth_valid;
-      if (panel) panel->images[std::size_t(index)] = pred_i;
-      return p;
+      return predictor.predict(
+          pose, histogram_cost || panel, panel ? &panel->images[std::size_t(index)] : nullptr);
     };
     pol::PlanResult plan;
     if (options.planner == PlannerKind::kActive) {
+      predictor.begin(T_est, frame);
       plan = active.plan(T_est, poses, predict);
     } else {
       plan = random.plan(poses);
-      if (panel) {  // the figure for the random walk: what Algorithm 1 would have seen
-        const pol::PlanResult seen = active.plan(T_est, poses, predict);
-        panel->plan = seen;
-        panel->plan.state = plan.state;
-      }
     }
     rec.plan_ms = ms_since(t0);
     plan_ms_sum += rec.plan_ms;
     ++plans;
+    if (options.planner == PlannerKind::kRandom && (panel || plan.index >= 0)) {
+      predictor.begin(T_est, frame);  // for the record and the figure only (not timed)
+    }
+    if (panel && options.planner == PlannerKind::kRandom) {
+      // The figure for the random walk: what Algorithm 1 would have seen.
+      const pol::PlanResult seen = active.plan(T_est, poses, predict);
+      panel->plan = seen;
+      panel->plan.state = plan.state;
+    }
+    if (plan.index >= 0 && (!histogram_cost || options.planner == PlannerKind::kRandom)) {
+      // For the record (not timed): the chosen motion's prediction in every measure.
+      plan.prediction[std::size_t(plan.index)] =
+          predictor.predict(poses[std::size_t(plan.index)], true);
+    }
     if (panel) {
       if (options.planner == PlannerKind::kActive) panel->plan = plan;
       result.panel = std::move(panel);
@@ -222,6 +212,7 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
       rec.predicted_delta_intensity = plan.prediction[k].delta_intensity;
       rec.predicted_delta_depth = plan.prediction[k].delta_depth;
       rec.predicted_valid_fraction = plan.prediction[k].valid_fraction;
+      rec.predicted_flow_px = plan.prediction[k].flow_px;
       rec.cost = plan.cost[k];
       // --- act: the same relative motion on the true camera, with actuation noise ---
       Eigen::Isometry3d T_rel = T_est.inverse() * poses[k];
@@ -272,17 +263,19 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
 void write_active_steps_csv(const std::string& csv_path, const ActiveSimResult& result) {
   std::ofstream out(csv_path);
   if (!out) throw std::runtime_error("cannot open '" + csv_path + "' for writing");
-  out << "step,t_s,status,actual_delta_i,actual_delta_d,chosen,motion,fallback,eligible,"
-         "pred_delta_i,pred_delta_d,pred_valid,cost,blocked,plan_ms,slam_ms\n";
+  out << "step,t_s,status,inlier_fraction,model_coverage,actual_delta_i,actual_delta_d,"
+         "actual_flow_px,chosen,motion,fallback,eligible,pred_delta_i,pred_delta_d,pred_valid,"
+         "pred_flow_px,cost,blocked,plan_ms,slam_ms\n";
   for (const ActiveStepRecord& r : result.steps) {
     const char* st = r.status == slam::TrackingStatus::kOk         ? "ok"
                      : r.status == slam::TrackingStatus::kDegraded ? "degraded"
                                                                    : "lost";
-    out << r.step << ',' << r.t_s << ',' << st << ',' << r.actual_delta_intensity << ','
-        << r.actual_delta_depth << ',' << r.chosen << ',' << r.motion << ',' << int(r.fallback)
-        << ',' << r.eligible << ',' << r.predicted_delta_intensity << ',' << r.predicted_delta_depth
-        << ',' << r.predicted_valid_fraction << ',' << r.cost << ',' << int(r.blocked) << ','
-        << r.plan_ms << ',' << r.slam_ms << '\n';
+    out << r.step << ',' << r.t_s << ',' << st << ',' << r.inlier_fraction << ','
+        << r.model_coverage << ',' << r.actual_delta_intensity << ',' << r.actual_delta_depth << ','
+        << r.actual_flow_px << ',' << r.chosen << ',' << r.motion << ',' << int(r.fallback) << ','
+        << r.eligible << ',' << r.predicted_delta_intensity << ',' << r.predicted_delta_depth << ','
+        << r.predicted_valid_fraction << ',' << r.predicted_flow_px << ',' << r.cost << ','
+        << int(r.blocked) << ',' << r.plan_ms << ',' << r.slam_ms << '\n';
   }
   if (!out) throw std::runtime_error("write to '" + csv_path + "' failed");
 }

@@ -8,9 +8,11 @@
 // candidates and the same workspace box). Modes: kFree (all 49 motions) and kFixedTranslation (the
 // camera moves a fixed world step along a line each frame, only the rotation is chosen).
 //
-// Prediction of a candidate: the map is rendered at the candidate pose (Pipeline::render) at the
-// prediction resolution; its signature's divergence against the reference gives delta_I, delta_D,
-// and the render's valid fraction is the candidate's valid fraction. Reference
+// Prediction of a candidate (active_predict.hpp): the map's view at the candidate pose, by default
+// one raycast at the current estimated pose warped to each candidate, at the prediction
+// resolution; its signature's divergence against the reference gives delta_I, delta_D, the
+// predicted view's valid fraction is the candidate's valid fraction, and the expected flow of the
+// candidate motion is the cost of PlanCost::kFlow. Reference
 // (PredictionReference): by default the map's prediction at the current estimated pose, rendered
 // the same way, so that rendering artefacts (holes are grey level 0 in a prediction, the fused map
 // is smoother than a camera frame) appear on both sides and "none/none" has divergence 0;
@@ -36,6 +38,7 @@
 #include <vector>
 
 #include "slamadapt/policies/motion_planner.hpp"
+#include "slamadapt/runtime/lab/active_predict.hpp"
 #include "slamadapt/slam/frame.hpp"
 #include "slamadapt/runtime/sources/synthetic.hpp"
 #include "slamadapt/slam/pipeline.hpp"
@@ -45,7 +48,6 @@ namespace slamadapt::runtime {
 
 enum class PlannerKind : std::uint8_t { kActive, kRandom };
 enum class MotionMode : std::uint8_t { kFree, kFixedTranslation };
-enum class PredictionReference : std::uint8_t { kPredictedCurrent, kLastFrame };
 
 [[nodiscard]] std::optional<PlannerKind> parse_planner_kind(std::string_view s);  // active|random
 [[nodiscard]] std::optional<MotionMode> parse_motion_mode(
@@ -69,6 +71,9 @@ struct ActiveSimOptions {
   policies::PlannerOptions planner_options;
   /// Predictions are rendered at (width, height) / prediction_downscale. 1 = full resolution.
   int prediction_downscale = 2;
+  /// How the candidates are predicted (active_predict.hpp): one raycast warped (default) or a
+  /// raycast per candidate (the first implementation, kept for the comparison).
+  PredictionMethod prediction_method = PredictionMethod::kWarp;
   PredictionReference reference = PredictionReference::kPredictedCurrent;
   /// kFixedTranslation: world step per frame, along the horizontal direction from the start
   /// position to the room centre.
@@ -94,6 +99,12 @@ struct ActiveStepRecord {
   int step = 0;
   double t_s = 0.0;
   slam::TrackingStatus status = slam::TrackingStatus::kOk;  ///< SLAM on this step's frame
+  /// SLAM's tracking quality on this step's frame (NaN where the pipeline did not measure it).
+  double inlier_fraction = 0.0;
+  double model_coverage = 0.0;
+  /// Expected optical flow (camera pixels) of the true motion that led from the previous frame to
+  /// this one, over the previous frame's depth (0 on step 0): the motion tracking had to follow.
+  double actual_flow_px = 0.0;
   /// Divergence of this step's camera frame against the previous one (the information SLAM got).
   double actual_delta_intensity = 0.0;
   double actual_delta_depth = 0.0;
@@ -104,6 +115,7 @@ struct ActiveStepRecord {
   double predicted_delta_intensity = 0.0;  ///< of the chosen candidate (0 for kRandom)
   double predicted_delta_depth = 0.0;
   double predicted_valid_fraction = 0.0;
+  double predicted_flow_px = 0.0;  ///< expected flow of the chosen motion (both planners)
   double cost = 0.0;
   bool blocked = false;  ///< the motion would have hit the scene: not executed
   double plan_ms = 0.0;  ///< wall time of planning (renders + divergences + choice)
