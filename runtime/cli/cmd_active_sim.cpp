@@ -4,8 +4,10 @@
 //   slamadapt active-sim --scene handheld --planner active|random --mode free|fixed-translation
 //                        --steps 150 --seeds 10 --rho 0.5 --lambda 1 --out DIR
 // Writes DIR/seed_<n>/{estimate.txt,groundtruth.txt,steps.csv}, DIR/panel.png (figure 7, first
-// seed) and DIR/summary.json (per seed and mean/std/min/max of ATE, RER, RCM, failures). See
-// docs/active-slam.md.
+// seed) and DIR/summary.json (per seed and mean/std/min/max of ATE, RER, RCM, failures).
+// `--planner both` runs the random walk and then the active planner over the same seeds into
+// DIR/random and DIR/active and writes DIR/compare.md (mean +/- std, failed runs, paired Wilcoxon
+// signed-rank test). See docs/active-slam.md.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "slamadapt/runtime/lab/active_compare.hpp"
 #include "slamadapt/runtime/lab/active_sim.hpp"
 
 namespace slamadapt::cli {
@@ -42,7 +45,7 @@ struct ActiveArgs {
   int height = 240;
   int downscale = 2;
   std::string reference = "predicted";
-  std::string cost = "kl";
+  std::string cost = "flow";
   double ms_flow_px = 0.0;  // 0 = planner default
   std::string prediction = "warp";
   double actuation_sigma_m = 0.002;
@@ -69,13 +72,19 @@ nlohmann::json stats(const std::vector<double>& v) {
   return {{"n", v.size()}, {"mean", mean}, {"std", sd}, {"min", mn}, {"max", mx}};
 }
 
+runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
+                                 const ActiveArgs& a,
+                                 const std::string& out_dir);
+
 void run(const ActiveArgs& a) {
   runtime::ActiveSimOptions o;
   const auto preset = runtime::parse_synthetic_preset(a.scene);
   if (!preset) throw std::invalid_argument("--scene '" + a.scene + "': not a synthetic preset");
   o.preset = *preset;
-  const auto planner = runtime::parse_planner_kind(a.planner);
-  if (!planner) throw std::invalid_argument("--planner '" + a.planner + "': use active or random");
+  const bool both = a.planner == "both";
+  const auto planner = runtime::parse_planner_kind(both ? "active" : a.planner);
+  if (!planner)
+    throw std::invalid_argument("--planner '" + a.planner + "': use active, random or both");
   o.planner = *planner;
   const auto mode = runtime::parse_motion_mode(a.mode);
   if (!mode) throw std::invalid_argument("--mode '" + a.mode + "': use free or fixed-translation");
@@ -116,8 +125,43 @@ void run(const ActiveArgs& a) {
   if (a.t_step_m > 0.0) po.steps.translation_m = a.t_step_m;
   if (a.r_step_deg > 0.0) po.steps.rotation_rad = a.r_step_deg * M_PI / 180.0;
   o.validate();
+  if (!both) {
+    (void)run_planner(o, a, a.out);
+    return;
+  }
+  // Both planners over the same seeds, then the paired table.
+  o.planner = runtime::PlannerKind::kRandom;
+  const runtime::PlannerRuns random = run_planner(o, a, a.out + "/random");
+  o.planner = runtime::PlannerKind::kActive;
+  const runtime::PlannerRuns active = run_planner(o, a, a.out + "/active");
+  char title[256];
+  std::snprintf(title,
+                sizeof(title),
+                "%s, %d steps, steps %g m / %g deg, %dx%d, cost %s, seeds %d-%d",
+                a.mode.c_str(),
+                o.steps,
+                o.planner_options.steps.translation_m,
+                o.planner_options.steps.rotation_rad * 180.0 / M_PI,
+                o.width,
+                o.height,
+                a.cost.c_str(),
+                a.first_seed,
+                a.first_seed + a.seeds - 1);
+  const std::string table = runtime::comparison_markdown(title, active, random);
+  std::ofstream md(std::filesystem::path(a.out) / "compare.md");
+  md << table;
+  if (!md) throw std::runtime_error("cannot write compare.md in '" + a.out + "'");
+  std::printf("%s", table.c_str());
+}
 
-  std::filesystem::create_directories(a.out);
+runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
+                                 const ActiveArgs& a,
+                                 const std::string& out_dir) {
+  const std::string planner_name(runtime::to_string(o.planner));
+  const auto& po = o.planner_options;
+  runtime::PlannerRuns rows;
+  rows.name = planner_name;
+  std::filesystem::create_directories(out_dir);
   nlohmann::json runs = nlohmann::json::array();
   std::vector<double> ate, rer, rcm, lost, path, plan_ms;
   int failures = 0;
@@ -126,7 +170,7 @@ void run(const ActiveArgs& a) {
     o.panel_step = s == 0 ? (a.panel_step == -2 ? o.steps / 2 : a.panel_step) : -1;
     const runtime::ActiveSimResult r = runtime::run_active_sim(o);
     const std::filesystem::path dir =
-        std::filesystem::path(a.out) / ("seed_" + std::to_string(o.seed));
+        std::filesystem::path(out_dir) / ("seed_" + std::to_string(o.seed));
     std::filesystem::create_directories(dir);
     slam::write_tum_trajectory(
         (dir / "estimate.txt").string(), r.estimate, "slamadapt active-sim estimate");
@@ -134,7 +178,7 @@ void run(const ActiveArgs& a) {
         (dir / "groundtruth.txt").string(), r.truth, "slamadapt active-sim true camera poses");
     runtime::write_active_steps_csv((dir / "steps.csv").string(), r);
     if (r.panel)
-      runtime::write_prediction_panel((std::filesystem::path(a.out) / "panel.png").string(),
+      runtime::write_prediction_panel((std::filesystem::path(out_dir) / "panel.png").string(),
                                       *r.panel);
     nlohmann::json j = {{"seed", o.seed},
                         {"ate_rmse_m", r.ate_rmse_m},
@@ -160,6 +204,11 @@ void run(const ActiveArgs& a) {
     path.push_back(r.path_length_m);
     plan_ms.push_back(r.mean_plan_ms);
     failures += r.failed;
+    rows.ate_m.push_back(r.ate_rmse_m);
+    rows.failed.push_back(r.failed);
+    rows.path_m.push_back(r.path_length_m);
+    rows.rotation_deg.push_back(r.rotation_deg);
+    rows.plan_ms.push_back(r.mean_plan_ms);
     std::printf("seed %llu: ATE %.4f m, lost %d, path %.2f m, rot %.0f deg, RER %.4f m, RCM %.3f\n",
                 static_cast<unsigned long long>(o.seed),
                 r.ate_rmse_m,
@@ -171,7 +220,7 @@ void run(const ActiveArgs& a) {
     std::fflush(stdout);
   }
   const nlohmann::json summary = {{"scene", a.scene},
-                                  {"planner", a.planner},
+                                  {"planner", planner_name},
                                   {"mode", a.mode},
                                   {"steps", o.steps},
                                   {"seeds", a.seeds},
@@ -196,16 +245,17 @@ void run(const ActiveArgs& a) {
                                   {"failed_runs", failures},
                                   {"failure_rate", double(failures) / a.seeds},
                                   {"runs", runs}};
-  std::ofstream out(std::filesystem::path(a.out) / "summary.json");
+  std::ofstream out(std::filesystem::path(out_dir) / "summary.json");
   out << summary.dump(2) << '\n';
-  if (!out) throw std::runtime_error("cannot write summary.json in '" + a.out + "'");
+  if (!out) throw std::runtime_error("cannot write summary.json in '" + out_dir + "'");
   std::printf("%s %s: ATE mean %.4f m (std %.4f), failure rate %d/%d\n",
-              a.planner.c_str(),
+              planner_name.c_str(),
               a.mode.c_str(),
               summary["ate_rmse_m"]["mean"].get<double>(),
               summary["ate_rmse_m"]["std"].get<double>(),
               failures,
               a.seeds);
+  return rows;
 }
 
 }  // namespace
@@ -216,7 +266,7 @@ void add_active_sim_command(CLI::App& app) {
       "active-sim", "closed-loop active SLAM in the synthetic world (Algorithm 1 vs random walk)");
   c->add_option("--scene", args->scene, "synthetic preset: handheld|drone|vacuum|alternating")
       ->capture_default_str();
-  c->add_option("--planner", args->planner, "active (Algorithm 1) or random (random walk)")
+  c->add_option("--planner", args->planner, "active (Algorithm 1), random (random walk) or both (paired table)")
       ->capture_default_str();
   c->add_option("--mode", args->mode, "free (49 motions) or fixed-translation (rotation only)")
       ->capture_default_str();

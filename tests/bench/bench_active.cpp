@@ -1,17 +1,21 @@
-// Cost of one active-SLAM planning step (Algorithm 1): 49 renders of the map at the candidate
-// poses, their divergence signatures against the reference, and the choice; at 320x240 (the camera
-// size) and at 160x120 (the active-sim default, --pred-downscale 2). The map is the built-in
-// pipeline's after 20 frames of the synthetic handheld scene at 320x240; SLAM's own process() per
-// frame is timed in the same run for the ratio.
+// Cost of one active-SLAM planning step (Algorithm 1) at the active-sim defaults: camera 320x240,
+// predictions 160x120 (--pred-downscale 2), kinfu's default 256^3 TSDF, the map after 20 frames of
+// the synthetic handheld scene, and kinfu restricted to one worker thread (`threads 1`), so that
+// the figures are one core's. Three planners in the same run, for the ratios:
+//  - raycast/kl: today's first planner: 1 + 49 raycasts, 50 signatures, the histogram cost;
+//  - warp/kl: one raycast warped to the 49 candidates, 49 signatures, the histogram cost;
+//  - warp/flow: one raycast, the expected-flow cost (no candidate signature; the warp only for
+//    the valid fraction).
+// SLAM's own process() per frame is timed in the same run.
 //
 //   build/<dir>/tests/bench_active
-// Counters: ms_per_plan (= time per iteration), renders (49 per plan). See docs/BENCHMARKS.md.
+// Counters: raycasts per plan. See docs/BENCHMARKS.md.
 #include <benchmark/benchmark.h>
 
 #include <memory>
 
 #include "slamadapt/policies/motion_planner.hpp"
-#include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/lab/active_predict.hpp"
 #include "slamadapt/runtime/sources/synthetic.hpp"
 #include "slamadapt/slam/factory.hpp"
 
@@ -32,7 +36,7 @@ struct World {
   World() {
     ro.colour = false;
     ro.noise = true;
-    pipeline->start({}, trajectory.T_world_cam(0.0));
+    pipeline->start({{"threads", std::int64_t{1}}}, trajectory.T_world_cam(0.0));
     for (int i = 0; i < 20; ++i) step(i);
   }
   double step(int i) {
@@ -50,48 +54,53 @@ World& world() {
   return w;
 }
 
+/// range(0): 0 = raycast/kl, 1 = warp/kl, 2 = warp/flow.
 void BM_PlanOneStep(benchmark::State& state) {
   World& w = world();
-  const int width = int(state.range(0));
-  const int height = width * 3 / 4;
-  const slamadapt::Intrinsics k = slamadapt::Intrinsics{}.scaled(width / 640.0);
-  const rt::DivergenceEngine engine;
-  rt::FrameSignature ref_sig, cand_sig;
-  slamadapt::IntensityImage ref_i(width, height), pred_i(width, height);
-  slamadapt::DepthImage ref_d(width, height), pred_d(width, height);
-  const pol::PlannerOptions po;
+  rt::CandidatePredictorOptions cpo;  // 160x120, the active-sim default
+  cpo.method =
+      state.range(0) == 0 ? rt::PredictionMethod::kRaycastEach : rt::PredictionMethod::kWarp;
+  pol::PlannerOptions po;
+  po.cost_measure = state.range(0) == 2 ? pol::PlanCost::kFlow : pol::PlanCost::kHistogramKl;
+  const bool histogram = po.cost_measure == pol::PlanCost::kHistogramKl;
+  rt::CandidatePredictor predictor(*w.pipeline, cpo);
   const pol::MotionPlanner planner(po);
   int chosen = 0;
   for (auto _ : state) {
-    (void)w.pipeline->render(w.T_est, k, ref_i, ref_d);
-    (void)engine.compute_signature(ref_i, ref_d, k, 0.0, ref_sig);
+    predictor.begin(w.T_est, w.frame);
     const auto poses = pol::candidate_poses(w.T_est, po.steps);
     const pol::PlanResult plan =
         planner.plan(w.T_est, poses, [&](int, const Eigen::Isometry3d& pose) {
-          pol::CandidatePrediction p;
-          p.valid_fraction = w.pipeline->render(pose, k, pred_i, pred_d);
-          (void)engine.compute_signature(pred_i, pred_d, k, 0.0, cand_sig);
-          const rt::Divergence d = engine.divergence(cand_sig, ref_sig);
-          p.ok = d.ok();
-          p.delta_intensity = d.intensity;
-          p.delta_depth = d.depth;
-          p.depth_valid = d.depth_valid;
-          return p;
+          return predictor.predict(pose, histogram);
         });
     chosen = plan.index;
     benchmark::DoNotOptimize(chosen);
   }
-  state.counters["renders_per_plan"] = 1 + pol::kCandidateCount;
+  state.counters["raycasts_per_plan"] =
+      benchmark::Counter(double(predictor.raycasts()) / double(state.iterations()));
   state.counters["chosen"] = chosen;
+  state.SetLabel(state.range(0) == 0   ? "raycast/kl"
+                 : state.range(0) == 1 ? "warp/kl"
+                                       : "warp/flow");
 }
-BENCHMARK(BM_PlanOneStep)->Arg(320)->Arg(160)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlanOneStep)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 void BM_SlamProcessFrame(benchmark::State& state) {
   World& w = world();
   int i = 20;
   for (auto _ : state) benchmark::DoNotOptimize(w.step(i++));
 }
-BENCHMARK(BM_SlamProcessFrame)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SlamProcessFrame)
+    ->Iterations(30)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace
 

@@ -53,6 +53,7 @@ TEST(ActiveSim, ClosedLoopTracksAndWritesItsOutputs) {
 
 TEST(ActiveSim, ChosenMotionIsTheOneWhosePredictionIsClosestToRhoM) {
   ActiveSimOptions o = small_options();
+  o.planner_options.cost_measure = pol::PlanCost::kHistogramKl;
   o.panel_step = 6;
   o.steps = 8;
   const ActiveSimResult r = run_active_sim(o);
@@ -78,11 +79,48 @@ TEST(ActiveSim, ChosenMotionIsTheOneWhosePredictionIsClosestToRhoM) {
   EXPECT_GT(plan.prediction[1].delta_intensity + plan.prediction[5].delta_intensity, 0.0);
 }
 
+TEST(ActiveSim, FlowPlannerChoosesTheMotionWhoseFlowIsClosestToRhoMF) {
+  ActiveSimOptions o = small_options();  // the default cost: expected flow
+  o.panel_step = 6;
+  o.steps = 8;
+  o.planner_options.steps.translation_m = 0.03;
+  o.planner_options.steps.rotation_rad = 3.0 * M_PI / 180.0;
+  const ActiveSimResult r = run_active_sim(o);
+  ASSERT_TRUE(r.panel.has_value());
+  const pol::PlanResult& plan = r.panel->plan;
+  ASSERT_GE(plan.index, 0);
+  ASSERT_FALSE(plan.fallback);
+  const auto& po = o.planner_options;
+  const double target = po.rho_flow * po.ms_flow_px;
+  const double chosen = std::abs(plan.prediction[std::size_t(plan.index)].flow_px - target);
+  int compared = 0;
+  double largest = 0.0;
+  for (int i = 0; i < pol::kCandidateCount; ++i) {
+    const auto& p = plan.prediction[std::size_t(i)];
+    if (!p.ok || !p.flow_valid || p.valid_fraction < po.min_valid_fraction) continue;
+    ++compared;
+    largest = std::max(largest, p.flow_px);
+    EXPECT_LE(chosen, std::abs(p.flow_px - target) + 1e-12) << "candidate " << i;
+  }
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(largest, 2.0 * target);  // the candidates span the target: a real choice
+  // Every step's record carries the chosen motion's predicted flow and, one step later, the flow
+  // of the motion actually executed; both are in camera pixels and agree roughly.
+  for (int i = 1; i + 1 < o.steps; ++i) {
+    const ActiveStepRecord& s = r.steps[std::size_t(i)];
+    const ActiveStepRecord& next = r.steps[std::size_t(i + 1)];
+    if (s.blocked) continue;
+    EXPECT_NEAR(next.actual_flow_px, s.predicted_flow_px, 0.5 + 0.5 * s.predicted_flow_px)
+        << "step " << i;
+  }
+}
+
 TEST(ActiveSim, RhoZeroKeepsTheCameraStill) {
   ActiveSimOptions o = small_options();
   o.steps = 6;
   o.actuation_sigma_m = 0.0;
   o.actuation_sigma_rad = 0.0;
+  o.planner_options.cost_measure = pol::PlanCost::kHistogramKl;
   o.planner_options.rho_intensity = 0.0;
   o.planner_options.rho_depth = 0.0;
   o.planner_options.min_valid_fraction = 0.0;  // no fallback: none/none is always eligible

@@ -15,6 +15,13 @@ namespace {
 using Poses = std::array<Eigen::Isometry3d, kCandidateCount>;
 using Predictions = std::array<CandidatePrediction, kCandidateCount>;
 
+/// The paper's histogram cost (the default is the flow cost; tests of either say which).
+PlannerOptions kl_options() {
+  PlannerOptions o;
+  o.cost_measure = PlanCost::kHistogramKl;
+  return o;
+}
+
 Eigen::Isometry3d start_pose() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).matrix();
@@ -53,7 +60,7 @@ int brute_force_argmin(const PlannerOptions& o, const Predictions& p) {
 }
 
 TEST(MotionPlanner, PicksCandidateWhosePredictedDivergenceIsClosestToTarget) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.ms_intensity = 0.4;
   o.ms_depth = 0.1;
   o.rho_intensity = 0.5;
@@ -81,7 +88,7 @@ TEST(MotionPlanner, ChoiceEqualsBruteForceArgminOnRandomPredictions) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    PlannerOptions o;
+    PlannerOptions o = kl_options();
     o.rho_intensity = u(rng);
     o.rho_depth = u(rng);
     o.lambda = 2.0 * u(rng);
@@ -146,7 +153,7 @@ TEST(MotionPlanner, FlowCostPicksTheMotionWhoseFlowIsClosestToRhoMF) {
 
 TEST(MotionPlanner, FlowCostExcludesPredictionsWithoutFlow) {
   PlannerOptions o;
-  o.cost_measure = PlanCost::kFlow;
+  EXPECT_EQ(o.cost_measure, PlanCost::kFlow);  // the default
   o.ms_flow_px = 4.0;
   const MotionPlanner planner(o);
   const Poses poses = candidate_poses(start_pose(), o.steps);
@@ -172,7 +179,7 @@ TEST(MotionPlanner, FlowCostExcludesPredictionsWithoutFlow) {
 }
 
 TEST(MotionPlanner, RhoZeroKeepsTheCameraStill) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.rho_intensity = 0.0;
   o.rho_depth = 0.0;
   const MotionPlanner planner(o);
@@ -191,7 +198,7 @@ TEST(MotionPlanner, ExcludedCandidatesAreNeverChosen) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    PlannerOptions o;
+    PlannerOptions o = kl_options();
     o.min_valid_fraction = 0.5;
     o.allowed_rotations[std::size_t(Rotation::kRollPlus)] = false;
     o.allowed_translations[std::size_t(Translation::kUp)] = false;
@@ -236,7 +243,7 @@ TEST(MotionPlanner, ExcludedCandidatesAreNeverChosen) {
 }
 
 TEST(MotionPlanner, FallsBackToMostValidOrStillWhenAllAreLowValid) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.min_valid_fraction = 0.9;
   const Poses poses = candidate_poses(start_pose(), o.steps);
   Predictions p{};
@@ -254,7 +261,7 @@ TEST(MotionPlanner, FallsBackToMostValidOrStillWhenAllAreLowValid) {
 }
 
 TEST(MotionPlanner, CallbackIsAskedOnlyForScreenedInCandidates) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   for (int t = 1; t < kTranslationCount; ++t) o.allowed_translations[std::size_t(t)] = false;
   const MotionPlanner planner(o);
   const Poses poses = candidate_poses(start_pose(), o.steps);
@@ -300,7 +307,7 @@ TEST(MotionPlanner, MotionsMoveAlongTheCameraAxes) {
 }
 
 TEST(MotionPlanner, GoalTermBreaksTiesTowardsTheGoal) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.goal_direction_world = start_pose().linear().col(0);  // the camera's right
   o.goal_weight = 0.5;
   const Poses poses = candidate_poses(start_pose(), o.steps);
@@ -310,7 +317,7 @@ TEST(MotionPlanner, GoalTermBreaksTiesTowardsTheGoal) {
 }
 
 TEST(MotionPlanner, RejectsBadOptions) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.ms_intensity = 0.0;
   EXPECT_THROW(MotionPlanner{o}, std::invalid_argument);
   o = {};
@@ -325,7 +332,7 @@ TEST(MotionPlanner, RejectsBadOptions) {
 }
 
 TEST(RandomWalkPlanner, IsSeededAndStaysInsideTheScreen) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.allowed_translations[std::size_t(Translation::kDown)] = false;
   const Poses poses = candidate_poses(start_pose(), o.steps);
   RandomWalkPlanner a(o, 3), b(o, 3), c(o, 4);

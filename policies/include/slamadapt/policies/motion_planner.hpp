@@ -138,7 +138,9 @@ enum class PlanCost : std::uint8_t {
 [[nodiscard]] std::optional<PlanCost> parse_plan_cost(std::string_view s);
 
 struct PlannerOptions {
-  PlanCost cost_measure = PlanCost::kHistogramKl;
+  /// kFlow by default: in the closed loop the histogram cost steered into motions that lose
+  /// tracking, the flow cost did not (docs/active-slam.md, measured).
+  PlanCost cost_measure = PlanCost::kFlow;
   double rho_intensity = 0.5;  ///< target fraction of M_I; >= 0
   double rho_depth = 0.5;      ///< target fraction of M_D; >= 0
   /// M_I (nats); > 0. The defaults are the scale of predicted-vs-predicted divergence of one
@@ -148,7 +150,9 @@ struct PlannerOptions {
   double lambda = 1.0;    ///< weight of the depth term; >= 0
   double rho_flow = 0.5;  ///< target fraction of M_F (kFlow); >= 0
   /// M_F (camera pixels, kFlow): the expected flow per frame that the SLAM pipeline tracks; > 0.
-  double ms_flow_px = 8.0;
+  /// Default: kinfu at 160x120 lost no frame after a true motion of under 6 px of flow in 20
+  /// random-walk runs, and 7 % of the frames above it (docs/active-slam.md).
+  double ms_flow_px = 6.0;
   /// Candidates whose prediction covers less than this fraction of the image are kLowValid.
   double min_valid_fraction = 0.5;
   FallbackRule fallback = FallbackRule::kMostValid;

@@ -58,6 +58,9 @@ void CandidatePredictorOptions::validate() const {
     bad("camera_pixels_per_prediction_pixel", "must be > 0");
   if (warp_margin_px < 0 || warp_margin_px > std::max(width, height))
     bad("warp_margin_px", "must be in [0, max(width, height)]");
+  if (reference_stride < 1 || reference_stride > 4 || width / reference_stride < 16 ||
+      height / reference_stride < 16)
+    bad("reference_stride", "must be in 1..4 and leave a reference of at least 16x16");
 }
 
 struct CandidatePredictor::Impl {
@@ -79,20 +82,25 @@ struct CandidatePredictor::Impl {
     o.validate();
   }
 
+  // kWarp: the reference is raycast on every stride-th pixel (a (w/s) x (h/s) image with the
+  // intrinsics scaled by 1/s), plus a margin of margin/s of those pixels on every side.
+  int stride() const { return o.method == PredictionMethod::kWarp ? o.reference_stride : 1; }
+  int margin() const { return o.method == PredictionMethod::kWarp ? o.warp_margin_px / stride() : 0; }
+  Intrinsics reference_intrinsics() const { return o.intrinsics.scaled(1.0 / stride()); }
   Intrinsics wide_intrinsics() const {
-    Intrinsics k = o.intrinsics;
-    k.cx += o.warp_margin_px;
-    k.cy += o.warp_margin_px;
+    Intrinsics k = reference_intrinsics();
+    k.cx += margin();
+    k.cy += margin();
     return k;
   }
 
   void begin(const Eigen::Isometry3d& T_world_cam, const Frame& last_frame) {
     T_world_ref = T_world_cam;
-    const int w = o.width, h = o.height;
+    const int w = o.width / stride(), h = o.height / stride();
     ref_i.resize(w, h);
     ref_d.resize(w, h);
     if (o.method == PredictionMethod::kWarp) {
-      const int m = o.warp_margin_px;
+      const int m = margin();
       wide_i.resize(w + 2 * m, h + 2 * m);
       wide_d.resize(w + 2 * m, h + 2 * m);
       (void)pipeline.render(T_world_cam, wide_intrinsics(), wide_i, wide_d);
@@ -104,9 +112,9 @@ struct CandidatePredictor::Impl {
       (void)pipeline.render(T_world_cam, o.intrinsics, ref_i, ref_d);
     }
     ++raycasts;
-    (void)flow_engine.compute_signature(ref_i, ref_d, o.intrinsics, 0.0, flow_ref);
+    (void)flow_engine.compute_signature(ref_i, ref_d, reference_intrinsics(), 0.0, flow_ref);
     if (o.reference == PredictionReference::kLastFrame) {
-      downsample(last_frame, w, h, hist_ref_i, hist_ref_d);
+      downsample(last_frame, o.width, o.height, hist_ref_i, hist_ref_d);
       (void)histogram_engine.compute_signature(hist_ref_i, hist_ref_d, o.intrinsics, 0.0, hist_ref);
     } else if (o.method == PredictionMethod::kWarp) {
       // The reference goes through the same warp (its cracks filled alike): none/none gives 0.
@@ -133,6 +141,8 @@ struct CandidatePredictor::Impl {
     const float cx = float(o.intrinsics.cx), cy = float(o.intrinsics.cy);
     const float inv_fx = float(1.0 / kw.fx), inv_fy = float(1.0 / kw.fy);
     const float wcx = float(kw.cx), wcy = float(kw.cy);
+    const int s = stride();
+    const float half = 0.5f * float(s - 1);
     for (int v = 0; v < wide_d.height; ++v) {
       const float* drow = wide_d.row(v);
       const std::uint8_t* irow = wide_i.row(v);
@@ -142,13 +152,17 @@ struct CandidatePredictor::Impl {
         if (!valid_depth(z)) continue;
         const Eigen::Vector3f p = R * Eigen::Vector3f((float(u) - wcx) * inv_fx * z, my * z, z) + t;
         if (!(p.z() > 0.0f)) continue;
-        const int x = int(std::lround(fx * p.x() / p.z() + cx));
-        const int y = int(std::lround(fy * p.y() / p.z() + cy));
-        if (x < 0 || y < 0 || x >= w || y >= h) continue;
-        const std::size_t k = std::size_t(y) * std::size_t(w) + std::size_t(x);
-        if (view_d.pixels[k] == 0.0f || p.z() < view_d.pixels[k]) {  // z-buffer: the nearest
-          view_d.pixels[k] = p.z();
-          view_i.pixels[k] = irow[u];
+        // The s x s block of prediction pixels around the projection (s = 1: the nearest).
+        const int x0 = int(std::lround(fx * p.x() / p.z() + cx - half));
+        const int y0 = int(std::lround(fy * p.y() / p.z() + cy - half));
+        for (int y = std::max(0, y0); y < std::min(h, y0 + s); ++y) {
+          for (int x = std::max(0, x0); x < std::min(w, x0 + s); ++x) {
+            const std::size_t k = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            if (view_d.pixels[k] == 0.0f || p.z() < view_d.pixels[k]) {  // z-buffer: the nearest
+              view_d.pixels[k] = p.z();
+              view_i.pixels[k] = irow[u];
+            }
+          }
         }
       }
     }
@@ -194,7 +208,7 @@ struct CandidatePredictor::Impl {
     hint.T_ref_cur = T_world_ref.inverse() * T_world_cand;
     const Divergence f = flow_engine.divergence(flow_ref, flow_ref, hint);
     p.flow_valid = f.ok() && f.computed.has(Measure::kFlow);
-    p.flow_px = p.flow_valid ? f.flow * o.camera_pixels_per_prediction_pixel : 0.0;
+    p.flow_px = p.flow_valid ? f.flow * stride() * o.camera_pixels_per_prediction_pixel : 0.0;
     const bool need_view = histogram || image != nullptr;
     if (o.method == PredictionMethod::kRaycastEach) {
       view_i.resize(o.width, o.height);

@@ -3,10 +3,12 @@
 // Two methods (PredictionMethod):
 //  - kRaycastEach (the planner as first built): the map is raycast at every candidate pose, 49
 //    raycasts per step.
-//  - kWarp (default): the map is raycast once, at the current estimated pose, with a margin of
-//    `warp_margin_px` pixels on every side (same focal length, wider field), and that one view is
-//    forward-warped into each candidate: every reference pixel with depth is back-projected,
-//    moved into the candidate camera, projected, and kept where it is the nearest (a z-buffer);
+//  - kWarp (default): the map is raycast once, at the current estimated pose, on a sparse pixel
+//    set (every `reference_stride`-th pixel in x and y) with a margin of `warp_margin_px` pixels
+//    on every side (same field per pixel, wider view), and that one view is forward-warped into
+//    each candidate: every reference pixel with depth is back-projected, moved into the candidate
+//    camera, projected, and covers the stride x stride pixels there where it is the nearest (a
+//    z-buffer);
 //    single-pixel cracks between two valid neighbours (left/right or up/down) are filled with the
 //    nearer one. A candidate step is small (a few pixels of flow), so the warp sees almost what a
 //    raycast there would; what it cannot see (surface hidden at the current pose, beyond the
@@ -14,7 +16,7 @@
 // For each candidate: the valid fraction (pixels predicted), optionally the histogram divergence
 // delta_I, delta_D of the prediction against the reference (PredictionReference), and the expected
 // optical flow of the candidate motion over the current view: the divergence engine's flow measure
-// (Measure::kFlow) on the reference prediction with the candidate motion as the hint, in camera
+// (Measure::kFlow) on the (sparse) reference prediction with the candidate motion as the hint, in camera
 // pixels. The flow needs no image of the candidate at all.
 //
 // Not thread-safe; one predictor per simulated camera. Buffers are sized on the first step.
@@ -49,6 +51,9 @@ struct CandidatePredictorOptions {
   PredictionReference reference = PredictionReference::kPredictedCurrent;
   /// kWarp: the reference raycast is this many pixels wider on every side (>= 0).
   int warp_margin_px = 8;
+  /// kWarp: the reference is raycast on every stride-th pixel in x and y (1..4), each of its
+  /// points covering stride x stride pixels of the warped view: the one raycast costs 1/stride^2.
+  int reference_stride = 2;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
 };
