@@ -15,6 +15,13 @@ namespace {
 using Poses = std::array<Eigen::Isometry3d, kCandidateCount>;
 using Predictions = std::array<CandidatePrediction, kCandidateCount>;
 
+/// The paper's histogram cost (the default is the flow cost; tests of either say which).
+PlannerOptions kl_options() {
+  PlannerOptions o;
+  o.cost_measure = PlanCost::kHistogramKl;
+  return o;
+}
+
 Eigen::Isometry3d start_pose() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).matrix();
@@ -53,7 +60,7 @@ int brute_force_argmin(const PlannerOptions& o, const Predictions& p) {
 }
 
 TEST(MotionPlanner, PicksCandidateWhosePredictedDivergenceIsClosestToTarget) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.ms_intensity = 0.4;
   o.ms_depth = 0.1;
   o.rho_intensity = 0.5;
@@ -81,7 +88,7 @@ TEST(MotionPlanner, ChoiceEqualsBruteForceArgminOnRandomPredictions) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    PlannerOptions o;
+    PlannerOptions o = kl_options();
     o.rho_intensity = u(rng);
     o.rho_depth = u(rng);
     o.lambda = 2.0 * u(rng);
@@ -107,8 +114,72 @@ TEST(MotionPlanner, ChoiceEqualsBruteForceArgminOnRandomPredictions) {
   }
 }
 
-TEST(MotionPlanner, RhoZeroKeepsTheCameraStill) {
+TEST(MotionPlanner, FlowCostPicksTheMotionWhoseFlowIsClosestToRhoMF) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    PlannerOptions o;
+    o.cost_measure = PlanCost::kFlow;
+    o.rho_flow = u(rng);
+    o.ms_flow_px = 1.0 + 10.0 * u(rng);
+    o.min_valid_fraction = 0.3;
+    const MotionPlanner planner(o);
+    const Poses poses = candidate_poses(start_pose(), o.steps);
+    Predictions p{};
+    int oracle = -1;
+    double best = 0.0;
+    for (int i = 0; i < kCandidateCount; ++i) {
+      auto& q = p[std::size_t(i)];
+      q.delta_intensity = u(rng);  // the histogram terms must not matter
+      q.delta_depth = u(rng);
+      q.valid_fraction = u(rng);
+      q.flow_px = 12.0 * u(rng);
+      q.flow_valid = true;
+      const double c = std::abs(q.flow_px - o.rho_flow * o.ms_flow_px);
+      if (q.valid_fraction >= o.min_valid_fraction && (oracle < 0 || c < best)) {
+        oracle = i;
+        best = c;
+      }
+    }
+    const PlanResult r = planner.plan(start_pose(), poses, p);
+    if (oracle >= 0) {
+      EXPECT_EQ(r.index, oracle) << "trial " << trial;
+      EXPECT_NEAR(r.cost[std::size_t(oracle)], best, 1e-12);
+    } else {
+      EXPECT_TRUE(r.fallback);
+    }
+  }
+}
+
+TEST(MotionPlanner, FlowCostExcludesPredictionsWithoutFlow) {
   PlannerOptions o;
+  EXPECT_EQ(o.cost_measure, PlanCost::kFlow);  // the default
+  o.ms_flow_px = 4.0;
+  const MotionPlanner planner(o);
+  const Poses poses = candidate_poses(start_pose(), o.steps);
+  Predictions p{};
+  for (auto& q : p) {
+    q.flow_px = 10.0;
+    q.flow_valid = true;
+  }
+  const int target = Motion{Translation::kUp, Rotation::kYawPlus}.index();
+  p[std::size_t(target)].flow_px = 2.0;  // exactly rho M_F, but not measured:
+  p[std::size_t(target)].flow_valid = false;
+  const PlanResult r = planner.plan(start_pose(), poses, p);
+  EXPECT_EQ(r.state[std::size_t(target)], CandidateState::kPredictionFailed);
+  EXPECT_NE(r.index, target);
+  p[std::size_t(target)].flow_valid = true;
+  EXPECT_EQ(planner.plan(start_pose(), poses, p).index, target);
+  EXPECT_EQ(parse_plan_cost("flow"), PlanCost::kFlow);
+  EXPECT_EQ(parse_plan_cost("kl"), PlanCost::kHistogramKl);
+  EXPECT_FALSE(parse_plan_cost("KL").has_value());
+  PlannerOptions bad = o;
+  bad.ms_flow_px = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(MotionPlanner, RhoZeroKeepsTheCameraStill) {
+  PlannerOptions o = kl_options();
   o.rho_intensity = 0.0;
   o.rho_depth = 0.0;
   const MotionPlanner planner(o);
@@ -127,7 +198,7 @@ TEST(MotionPlanner, ExcludedCandidatesAreNeverChosen) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    PlannerOptions o;
+    PlannerOptions o = kl_options();
     o.min_valid_fraction = 0.5;
     o.allowed_rotations[std::size_t(Rotation::kRollPlus)] = false;
     o.allowed_translations[std::size_t(Translation::kUp)] = false;
@@ -172,7 +243,7 @@ TEST(MotionPlanner, ExcludedCandidatesAreNeverChosen) {
 }
 
 TEST(MotionPlanner, FallsBackToMostValidOrStillWhenAllAreLowValid) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.min_valid_fraction = 0.9;
   const Poses poses = candidate_poses(start_pose(), o.steps);
   Predictions p{};
@@ -190,7 +261,7 @@ TEST(MotionPlanner, FallsBackToMostValidOrStillWhenAllAreLowValid) {
 }
 
 TEST(MotionPlanner, CallbackIsAskedOnlyForScreenedInCandidates) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   for (int t = 1; t < kTranslationCount; ++t) o.allowed_translations[std::size_t(t)] = false;
   const MotionPlanner planner(o);
   const Poses poses = candidate_poses(start_pose(), o.steps);
@@ -236,7 +307,7 @@ TEST(MotionPlanner, MotionsMoveAlongTheCameraAxes) {
 }
 
 TEST(MotionPlanner, GoalTermBreaksTiesTowardsTheGoal) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.goal_direction_world = start_pose().linear().col(0);  // the camera's right
   o.goal_weight = 0.5;
   const Poses poses = candidate_poses(start_pose(), o.steps);
@@ -246,7 +317,7 @@ TEST(MotionPlanner, GoalTermBreaksTiesTowardsTheGoal) {
 }
 
 TEST(MotionPlanner, RejectsBadOptions) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.ms_intensity = 0.0;
   EXPECT_THROW(MotionPlanner{o}, std::invalid_argument);
   o = {};
@@ -261,7 +332,7 @@ TEST(MotionPlanner, RejectsBadOptions) {
 }
 
 TEST(RandomWalkPlanner, IsSeededAndStaysInsideTheScreen) {
-  PlannerOptions o;
+  PlannerOptions o = kl_options();
   o.allowed_translations[std::size_t(Translation::kDown)] = false;
   const Poses poses = candidate_poses(start_pose(), o.steps);
   RandomWalkPlanner a(o, 3), b(o, 3), c(o, 4);
