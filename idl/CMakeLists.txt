@@ -7,7 +7,8 @@ set(idl_files
   std_msgs.idl)
 file(GLOB extra_idl RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/slamadapt_*.idl ${CMAKE_CURRENT_SOURCE_DIR}/sensor_msgs*.idl
-     ${CMAKE_CURRENT_SOURCE_DIR}/px4*.idl)
+     ${CMAKE_CURRENT_SOURCE_DIR}/px4*.idl ${CMAKE_CURRENT_SOURCE_DIR}/geometry_msgs*.idl
+     ${CMAKE_CURRENT_SOURCE_DIR}/nav_msgs*.idl ${CMAKE_CURRENT_SOURCE_DIR}/tf2_msgs*.idl)
 list(APPEND idl_files ${extra_idl})
 find_program(SLAMADAPT_IDLC idlc REQUIRED)  # Debian: cyclonedds-tools
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
@@ -21,6 +22,7 @@ foreach(idl ${idl_files})
             -o ${gen_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${idl} ${SLAMADAPT_IDLC}
             ${CMAKE_CURRENT_SOURCE_DIR}/builtin_interfaces.idl ${CMAKE_CURRENT_SOURCE_DIR}/std_msgs.idl
+            ${CMAKE_CURRENT_SOURCE_DIR}/geometry_msgs.idl
     COMMENT "idlc ${idl}")
   list(APPEND gen_sources ${gen_dir}/${stem}.c)
 endforeach()

@@ -13,6 +13,7 @@
 #include "dds_core.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
 #include "dds_mapping.hpp"
+#include "dds_pose.hpp"
 
 namespace slamadapt::runtime {
 
@@ -34,6 +35,17 @@ bool push_drop_oldest(BoundedQueue<T>& queue, const T& value) {
   return queue.push_drop_oldest(T(value), dropped) != PushStatus::kDroppedOldest;
 }
 
+/// tf2 frame ids: not empty, no leading '/' (tf2 refuses those), no white space.
+void validate_frame_id(const std::string& id, const char* field) {
+  const bool bad_char = std::any_of(id.begin(), id.end(), [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+  });
+  if (id.empty() || id.front() == '/' || bad_char) {
+    throw std::invalid_argument(std::string("dds_bridge.") + field + ": '" + id +
+                                "' must be a tf2 frame id (not empty, no leading '/', no spaces)");
+  }
+}
+
 }  // namespace
 
 void DdsBridgeOptions::validate() const {
@@ -49,6 +61,15 @@ void DdsBridgeOptions::validate() const {
   if (event_queue_capacity < 1) throw std::invalid_argument("dds_bridge.event_queue_capacity: must be >= 1");
   if (decision_queue_capacity < 1) {
     throw std::invalid_argument("dds_bridge.decision_queue_capacity: must be >= 1");
+  }
+  if (publish_pose) {
+    validate_frame_id(map_frame, "map_frame");
+    validate_frame_id(camera_frame, "camera_frame");
+    if (map_frame == camera_frame) {
+      throw std::invalid_argument("dds_bridge.camera_frame: must differ from map_frame ('" +
+                                  map_frame + "')");
+    }
+    if (pose_queue_capacity < 1) throw std::invalid_argument("dds_bridge.pose_queue_capacity: must be >= 1");
   }
   if (command_queue_capacity < 1) {
     throw std::invalid_argument("dds_bridge.command_queue_capacity: must be >= 1");
@@ -86,6 +107,7 @@ class DdsBridge::Impl {
         participant_(options_.dds),
         events_(options_.event_queue_capacity),
         decisions_(options_.decision_queue_capacity),
+        poses_(options_.pose_queue_capacity),
         commands_(options_.command_queue_capacity) {
     const DdsOptions& o = options_.dds;
     {
@@ -114,6 +136,27 @@ class DdsBridge::Impl {
       decisions_writer_ = make_entity(dds_create_writer(participant_.get(),
                                                         decisions_topic_.get(), q.get(), nullptr),
                                       "dds_create_writer(decisions)");
+    }
+    if (options_.publish_pose) {
+      Qos pose_qos;
+      set_pose_qos(pose_qos);
+      pose_topic_ = create_topic(participant_, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                 o.topic(dds_topics::kPose));
+      pose_writer_ = make_entity(dds_create_writer(participant_.get(), pose_topic_.get(),
+                                                   pose_qos.get(), nullptr),
+                                 "dds_create_writer(pose)");
+      odom_topic_ = create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
+                                 o.topic(dds_topics::kOdom));
+      odom_writer_ = make_entity(dds_create_writer(participant_.get(), odom_topic_.get(),
+                                                   pose_qos.get(), nullptr),
+                                 "dds_create_writer(odom)");
+      Qos tf_qos;
+      set_tf_qos(tf_qos);
+      tf_topic_ = create_topic(participant_, &tf2_msgs_msg_dds__TFMessage__desc,
+                               std::string(dds_topics::kTf));
+      tf_writer_ = make_entity(dds_create_writer(participant_.get(), tf_topic_.get(),
+                                                 tf_qos.get(), nullptr),
+                               "dds_create_writer(tf)");
     }
     waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
     wake_ = make_entity(dds_create_guardcondition(participant_.get()), "dds_create_guardcondition");
@@ -175,6 +218,15 @@ class DdsBridge::Impl {
     {
       const std::lock_guard lock(out_mutex_);
       if (!push_drop_oldest(decisions_, d)) ++stats_.decisions_dropped;
+    }
+    dds_set_guardcondition(wake_.get(), true);
+  }
+
+  void post_pose(const FramePose& p) noexcept {
+    if (!options_.publish_pose) return;
+    {
+      const std::lock_guard lock(out_mutex_);
+      if (!push_drop_oldest(poses_, p)) ++stats_.poses_dropped;
     }
     dds_set_guardcondition(wake_.get(), true);
   }
@@ -270,6 +322,35 @@ class DdsBridge::Impl {
         to_sample(d, sample);
         count_write(dds_write(decisions_writer_.get(), &sample), stats_.decisions_published);
       }
+    }
+    if (options_.publish_pose) publish_poses();
+  }
+
+  void publish_poses() {
+    FramePose p;
+    while (true) {
+      {
+        const std::lock_guard lock(out_mutex_);
+        if (poses_.try_pop(p) != PopStatus::kValue) break;
+      }
+      if (p.status != PoseStatus::kOk && p.status != PoseStatus::kDegraded) {
+        const std::lock_guard lock(out_mutex_);
+        ++stats_.poses_untracked;
+        continue;
+      }
+      // The twist needs the previous tracked pose; after a loss it restarts from zero.
+      const CameraTwist twist = have_previous_pose_
+                                    ? twist_between(previous_pose_.T_world_cam, p.T_world_cam,
+                                                    p.t_s - previous_pose_.t_s)
+                                    : CameraTwist{};
+      PoseSamples samples;
+      to_samples(p, twist, options_.map_frame, options_.camera_frame, samples);
+      const bool ok = dds_write(pose_writer_.get(), &samples.pose) >= 0 &&
+                      dds_write(odom_writer_.get(), &samples.odom) >= 0 &&
+                      dds_write(tf_writer_.get(), &samples.tf) >= 0;
+      count_write(ok ? 0 : DDS_RETCODE_ERROR, stats_.poses_published);
+      previous_pose_ = p;
+      have_previous_pose_ = true;
     }
   }
 
@@ -410,6 +491,7 @@ class DdsBridge::Impl {
   Participant participant_;
   Entity state_topic_, state_writer_, events_topic_, events_writer_, decisions_topic_,
       decisions_writer_;
+  Entity pose_topic_, pose_writer_, odom_topic_, odom_writer_, tf_topic_, tf_writer_;
   Entity waitset_, wake_;
   Entity commands_topic_, commands_reader_, commands_cond_;
   Entity battery_topic_, battery_reader_, battery_cond_;
@@ -420,9 +502,12 @@ class DdsBridge::Impl {
   bool state_dirty_ = false;
   BoundedQueue<AdaptationEvent> events_;
   BoundedQueue<FrameDecision> decisions_;
+  BoundedQueue<FramePose> poses_;
   DdsBridgeStats stats_;
   // DDS thread only.
   RuntimeState state_out_;
+  FramePose previous_pose_;  ///< the last tracked pose published (for the odometry twist)
+  bool have_previous_pose_ = false;
   std::uint64_t next_event_number_ = 0;
   int events_since_ack_wait_ = 0;  ///< events written in the current ack window
   std::chrono::steady_clock::time_point ack_window_start_{};
@@ -445,6 +530,7 @@ void DdsBridge::post_event(const AdaptationEvent& event) { impl_->post_event(eve
 void DdsBridge::post_decision(const FrameDecision& decision) noexcept {
   impl_->post_decision(decision);
 }
+void DdsBridge::post_pose(const FramePose& pose) noexcept { impl_->post_pose(pose); }
 std::optional<DdsBatteryReading> DdsBridge::latest_battery() const { return impl_->latest_battery(); }
 bool DdsBridge::pop_command(Command& out) { return impl_->pop_command(out); }
 void DdsBridge::set_profile_names(std::vector<std::string> names) {

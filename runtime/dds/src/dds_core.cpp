@@ -155,7 +155,12 @@ void set_events_qos(Qos& q, int depth) {
   q.reliable(DDS_MSECS(200)).transient_local().keep_last(depth).durability_service_keep_last(depth);
 }
 void set_decisions_qos(Qos& q, int depth) { q.best_effort().volatile_durability().keep_last(depth); }
-void set_commands_qos(Qos& q) { q.reliable().volatile_durability().keep_last(32); }
+// Keep-all: a burst of commands is never overwritten in the reader's history before the bridge
+// takes it (with keep-last 32, 2,904 of a 3,000-command burst vanished unanswered); a reliable
+// writer waits for room instead (History is not a matched policy, so keep-last senders still match).
+void set_commands_qos(Qos& q) { q.reliable(DDS_SECS(2)).volatile_durability().keep_all(); }
+void set_pose_qos(Qos& q) { q.best_effort().volatile_durability().keep_last(5); }
+void set_tf_qos(Qos& q) { q.reliable().volatile_durability().keep_last(100); }
 void set_sensor_reader_qos(Qos& q, int depth) {
   q.best_effort().volatile_durability().keep_last(depth);
 }

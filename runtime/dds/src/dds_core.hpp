@@ -81,7 +81,11 @@ class Qos {
 void set_state_qos(Qos& q);                  ///< reliable, transient-local, keep-last 1 (+ service)
 void set_events_qos(Qos& q, int depth);      ///< reliable, transient-local, keep-last depth
 void set_decisions_qos(Qos& q, int depth);   ///< best-effort, volatile, keep-last depth
-void set_commands_qos(Qos& q);               ///< reliable, volatile, keep-last 32
+void set_commands_qos(Qos& q);               ///< reliable, volatile, keep-all
+/// pose and odom: ROS 2 sensor-data QoS (best-effort, volatile, keep-last 5).
+void set_pose_qos(Qos& q);
+/// rt/tf: tf2_ros's dynamic broadcaster QoS (reliable, volatile, keep-last 100).
+void set_tf_qos(Qos& q);
 /// Readers of other people's sensor topics (battery, images): best-effort matches both reliable
 /// and best-effort writers, volatile matches both durabilities.
 void set_sensor_reader_qos(Qos& q, int depth);

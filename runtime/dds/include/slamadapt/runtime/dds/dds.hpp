@@ -69,6 +69,10 @@ inline constexpr std::string_view kDecisions = "decisions";
 inline constexpr std::string_view kCommands = "commands";
 inline constexpr std::string_view kKeptColour = "kept/image_color";
 inline constexpr std::string_view kKeptDepth = "kept/image_depth";
+inline constexpr std::string_view kPose = "pose";
+inline constexpr std::string_view kOdom = "odom";
+/// tf2's topic: one per ROS 2 graph, not under the namespace.
+inline constexpr std::string_view kTf = "rt/tf";
 }  // namespace dds_topics
 
 /// The Cyclone XML configuration that keeps all traffic on loopback: interface lo, no multicast,

@@ -61,6 +61,14 @@ struct DdsBridgeOptions {
   /// Decisions: keep-last depth (ROS 2 sensor-data QoS uses 5).
   int decisions_depth = 5;
   bool publish_decisions = true;
+  /// Poses: for every processed frame that tracked (PoseStatus kOk or kDegraded),
+  /// geometry_msgs/PoseStamped on rt/<ns>/slamadapt/pose and nav_msgs/Odometry on
+  /// rt/<ns>/slamadapt/odom (sensor-data QoS), and the transform map_frame -> camera_frame on rt/tf
+  /// (tf2's QoS). Lost and failed frames publish nothing (counted in DdsBridgeStats).
+  bool publish_pose = true;
+  std::string map_frame = "map";        ///< header.frame_id of pose, odom and tf
+  std::string camera_frame = "camera";  ///< child_frame_id of odom and tf
+  std::size_t pose_queue_capacity = 64;  ///< runtime -> DDS thread (full: drop oldest, counted)
   /// Bounded buffers between the runtime and the DDS thread (full: drop oldest, counted).
   std::size_t event_queue_capacity = 1024;
   std::size_t decision_queue_capacity = 64;
@@ -85,6 +93,9 @@ struct DdsBridgeStats {
   std::uint64_t states_published = 0;
   std::uint64_t events_published = 0;
   std::uint64_t decisions_published = 0;
+  std::uint64_t poses_published = 0;    ///< frames published as pose + odom + tf
+  std::uint64_t poses_untracked = 0;    ///< lost or failed frames: nothing published
+  std::uint64_t poses_dropped = 0;      ///< pose ring full: oldest dropped
   std::uint64_t events_dropped = 0;     ///< event ring full: oldest dropped
   std::uint64_t decisions_dropped = 0;  ///< decision ring full: oldest dropped
   std::uint64_t write_failures = 0;     ///< dds_write returned an error (e.g. timeout)
@@ -119,6 +130,9 @@ class DdsBridge {
   void post_event(const AdaptationEvent& event);
   /// Any thread; non-blocking; no allocation.
   void post_decision(const FrameDecision& decision) noexcept;
+  /// Any thread; non-blocking; no allocation. Poses must come in frame order (the twist is taken
+  /// from consecutive tracked poses).
+  void post_pose(const FramePose& pose) noexcept;
 
   /// The latest valid battery reading, if any arrived. Non-blocking.
   [[nodiscard]] std::optional<DdsBatteryReading> latest_battery() const;

@@ -25,6 +25,7 @@ class DdsObserver final : public RuntimeObserver {
  public:
   explicit DdsObserver(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {}
   void on_decision(const FrameDecision& d) override { bridge_->post_decision(d); }
+  void on_pose(const FramePose& p) override { bridge_->post_pose(p); }
   void on_event(const AdaptationEvent& e) override { bridge_->post_event(e); }
   void on_state(const RuntimeState& s) override { bridge_->post_state(s); }
 
