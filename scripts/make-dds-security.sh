@@ -5,12 +5,15 @@
 #   governance.xml / .p7s       domain rules: no unauthenticated participants, access control and
 #                               encryption on every topic, signed with openssl smime
 #   <name>.{key,pem}            a participant identity per name, signed by identity_ca
-#   <name>_permissions.xml/.p7s what <name> may publish/subscribe (all topics of DOMAINS), signed
+#   <name>_permissions.xml/.p7s what <name> may publish/subscribe (all topics of DOMAINS), signed;
+#                               only the controllers (env DDS_CONTROLLERS, default "controller")
+#                               may publish commands (rt/slamadapt/commands, rt/*/slamadapt/commands)
 #   rogue_ca.{key,pem}, rogue.{key,pem}, rogue_{governance,permissions}.p7s  a participant whose
 #                               CA is not trusted (valid locally; for negative tests)
 #
 # Usage: scripts/make-dds-security.sh OUT_DIR [DOMAIN_MIN DOMAIN_MAX] [NAME...]
-#        default domains 0..232, default names: runtime monitor
+#        default domains 0..230 (Cyclone 0.10 refuses a governance range beyond 230: "Can not parse
+#        governance file"), default names: runtime monitor controller
 # Keys are unencrypted ECDSA P-256 and certificates are valid for 1 year: for tests and
 # bring-up only. See docs/dds-security.md for the production checklist.
 set -euo pipefail
@@ -18,14 +21,20 @@ set -euo pipefail
 out=${1:?usage: make-dds-security.sh OUT_DIR [DOMAIN_MIN DOMAIN_MAX] [NAME...]}
 shift
 dmin=0
-dmax=232
+dmax=230
 if [[ $# -ge 2 && $1 =~ ^[0-9]+$ && $2 =~ ^[0-9]+$ ]]; then
   dmin=$1
   dmax=$2
   shift 2
 fi
 names=("$@")
-[[ ${#names[@]} -gt 0 ]] || names=(runtime monitor)
+[[ ${#names[@]} -gt 0 ]] || names=(runtime monitor controller)
+controllers=" ${DDS_CONTROLLERS:-controller} "
+if (( dmin > dmax || dmax > 230 )); then
+  echo "make-dds-security.sh: domains ${dmin}..${dmax}: need DOMAIN_MIN <= DOMAIN_MAX <= 230" \
+       "(Cyclone DDS 0.10 refuses governance ranges beyond 230)" >&2
+  exit 2
+fi
 
 command -v openssl >/dev/null || { echo "make-dds-security.sh: openssl not found" >&2; exit 1; }
 mkdir -p "$out"
@@ -87,6 +96,17 @@ sign governance.xml governance.p7s
 for name in "${names[@]}"; do
   subject="/C=NL/O=slamadapt test/CN=${name}"
   make_identity "$name" "$subject" identity_ca
+  # Everybody may subscribe to everything and publish everything else; only a controller may
+  # publish commands. Cyclone takes the first rule that matches the check (topic, reader, writer):
+  # subscribe first (a deny rule first would also deny creating the commands topic, so the
+  # runtime could not read commands), then the deny of publishing commands, then publish.
+  deny_commands=""
+  if [[ $controllers != *" ${name} "* ]]; then
+    deny_commands="      <deny_rule>
+        <domains><id_range><min>${dmin}</min><max>${dmax}</max></id_range></domains>
+        <publish><topics><topic>rt/slamadapt/commands</topic><topic>rt/*/slamadapt/commands</topic></topics></publish>
+      </deny_rule>"
+  fi
   cat > "${name}_permissions.xml" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -97,8 +117,12 @@ for name in "${names[@]}"; do
       <validity><not_before>${now}</not_before><not_after>${until}</not_after></validity>
       <allow_rule>
         <domains><id_range><min>${dmin}</min><max>${dmax}</max></id_range></domains>
-        <publish><topics><topic>*</topic></topics></publish>
         <subscribe><topics><topic>*</topic></topics></subscribe>
+      </allow_rule>
+${deny_commands}
+      <allow_rule>
+        <domains><id_range><min>${dmin}</min><max>${dmax}</max></id_range></domains>
+        <publish><topics><topic>*</topic></topics></publish>
       </allow_rule>
       <default>DENY</default>
     </grant>
@@ -132,4 +156,4 @@ for doc in rogue_governance rogue_permissions; do
   openssl smime -sign -in "$doc.xml" -text -out "$doc.p7s" -signer rogue_ca.pem -inkey rogue_ca.key
 done
 rm -f ./*.srl
-echo "make-dds-security.sh: credentials for ${names[*]} (domains ${dmin}..${dmax}) in $(pwd)"
+echo "make-dds-security.sh: credentials for ${names[*]} (domains ${dmin}..${dmax}; commands:${controllers% }) in $(pwd)"

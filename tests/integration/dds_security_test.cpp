@@ -1,7 +1,8 @@
-// DDS Security on loopback (domains 52..55): with the governance made by
+// DDS Security on loopback (domains 52..55, 157): with the governance made by
 // scripts/make-dds-security.sh (no unauthenticated participants, read access control and
 // encryption on every topic), a second process with valid credentials reads the bridge's state; one
-// without credentials, or with an identity from an untrusted CA, gets nothing.
+// without credentials, or with an identity from an untrusted CA, gets nothing. The recipe's
+// defaults (domains 0..230) work, and its permissions let only the controller write commands.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -63,7 +64,51 @@ int secure_state_reader_role() {
   return 0;
 }
 
-SLAMADAPT_DDS_CHILD_ROLES({{"secure_state_reader", &secure_state_reader_role}});
+/// Tries to send a pause command (id 5) as DDS_SEC_NAME and prints whether the commands writer
+/// could be created and how the command was answered.
+int secure_commander_role() {
+  DdsOptions o = slamadapt::test::loopback_options(slamadapt::test::env_int("DDS_DOMAIN", 0), "sec");
+  o.security = credentials(slamadapt::test::env_or("DDS_SEC_DIR", ""),
+                           slamadapt::test::env_or("DDS_SEC_NAME", ""));
+  DdsMonitorOptions mo;
+  mo.dds = o;
+  mo.state = false;
+  DdsMonitor monitor(mo);
+  std::unique_ptr<DdsCommander> commander;
+  try {
+    commander = std::make_unique<DdsCommander>(o);
+  } catch (const DdsError& e) {
+    std::printf("%s\n", json({{"created", false}, {"error", e.what()}}).dump().c_str());
+    return 0;
+  }
+  if (!commander->wait_for_bridge(10s)) {
+    std::printf("%s\n", json({{"created", true}, {"error", "no bridge"}}).dump().c_str());
+    return 0;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (monitor.events_reader_status().matched == 0 && std::chrono::steady_clock::now() - t0 < 10s) {
+    std::this_thread::sleep_for(10ms);
+  }
+  std::string answer;
+  std::string origin;
+  monitor.on_event([&](const AdaptationEvent& e) {
+    if (e.command_id == 5) {
+      answer = std::string(to_string(e.kind));
+      origin = e.command_origin;
+    }
+  });
+  Command c;
+  c.kind = CommandKind::kPauseGating;
+  c.id = 5;
+  commander->send(c);
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (answer.empty() && std::chrono::steady_clock::now() < deadline) monitor.poll(50ms);
+  std::printf("%s\n", json({{"created", true}, {"answer", answer}, {"origin", origin}}).dump().c_str());
+  return 0;
+}
+
+SLAMADAPT_DDS_CHILD_ROLES({{"secure_state_reader", &secure_state_reader_role},
+                           {"secure_commander", &secure_commander_role}});
 
 class DdsSecurity : public ::testing::Test {
  protected:
@@ -135,6 +180,44 @@ TEST_F(DdsSecurity, ParticipantWithAnUntrustedIdentityCannotReadTheState) {
   EXPECT_FALSE(r["got"].get<bool>()) << "a participant with an untrusted identity read the state";
   EXPECT_FALSE(r.contains("error")) << "it must fail remotely, not at creation: " << r.dump();
   EXPECT_EQ(bridge->state_writer_status().matched, 0u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(DdsSecurityRecipe, DefaultsWorkAndOnlyTheControllerMayWriteCommands) {
+  // As docs/dds-security.md says to run it: an output folder, nothing else (domains 0..230,
+  // identities runtime, monitor, controller).
+  const auto dir = slamadapt::test::scratch_dir("credentials");
+  const std::string cmd = std::string(SLAMADAPT_SOURCE_DIR) + "/scripts/make-dds-security.sh '" +
+                          dir.string() + "' > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  constexpr int kDomain = 157;
+  DdsBridgeOptions bo;
+  bo.dds = slamadapt::test::loopback_options(kDomain, "sec");
+  bo.dds.security = credentials(dir, "runtime");
+  bo.battery = BatteryInput::kNone;
+  bo.accept_commands = true;
+  DdsBridge bridge(bo);  // Cyclone refused the governance of 0..232 here ("Can not parse")
+
+  const auto run_as = [&](const std::string& name) {
+    ChildProcess child("secure_commander", {{"DDS_DOMAIN", std::to_string(kDomain)},
+                                            {"DDS_SEC_DIR", dir.string()},
+                                            {"DDS_SEC_NAME", name}});
+    const std::string line = child.next_line(40s);
+    EXPECT_EQ(child.wait(5s), 0);
+    return json::parse(line.empty() ? "{}" : line, nullptr, false);
+  };
+  const json monitor = run_as("monitor");
+  ASSERT_TRUE(monitor.contains("created")) << monitor.dump();
+  EXPECT_FALSE(monitor["created"].get<bool>()) << "monitor may not write commands: " << monitor.dump();
+  const json controller = run_as("controller");
+  ASSERT_TRUE(controller.contains("created")) << controller.dump();
+  EXPECT_TRUE(controller["created"].get<bool>()) << controller.dump();
+  EXPECT_EQ(controller.value("answer", ""), "command_accepted") << controller.dump();
+  EXPECT_EQ(controller.value("origin", "").rfind("dds:", 0), 0u) << controller.dump();
+  EXPECT_EQ(bridge.stats().commands_received, 1u) << "only the controller's command arrived";
 }
 
 }  // namespace
