@@ -35,3 +35,7 @@ set_target_properties(slamadapt_idl_types PROPERTIES EXPORT_NAME idl_types)
 install(TARGETS slamadapt_idl_types EXPORT slamadaptTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${gen_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/slamadapt/idl FILES_MATCHING PATTERN "*.h")
 install(FILES ${idl_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/slamadapt/idl)
+# The ROS 2 interface package with the same messages (a colcon workspace builds it; checked field
+# by field against these IDL files by tests/unit/dds/ros2_msgs_test.cpp).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/dds/ros2/slamadapt_msgs
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/slamadapt/ros2)
