@@ -1,9 +1,12 @@
 // `slamadapt echo [state|events|frames]`: subscribe to a runtime's DDS topics and print one JSON
 // object per sample (JSON lines), e.g.
-//   slamadapt echo state --domain 7 --ns robot1 --config dds.xml
+//   slamadapt echo state --domain 7 --ns robot1 --dds-config dds.xml
 //   slamadapt echo events --count 10 --timeout 30
-// `frames` are the per-frame decisions (rt/<ns>/slamadapt/decisions). Exits 0 after --count
-// samples or at --timeout (0: never), non-zero with a one-line reason on bad options.
+// `frames` are the per-frame decisions (rt/<ns>/slamadapt/decisions). The DDS options are those of
+// `run` (dds_options.hpp; `--config` is the old spelling of `--dds-config`). Exits 0 after --count
+// samples or at --timeout (0: never) once something was heard; non-zero with a one-line reason on
+// bad options, or when nothing at all was heard by the timeout (saying whether any publisher of
+// the topic was discovered).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +16,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "dds_options.hpp"
 #include "slamadapt/runtime/dds/dds_clients.hpp"
 
 namespace slamadapt::cli {
@@ -40,6 +44,9 @@ json to_json(const RuntimeState& s) {
           {"ate_target_m", num(s.ate_target_m)},
           {"out_of_envelope", s.out_of_envelope},
           {"slam_stalled", s.slam_stalled},
+          {"tracking", {{"inlier_fraction", num(s.tracking_inlier_fraction)},
+                        {"residual_m", num(s.tracking_residual_m)},
+                        {"lost", s.tracking_lost}}},
           {"paused", s.paused},
           {"running", s.running},
           {"counters",
@@ -101,18 +108,14 @@ json to_json(const FrameDecision& d) {
 
 struct EchoArgs {
   std::string what = "state";
-  int domain = 0;
-  std::string ns;
-  std::string config;
+  DdsCliOptions dds;
   long count = 0;
   double timeout_s = 0.0;
 };
 
 void run_echo(const EchoArgs& a) {
   DdsMonitorOptions mo;
-  mo.dds.domain_id = a.domain;
-  mo.dds.ns = a.ns;
-  mo.dds.config_file = a.config;
+  mo.dds = a.dds.resolve();
   mo.state = a.what == "state";
   mo.events = a.what == "events";
   mo.decisions = a.what == "frames";
@@ -133,6 +136,19 @@ void run_echo(const EchoArgs& a) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (a.timeout_s > 0.0 && elapsed >= a.timeout_s) break;
   }
+  if (printed == 0) {
+    const DdsReaderStatus st =
+        a.what == "state" ? monitor.state_reader_status() : monitor.events_reader_status();
+    const std::string leaf = a.what == "frames" ? "decisions" : a.what;
+    std::string why = a.what == "frames" ? std::string()
+                      : st.matched_total == 0
+                          ? " (no publisher of it was discovered: is `slamadapt run --dds` running "
+                            "on this domain and namespace, with the same --dds-config?)"
+                          : " (" + std::to_string(st.matched_total) +
+                                " publisher(s) discovered, none sent anything)";
+    throw std::runtime_error("echo: nothing heard on " + mo.dds.topic(leaf) + " (" +
+                             a.dds.describe() + ") in " + seconds_text(a.timeout_s) + why);
+  }
 }
 
 }  // namespace
@@ -144,12 +160,8 @@ void add_echo_command(CLI::App& app) {
   cmd->add_option("what", args->what, "state | events | frames (per-frame decisions)")
       ->check(CLI::IsMember({"state", "events", "frames"}))
       ->capture_default_str();
-  cmd->add_option("--domain", args->domain, "DDS domain id (explicit, 0..232)")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
-  cmd->add_option("--ns", args->ns, "topic namespace: topics rt/<ns>/slamadapt/...");
-  cmd->add_option("--config", args->config,
-                  "Cyclone DDS XML configuration file (default: CYCLONEDDS_URI)")
+  add_dds_options(cmd, args->dds, false, "monitor");
+  cmd->add_option("--config", args->dds.config, "Old spelling of --dds-config")
       ->check(CLI::ExistingFile);
   cmd->add_option("--count", args->count, "exit after this many samples (0: never)")
       ->check(CLI::NonNegativeNumber);

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "dds_options.hpp"
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
@@ -78,9 +79,10 @@ struct RunArgs {
   int input_queue = 0, slam_queue = 0;
   std::vector<std::string> set;
   bool quiet = false;
-  int dds_domain = -1;  ///< < 0: no DDS
-  std::string dds_ns, dds_config;
-  bool dds_no_commands = false;
+  DdsCliOptions dds;            ///< --dds, --domain, --ns, --dds-config, --dds-security
+  bool dds_commands = false;    ///< --dds-commands: take commands from DDS (opt-in)
+  bool dds_no_commands = false;  ///< old spelling of the default (commands refused)
+  std::string map_frame = "map", camera_frame = "camera";
   bool no_plot = false;
 };
 
@@ -307,18 +309,33 @@ void run(RunArgs a) {
       for (auto& p : loaded.profiles) p.params[name] = value;
     }
   }
-  // DDS: state, events and decisions out; battery (with --battery dds|dds-px4) and commands in.
+  // DDS: state, events, decisions and poses out; battery (with --battery dds|dds-px4) and, with
+  // --dds-commands, commands in.
   std::shared_ptr<runtime::DdsBridge> bridge;
   const bool dds_battery = a.battery == "dds" || a.battery == "dds-px4";
-  if (dds_battery && a.dds_domain < 0) {
-    throw std::invalid_argument("--battery " + a.battery + " needs --dds-domain");
+  if (dds_battery && !a.dds.enabled()) {
+    throw std::invalid_argument("--battery " + a.battery +
+                                " needs DDS: --dds, or --domain N (alias --dds-domain N)");
   }
-  if (a.dds_domain >= 0) {
+  if (a.dds_commands && a.dds_no_commands) {
+    throw std::invalid_argument("--dds-commands and --dds-no-commands contradict each other");
+  }
+  if ((a.dds_commands || a.map_frame != "map" || a.camera_frame != "camera") && !a.dds.enabled()) {
+    throw std::invalid_argument(
+        "--dds-commands / --map-frame / --camera-frame need --dds (or --domain N)");
+  }
+  if (a.dds.enabled()) {
     runtime::DdsBridgeOptions bo;
-    bo.dds.domain_id = a.dds_domain;
-    bo.dds.ns = a.dds_ns;
-    bo.dds.config_file = a.dds_config;
-    bo.accept_commands = !a.dds_no_commands;
+    bo.dds = a.dds.resolve();
+    bo.accept_commands = a.dds_commands;
+    bo.map_frame = a.map_frame;
+    bo.camera_frame = a.camera_frame;
+    if (a.dds_commands && !bo.dds.security.enabled()) {
+      std::fprintf(stderr,
+                   "slamadapt: warning: --dds-commands without --dds-security: any participant on "
+                   "%s can steer this run (see docs/dds-security.md)\n",
+                   a.dds.describe().c_str());
+    }
     bo.battery = a.battery == "dds-px4" ? runtime::BatteryInput::kPx4BatteryStatus
                                         : runtime::BatteryInput::kRos2BatteryState;
     for (const auto& p : loaded.profiles) bo.profile_names.push_back(p.name);
@@ -341,7 +358,9 @@ void run(RunArgs a) {
   }
   if (bridge) {
     rt.add_observer(std::make_shared<runtime::DdsObserver>(bridge));
-    if (!a.dds_no_commands) rt.add_command_inbox(std::make_shared<runtime::DdsCommandInbox>(bridge));
+    // Always an inbox: with commands off the bridge still answers each one ("disabled"), and those
+    // answers reach events.jsonl through the runtime.
+    rt.add_command_inbox(std::make_shared<runtime::DdsCommandInbox>(bridge));
   }
   Progress progress(!a.quiet);
   auto progress_observer = std::make_shared<runtime::CallbackObserver>();
@@ -403,7 +422,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--battery", args->battery,
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
                   "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
-                  "needs --dds-domain) (default sim)");
+                  "needs --dds) (default sim)");
   cmd->add_option("--target-ate", args->target_ate_m, "Application's maximum ATE, metres");
   cmd->add_option("--frame-budget-ms", args->frame_budget_ms, "Maximum SLAM time per frame, ms");
   cmd->add_flag("--realtime", args->realtime,
@@ -442,11 +461,16 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--slam-queue", args->slam_queue, "SLAM queue capacity (default 2)");
   cmd->add_option("--set", args->set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");
   cmd->add_flag("--quiet", args->quiet, "No progress line");
-  cmd->add_option("--dds-domain", args->dds_domain,
-                  "Publish state/events/decisions and take commands on this DDS domain (default: no DDS)");
-  cmd->add_option("--dds-ns", args->dds_ns, "DDS topic namespace: rt/<ns>/slamadapt/...");
-  cmd->add_option("--dds-config", args->dds_config, "Cyclone DDS XML configuration file");
-  cmd->add_flag("--dds-no-commands", args->dds_no_commands, "Refuse every DDS command");
+  add_dds_options(cmd, args->dds, true, "runtime");
+  cmd->add_flag("--dds-commands", args->dds_commands,
+                "Take commands from DDS (pause, force a profile, targets); warns without "
+                "--dds-security (default: every DDS command is answered 'disabled')");
+  cmd->add_flag("--dds-no-commands", args->dds_no_commands,
+                "Old spelling of the default: refuse every DDS command");
+  cmd->add_option("--map-frame", args->map_frame, "DDS pose/odom/tf: the world's frame id")
+      ->capture_default_str();
+  cmd->add_option("--camera-frame", args->camera_frame, "DDS odom/tf: the camera's frame id")
+      ->capture_default_str();
   cmd->add_flag("--no-plot", args->no_plot, "Do not draw plot.png");
   cmd->callback([args] { run(*args); });
 }

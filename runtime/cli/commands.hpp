@@ -10,6 +10,9 @@ namespace slamadapt::cli {
 /// `slamadapt divergence`: per-frame divergence CSV (cmd_divergence.cpp).
 void add_divergence_command(CLI::App& app);
 
+/// `slamadapt cmd`: send a command to a running runtime over DDS (cmd_cmd.cpp).
+void add_cmd_command(CLI::App& app);
+
 /// `slamadapt echo`: subscribe to a runtime's DDS topics, print JSON lines (cmd_echo.cpp).
 void add_echo_command(CLI::App& app);
 

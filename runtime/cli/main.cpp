@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "slamadapt 0.1.0");
   slamadapt::cli::add_divergence_command(app);
   slamadapt::cli::add_echo_command(app);
+  slamadapt::cli::add_cmd_command(app);
   slamadapt::cli::add_eval_command(app);
   slamadapt::cli::add_run_command(app);
   slamadapt::cli::add_difficulty_command(app);

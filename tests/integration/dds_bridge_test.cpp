@@ -355,6 +355,7 @@ TEST(DdsBridge, MalformedOrOutOfRangeCommandsAreRejectedWithAReasonAndChangeNoth
   bo.dds = loopback_options(43);
   bo.battery = BatteryInput::kNone;
   bo.profile_names = {"fast", "robust"};
+  bo.accept_commands = true;
   DdsBridge bridge(bo);
   ChildProcess child("commander", {{"DDS_DOMAIN", "43"}});
   const json r = next_json(child, 15s);

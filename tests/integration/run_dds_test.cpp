@@ -1,4 +1,4 @@
-// `slamadapt run --dds-domain N` end to end, on loopback only: a monitor in this process sees the
+// `slamadapt run --dds-domain N --dds-commands` (the old spelling of --domain) end to end, on loopback only: a monitor in this process sees the
 // program's state and events, and a command sent over DDS is answered and takes effect (pause).
 #include <sys/wait.h>
 #include <unistd.h>
@@ -36,7 +36,7 @@ TEST(RunDds, PublishesStateAndEventsAndTakesACommand) {
   const pid_t pid = slamadapt::test::spawn_program(kProgram, {"run", "--source", "synthetic:handheld?frames=150&width=160&height=120",
                            "--profiles", "none", "--realtime", "--speed", "0.5", "--quiet",
                            "--set", "volume_resolution=32", "--set", "compute_size_ratio=4",
-                           "--dds-domain", std::to_string(kDomain), "--dds-config",
+                           "--dds-domain", std::to_string(kDomain), "--dds-commands", "--dds-config",
                            slamadapt::test::dds_loopback_file(), "--out", (dir / "out").string()},
                           dir);
   ASSERT_GT(pid, 0);

@@ -6,6 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -74,6 +76,17 @@ void DdsBridgeOptions::validate() const {
   if (command_queue_capacity < 1) {
     throw std::invalid_argument("dds_bridge.command_queue_capacity: must be >= 1");
   }
+  if (!(command_rate_hz > 0.0) || !std::isfinite(command_rate_hz)) {
+    throw std::invalid_argument("dds_bridge.command_rate_hz: must be finite and > 0, got " +
+                                std::to_string(command_rate_hz));
+  }
+  if (command_burst < 1) {
+    throw std::invalid_argument("dds_bridge.command_burst: must be >= 1, got " +
+                                std::to_string(command_burst));
+  }
+  if (answer_queue_capacity < 1) {
+    throw std::invalid_argument("dds_bridge.answer_queue_capacity: must be >= 1");
+  }
   if (!battery_topic.empty() && battery_topic.rfind("rt/", 0) != 0) {
     throw std::invalid_argument("dds_bridge.battery_topic: '" + battery_topic +
                                 "' must be a DDS topic name of a ROS 2 topic (start with 'rt/')");
@@ -108,7 +121,10 @@ class DdsBridge::Impl {
         events_(options_.event_queue_capacity),
         decisions_(options_.decision_queue_capacity),
         poses_(options_.pose_queue_capacity),
-        commands_(options_.command_queue_capacity) {
+        commands_(options_.command_queue_capacity),
+        answers_(options_.answer_queue_capacity),
+        command_tokens_(options_.command_burst),
+        tokens_refilled_(std::chrono::steady_clock::now()) {
     const DdsOptions& o = options_.dds;
     {
       Qos q;
@@ -240,6 +256,10 @@ class DdsBridge::Impl {
     return commands_.try_pop(out) == PopStatus::kValue;
   }
 
+  void route_answers_to_runtime() { route_answers_.store(true); }
+
+  bool pop_answer(AdaptationEvent& out) { return answers_.try_pop(out) == PopStatus::kValue; }
+
   void set_profile_names(std::vector<std::string> names) {
     const std::lock_guard lock(in_mutex_);
     options_.profile_names = std::move(names);
@@ -255,6 +275,8 @@ class DdsBridge::Impl {
     s.commands_received = in_stats_.commands_received;
     s.commands_accepted = in_stats_.commands_accepted;
     s.commands_rejected = in_stats_.commands_rejected;
+    s.commands_rate_limited = in_stats_.commands_rate_limited;
+    s.answers_not_routed = in_stats_.answers_not_routed;
     s.battery_samples = in_stats_.battery_samples;
     s.battery_invalid = in_stats_.battery_invalid;
     s.last_battery_problem = in_stats_.last_battery_problem;
@@ -393,6 +415,8 @@ class DdsBridge::Impl {
   }
 
   void answer(const Command& c, const std::string& kind_name, const CommandResult& r) {
+    const bool routed = route_answers_.load();
+    if (routed && r.accepted) return;  // the runtime answers when it applies the command
     AdaptationEvent e;
     e.kind = r.accepted ? EventKind::kCommandAccepted : EventKind::kCommandRejected;
     e.wall_ns = wall_now_ns();
@@ -402,7 +426,45 @@ class DdsBridge::Impl {
     e.command_id = c.id;
     e.command_origin = c.origin;
     e.to_profile = c.kind == CommandKind::kForceProfile ? c.profile : std::string();
+    if (routed) {
+      if (answers_.try_push(AdaptationEvent(e))) return;
+      const std::lock_guard lock(in_mutex_);
+      ++in_stats_.answers_not_routed;
+    }
     write_event(e);
+  }
+
+  /// "dds:<participant GUID>" of the writer of a sample: who sent it, as DDS discovery knows it
+  /// (with DDS Security, a participant that authenticated). Cyclone 0.10's C API does not expose
+  /// the authenticated certificate subject, so the GUID is the origin in both cases.
+  std::string origin_of(dds_instance_handle_t publication) {
+    if (const auto it = origins_.find(publication); it != origins_.end()) return it->second;
+    std::string origin = "dds:unknown-publication";
+    if (dds_builtintopic_endpoint_t* ep =
+            dds_get_matched_publication_data(commands_reader_.get(), publication)) {
+      char hex[40];
+      const auto* g = ep->participant_key.v;
+      std::snprintf(hex, sizeof hex, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x",
+                    g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
+                    g[12], g[13], g[14], g[15]);
+      origin = std::string("dds:").append(hex);
+      dds_builtintopic_free_endpoint(ep);
+      if (origins_.size() > 1024) origins_.clear();  // writers come and go; bound the cache
+      origins_.emplace(publication, origin);
+    }
+    return origin;
+  }
+
+  /// Token bucket: false when the command is over the rate limit.
+  bool take_command_token() {
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed_s = std::chrono::duration<double>(now - tokens_refilled_).count();
+    tokens_refilled_ = now;
+    command_tokens_ = std::min<double>(options_.command_burst,
+                                       command_tokens_ + elapsed_s * options_.command_rate_hz);
+    if (command_tokens_ < 1.0) return false;
+    command_tokens_ -= 1.0;
+    return true;
   }
 
   void take_commands() {
@@ -416,6 +478,9 @@ class DdsBridge::Impl {
         if (!infos[i].valid_data) continue;
         ParsedCommand parsed;
         from_sample(*static_cast<const CommandSample*>(samples[i]), parsed);
+        const std::string claimed = parsed.command.origin;
+        parsed.command.origin = origin_of(infos[i].publication_handle);
+        if (!claimed.empty()) parsed.command.origin.append(" (claims '").append(claimed).append("')");
         handle_command(parsed);
       }
       dds_return_loan(commands_reader_.get(), samples, n);
@@ -423,7 +488,6 @@ class DdsBridge::Impl {
   }
 
   void handle_command(ParsedCommand& parsed) {
-    if (parsed.command.origin.empty()) parsed.command.origin = "dds";
     CommandResult result;
     std::vector<std::string> names;
     {
@@ -431,8 +495,16 @@ class DdsBridge::Impl {
       ++in_stats_.commands_received;
       names = options_.profile_names;
     }
+    bool rate_limited = false;
     if (!options_.accept_commands) {
-      result = {false, "commands are disabled by configuration (accept_commands = false)"};
+      result = {false, "commands are disabled by configuration (accept_commands = false; "
+                       "slamadapt run --dds-commands)"};
+    } else if (!take_command_token()) {
+      rate_limited = true;
+      char limit[96];
+      std::snprintf(limit, sizeof limit, "rate limited: more than %d commands at once or %.4g per second",
+                    options_.command_burst, options_.command_rate_hz);
+      result = {false, limit};
     } else if (!parsed.kind_known) {
       result = {false, "field 'kind': unknown command '" + parsed.kind_name +
                            "' (known: force_profile, release_profile, set_ate_target, "
@@ -442,13 +514,15 @@ class DdsBridge::Impl {
     }
     if (result.accepted) {
       if (!commands_.try_push(Command(parsed.command))) {
-        result = {false, "command queue full (" + std::to_string(options_.command_queue_capacity) +
+        result = {false, "dropped: queue full (" +
+                             std::to_string(options_.command_queue_capacity) +
                              " commands waiting for the runtime)"};
       }
     }
     {
       const std::lock_guard lock(in_mutex_);
       ++(result.accepted ? in_stats_.commands_accepted : in_stats_.commands_rejected);
+      if (rate_limited) ++in_stats_.commands_rate_limited;
     }
     answer(parsed.command, parsed.kind_known ? std::string(to_string(parsed.command.kind))
                                              : parsed.kind_name,
@@ -516,7 +590,13 @@ class DdsBridge::Impl {
   mutable std::mutex in_mutex_;
   std::optional<DdsBatteryReading> battery_;
   BoundedQueue<Command> commands_;  ///< its own lock: the runtime's gate thread pops
+  BoundedQueue<AdaptationEvent> answers_;  ///< rejections for the runtime; its own lock
   DdsBridgeStats in_stats_;
+  std::atomic<bool> route_answers_{false};
+  // DDS thread only: the rate limit and the origins of command writers.
+  double command_tokens_;
+  std::chrono::steady_clock::time_point tokens_refilled_;
+  std::map<dds_instance_handle_t, std::string> origins_;
 
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -533,6 +613,8 @@ void DdsBridge::post_decision(const FrameDecision& decision) noexcept {
 void DdsBridge::post_pose(const FramePose& pose) noexcept { impl_->post_pose(pose); }
 std::optional<DdsBatteryReading> DdsBridge::latest_battery() const { return impl_->latest_battery(); }
 bool DdsBridge::pop_command(Command& out) { return impl_->pop_command(out); }
+void DdsBridge::route_answers_to_runtime() { impl_->route_answers_to_runtime(); }
+bool DdsBridge::pop_answer(AdaptationEvent& out) { return impl_->pop_answer(out); }
 void DdsBridge::set_profile_names(std::vector<std::string> names) {
   impl_->set_profile_names(std::move(names));
 }

@@ -63,6 +63,9 @@ void to_sample(const RuntimeState& s, StateSample& out) {
   out.input_queue_capacity = s.input_queue_capacity;
   out.slam_queue_depth = s.slam_queue_depth;
   out.slam_queue_capacity = s.slam_queue_capacity;
+  out.tracking_inlier_fraction = s.tracking_inlier_fraction;
+  out.tracking_residual_m = s.tracking_residual_m;
+  out.tracking_lost_now = s.tracking_lost;
 }
 
 void from_sample(const StateSample& in, RuntimeState& s) {
@@ -98,6 +101,9 @@ void from_sample(const StateSample& in, RuntimeState& s) {
   s.input_queue_capacity = in.input_queue_capacity;
   s.slam_queue_depth = in.slam_queue_depth;
   s.slam_queue_capacity = in.slam_queue_capacity;
+  s.tracking_inlier_fraction = in.tracking_inlier_fraction;
+  s.tracking_residual_m = in.tracking_residual_m;
+  s.tracking_lost = in.tracking_lost_now;
 }
 
 void to_sample(const AdaptationEvent& e, std::uint64_t sequence_number, EventSample& out) {

@@ -183,6 +183,9 @@ void GateStage::publish_state(bool force, bool running) {
   s.input_queue_capacity = static_cast<std::uint32_t>(input_.capacity());
   s.slam_queue_depth = static_cast<std::uint32_t>(slam_.queue_depth());
   s.slam_queue_capacity = static_cast<std::uint32_t>(slam_.queue_capacity());
+  s.tracking_inlier_fraction = last_tracking_.inlier_fraction;
+  s.tracking_residual_m = last_tracking_.residual_m;
+  s.tracking_lost = last_tracking_.lost;
   s.out_of_envelope = out_of_envelope_;
   s.paused = gate_.paused();
   s.running = running;
@@ -232,6 +235,13 @@ void GateStage::take_commands() {
   Command c;
   while (commands_.try_pop(c) == PopStatus::kValue) apply_command(c);
   for (auto& inbox : inboxes_) {
+    AdaptationEvent answer;
+    while (inbox->pop_answer(answer)) {
+      answer.t_s = last_t_s_;
+      answer.from_profile = profiles_.names[active_.load()];
+      sink_.post_event(std::move(answer));
+      answer = AdaptationEvent{};
+    }
     while (inbox->pop(c)) {
       const CommandResult r = check_command(c);
       if (!r) {
@@ -349,6 +359,7 @@ void GateStage::take_slam_reports() {
   while (slam_.take_report(r)) {
     ++reports_taken_;
     gate_.report_tracking(r.quality);
+    last_tracking_ = r.quality;
     if (!r.good) continue;
     T_prev_good_ = T_last_good_;
     t_prev_good_ = t_last_good_;

@@ -120,6 +120,7 @@ class GateStage {
   bool budget_mode_ = false;
   std::uint64_t handed_to_slam_ = 0;   // kept frames enqueued for SLAM
   std::uint64_t reports_taken_ = 0;    // SLAM reports consumed
+  policies::TrackingQuality last_tracking_;  // of the last report, for the state
   double t_last_good_ = kNotComputed, t_prev_good_ = kNotComputed;
   Eigen::Isometry3d T_last_good_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_prev_good_ = Eigen::Isometry3d::Identity();

@@ -269,8 +269,33 @@ void SlamStage::process_one(const SlamEntry& entry) {
   } else {
     last_good_pose_ = result.T_world_cam;
   }
+  report_tracking_change(p);
   p.wall_ns = wall_ns();
   sink_.post_notice(std::move(n));
+}
+
+// tracking_lost / tracking_recovered: one event per change, not per lost frame (events are rare).
+void SlamStage::report_tracking_change(const FramePose& p) {
+  const bool lost = p.status == PoseStatus::kLost;
+  if (lost) ++frames_lost_in_a_row_;
+  if (lost == tracking_lost_) return;
+  tracking_lost_ = lost;
+  AdaptationEvent e;
+  e.kind = lost ? EventKind::kTrackingLost : EventKind::kTrackingRecovered;
+  e.t_s = p.t_s;
+  e.frame_index = p.index;
+  e.from_profile = p.profile.str();
+  char buf[160];
+  if (lost) {
+    std::snprintf(buf, sizeof buf, "tracking lost at frame %" PRId64 " (inlier fraction %.3g, residual %.3g m)",
+                  p.index, p.inlier_fraction, p.residual_m);
+  } else {
+    std::snprintf(buf, sizeof buf, "tracking recovered at frame %" PRId64 " after %" PRIu64 " lost frames",
+                  p.index, frames_lost_in_a_row_);
+    frames_lost_in_a_row_ = 0;
+  }
+  e.reason = buf;
+  sink_.post_event(std::move(e));
 }
 
 void SlamStage::watchdog_loop() {

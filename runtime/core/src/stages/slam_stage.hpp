@@ -83,6 +83,7 @@ class SlamStage {
   void watchdog_loop();
   void stop_run(std::string why);
   void report(TrackingReport&& r);
+  void report_tracking_change(const FramePose& p);
 
   const RuntimeOptions& options_;
   std::unique_ptr<slam::Pipeline> pipeline_;
@@ -99,6 +100,8 @@ class SlamStage {
   bool started_ = false;
   std::atomic<std::uint32_t> current_profile_{0};  // read by the watchdog for its events
   Eigen::Isometry3d last_good_pose_ = Eigen::Isometry3d::Identity();
+  bool tracking_lost_ = false;       ///< SLAM thread: the last processed frame was lost
+  std::uint64_t frames_lost_in_a_row_ = 0;
   std::uint64_t restarts_ = 0;
   std::atomic<bool> run_stopped_{false};
   std::vector<std::uint64_t> frames_per_profile_;

@@ -31,3 +31,6 @@ uint32 input_queue_depth
 uint32 input_queue_capacity
 uint32 slam_queue_depth
 uint32 slam_queue_capacity
+float64 tracking_inlier_fraction
+float64 tracking_residual_m
+bool tracking_lost_now

@@ -291,6 +291,8 @@ enum class EventKind : std::uint8_t {
   kSourceFailed,      ///< the source failed for good; the run ends
   kStopped,           ///< the runtime stopped (detail: why); always the last event
   kNoEligibleProfile, ///< no profile meets the application's targets: all are treated as eligible
+  kTrackingLost,      ///< SLAM lost tracking (first lost frame after tracked ones, or at the start)
+  kTrackingRecovered, ///< SLAM tracks again after a loss (reason: how many frames were lost)
 };
 
 [[nodiscard]] constexpr std::string_view to_string(EventKind k) {
@@ -308,6 +310,8 @@ enum class EventKind : std::uint8_t {
     case EventKind::kSourceFailed: return "source_failed";
     case EventKind::kStopped: return "stopped";
     case EventKind::kNoEligibleProfile: return "no_eligible_profile";
+    case EventKind::kTrackingLost: return "tracking_lost";
+    case EventKind::kTrackingRecovered: return "tracking_recovered";
   }
   return "unknown";
 }
@@ -374,6 +378,11 @@ struct RuntimeState {
   std::uint32_t input_queue_capacity = 0;
   std::uint32_t slam_queue_depth = 0;
   std::uint32_t slam_queue_capacity = 0;
+  /// SLAM's tracking quality on the last processed frame (slam::TrackingQuality; NaN: not
+  /// measured or nothing processed yet) and whether tracking is lost now.
+  double tracking_inlier_fraction = kNotComputed;
+  double tracking_residual_m = kNotComputed;
+  bool tracking_lost = false;
   bool out_of_envelope = false;   ///< no eligible profile covers the current divergence
   bool slam_stalled = false;      ///< a Pipeline::process call is past the watchdog timeout
   bool paused = false;            ///< gating paused by command (every frame kept)

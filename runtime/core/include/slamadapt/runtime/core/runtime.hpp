@@ -147,6 +147,10 @@ class CommandInbox {
   virtual ~CommandInbox() = default;
   /// Takes the oldest pending command; false when there is none.
   [[nodiscard]] virtual bool pop(Command& out) = 0;
+  /// Takes the oldest answer the inbox gave itself (a command it refused before the runtime saw
+  /// it: unknown kind, queue full, rate limit, commands disabled); the runtime reports it as its
+  /// own event (events.jsonl, observers). False when there is none.
+  [[nodiscard]] virtual bool pop_answer(AdaptationEvent& /*out*/) { return false; }
 };
 
 /// Latency and cost distribution of one quantity over a run (milliseconds).

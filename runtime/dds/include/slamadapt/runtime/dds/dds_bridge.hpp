@@ -11,11 +11,20 @@
 // count it (DdsBridgeStats), so a slow DDS side can never stall a frame. Event sample numbers on
 // DDS (AdaptationEvent_.sequence_number) count the topic's samples from 0, so a gap means a drop.
 //
-// Commands arrive on rt/<ns>/slamadapt/commands. The bridge validates each (a known kind, the
-// fields that kind needs, the profile names it was given) and answers every one with an event
-// command_accepted or command_rejected carrying the command id and the reason; with
-// `accept_commands = false` every command is rejected ("commands are disabled by configuration").
-// Accepted commands wait in a bounded inbox until the runtime pops them at a frame boundary.
+// Commands arrive on rt/<ns>/slamadapt/commands. They are opt-in: with `accept_commands = false`
+// (the default) every command is rejected ("commands are disabled by configuration"). Otherwise the
+// bridge rate-limits them (a token bucket: `command_burst` at once, `command_rate_hz` sustained),
+// validates each (a known kind, the fields that kind needs, the profile names it was given), and
+// queues the valid ones in a bounded inbox until the runtime pops them at a frame boundary. Every
+// command is answered with an event command_accepted or command_rejected carrying the command id
+// and the reason ("rate limited: ...", "dropped: queue full ...", the broken rule). The origin of a
+// command is the DDS publication it came from ("dds:<participant GUID>"), never what the sample
+// claims (the claim is kept beside it: "dds:<guid> (claims 'groundstation-1')").
+//
+// Where answers go: a bridge on its own writes them on the events topic itself. Once a
+// DdsCommandInbox plugs it into a Runtime (route_answers_to_runtime), the runtime answers accepted
+// commands when it applies them, and the bridge's own rejections go to the runtime too
+// (pop_answer), so every answer is one event of the run: in events.jsonl and on DDS alike.
 //
 // Topics, QoS and the message layouts are in docs/dds.md.
 #pragma once
@@ -70,15 +79,23 @@ struct DdsBridgeOptions {
   std::string camera_frame = "camera";  ///< child_frame_id of odom and tf
   std::size_t pose_queue_capacity = 64;  ///< runtime -> DDS thread (full: drop oldest, counted)
   /// Bounded buffers between the runtime and the DDS thread (full: drop oldest, counted).
-  std::size_t event_queue_capacity = 1024;
+  std::size_t event_queue_capacity = 4096;
   std::size_t decision_queue_capacity = 64;
   BatteryInput battery = BatteryInput::kRos2BatteryState;
   /// Empty: rt/<ns>/battery_state (ROS 2 layout; "rt/battery_state" without namespace) or
   /// rt/fmu/out/battery_status (PX4 layout).
   std::string battery_topic;
-  /// false: every command is answered "rejected: commands are disabled by configuration".
-  bool accept_commands = true;
+  /// Commands are opt-in. false: every command is answered "rejected: commands are disabled by
+  /// configuration".
+  bool accept_commands = false;
   std::size_t command_queue_capacity = 32;
+  /// Rate limit (token bucket): up to `command_burst` commands at once, refilled at
+  /// `command_rate_hz`; a command beyond it is rejected "rate limited".
+  double command_rate_hz = 10.0;
+  int command_burst = 20;
+  /// Rejections waiting for the runtime (route_answers_to_runtime); when full, the bridge writes
+  /// the answer on DDS itself (it then misses events.jsonl; counted in answers_not_routed).
+  std::size_t answer_queue_capacity = 4096;
   /// Profiles a force_profile command may name (the loaded profile file's names).
   std::vector<std::string> profile_names;
 
@@ -102,6 +119,8 @@ struct DdsBridgeStats {
   std::uint64_t commands_received = 0;
   std::uint64_t commands_accepted = 0;
   std::uint64_t commands_rejected = 0;
+  std::uint64_t commands_rate_limited = 0;  ///< of commands_rejected: over the rate limit
+  std::uint64_t answers_not_routed = 0;     ///< answer queue full: written on DDS only
   std::uint64_t battery_samples = 0;    ///< samples taken, valid or not
   std::uint64_t battery_invalid = 0;    ///< samples with an out-of-range value (ignored)
   std::string last_battery_problem;     ///< why the last invalid sample was rejected
@@ -138,6 +157,11 @@ class DdsBridge {
   [[nodiscard]] std::optional<DdsBatteryReading> latest_battery() const;
   /// Takes the oldest accepted command; false when there is none. Non-blocking.
   [[nodiscard]] bool pop_command(Command& out);
+  /// From now on the runtime answers: accepted commands when it applies them, the bridge's
+  /// rejections through pop_answer (DdsCommandInbox calls this). Any thread.
+  void route_answers_to_runtime();
+  /// Takes the oldest rejection waiting for the runtime; false when there is none. Non-blocking.
+  [[nodiscard]] bool pop_answer(AdaptationEvent& out);
   /// Replaces the profile names force_profile is checked against (e.g. after a profile reload).
   void set_profile_names(std::vector<std::string> names);
 

@@ -35,8 +35,12 @@ class DdsObserver final : public RuntimeObserver {
 
 class DdsCommandInbox final : public CommandInbox {
  public:
-  explicit DdsCommandInbox(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {}
+  /// Routes the bridge's answers through the runtime (see DdsBridge::route_answers_to_runtime).
+  explicit DdsCommandInbox(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {
+    bridge_->route_answers_to_runtime();
+  }
   [[nodiscard]] bool pop(Command& out) override { return bridge_->pop_command(out); }
+  [[nodiscard]] bool pop_answer(AdaptationEvent& out) override { return bridge_->pop_answer(out); }
 
  private:
   std::shared_ptr<DdsBridge> bridge_;

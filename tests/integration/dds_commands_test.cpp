@@ -1,0 +1,156 @@
+// Commands over DDS between two processes on loopback (domains 151..152): they are opt-in, every
+// command of a 3,000-command burst is answered (accepted, rate limited, or dropped: queue full),
+// and the origin of an answer is the DDS publication it came from, not what the sample claims.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "dds_test_util.hpp"
+#include "slamadapt/runtime/dds/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_clients.hpp"
+
+namespace {
+
+using namespace slamadapt::runtime;
+using slamadapt::test::ChildProcess;
+using slamadapt::test::env_int;
+using slamadapt::test::loopback_options;
+using json = nlohmann::json;
+using namespace std::chrono_literals;
+
+/// Sends DDS_COUNT pause commands (ids 1..N, claiming to be groundstation-1) in one burst and
+/// prints how each was answered.
+int burst_role() {
+  const DdsOptions o = loopback_options(env_int("DDS_DOMAIN", 0), "cmd_test");
+  DdsMonitorOptions mo;
+  mo.dds = o;
+  mo.state = false;
+  DdsMonitor monitor(mo);
+  DdsCommander commander(o);
+  if (!commander.wait_for_bridge(10s)) {
+    std::printf("{\"error\": \"no bridge\"}\n");
+    return 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (monitor.events_reader_status().matched == 0 && std::chrono::steady_clock::now() - t0 < 10s) {
+    std::this_thread::sleep_for(10ms);
+  }
+  const auto count = static_cast<std::uint64_t>(env_int("DDS_COUNT", 10));
+  std::map<std::uint64_t, int> answers_per_id;
+  std::map<std::string, int> reasons;  // by their first two words
+  std::set<std::string> origins;
+  int accepted = 0;
+  monitor.on_event([&](const AdaptationEvent& e) {
+    if (e.kind != EventKind::kCommandAccepted && e.kind != EventKind::kCommandRejected) return;
+    ++answers_per_id[e.command_id];
+    origins.insert(e.command_origin);
+    if (e.kind == EventKind::kCommandAccepted) {
+      ++accepted;
+    } else {
+      const auto second_space = e.reason.find(' ', e.reason.find(' ') + 1);
+      ++reasons[e.reason.substr(0, second_space)];
+    }
+  });
+  for (std::uint64_t id = 1; id <= count; ++id) {
+    Command c;
+    c.kind = CommandKind::kPauseGating;
+    c.id = id;
+    c.origin = "groundstation-1";
+    commander.send(c);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (answers_per_id.size() < count && std::chrono::steady_clock::now() < deadline) {
+    monitor.poll(50ms);
+  }
+  monitor.poll(300ms);  // a second answer to any id would show now
+  int answered_twice = 0;
+  for (const auto& [id, n] : answers_per_id) answered_twice += n > 1 ? 1 : 0;
+  std::printf("%s\n", json{{"answered", answers_per_id.size()},
+                           {"answered_twice", answered_twice},
+                           {"accepted", accepted},
+                           {"reasons", reasons},
+                           {"origins", origins}}
+                          .dump()
+                          .c_str());
+  return 0;
+}
+
+SLAMADAPT_DDS_CHILD_ROLES({{"burst", &burst_role}});
+
+json run_burst(int domain, int count) {
+  ChildProcess child("burst", {{"DDS_DOMAIN", std::to_string(domain)},
+                               {"DDS_COUNT", std::to_string(count)}});
+  const std::string line = child.next_line(90s);
+  EXPECT_EQ(child.wait(10s), 0);
+  return json::parse(line.empty() ? "{}" : line, nullptr, false);
+}
+
+void expect_origin_is_the_publication(const json& r) {
+  ASSERT_TRUE(r.contains("origins")) << r.dump();
+  ASSERT_EQ(r["origins"].size(), 1u) << "one sender, one origin: " << r.dump();
+  const std::string origin = r["origins"][0];
+  // dds:<16-byte participant GUID in 4 hex groups> (claims '...')
+  EXPECT_EQ(origin.rfind("dds:", 0), 0u) << origin;
+  EXPECT_EQ(origin.find("dds:unknown"), std::string::npos) << origin;
+  EXPECT_EQ(std::count(origin.begin(), origin.end(), '.'), 3) << origin;
+  EXPECT_NE(origin.find("(claims 'groundstation-1')"), std::string::npos) << origin;
+  EXPECT_NE(origin.rfind("groundstation-1", 0), 0u) << "the claim must not be taken as the origin";
+}
+
+TEST(DdsCommands, AreOptInAndRefusedWithAnAnswerByDefault) {
+  DdsBridgeOptions bo;  // accept_commands left at its default
+  bo.dds = loopback_options(151, "cmd_test");
+  bo.battery = BatteryInput::kNone;
+  DdsBridge bridge(bo);
+  const json r = run_burst(151, 10);
+  ASSERT_TRUE(r.contains("answered")) << r.dump();
+  EXPECT_EQ(r["answered"], 10);
+  EXPECT_EQ(r["accepted"], 0);
+  EXPECT_EQ(r["reasons"].value("commands are", 0), 10) << r.dump();
+  Command c;
+  EXPECT_FALSE(bridge.pop_command(c));
+  expect_origin_is_the_publication(r);
+}
+
+TEST(DdsCommands, EveryCommandOfA3000BurstIsAnsweredOnce) {
+  DdsBridgeOptions bo;
+  bo.dds = loopback_options(152, "cmd_test");
+  bo.battery = BatteryInput::kNone;
+  bo.accept_commands = true;
+  DdsBridge bridge(bo);
+  const json r = run_burst(152, 3000);
+  std::printf("burst answers: %s\n", r.dump().c_str());  // the figures docs/dds.md quotes
+  ASSERT_TRUE(r.contains("answered")) << r.dump();
+  EXPECT_EQ(r["answered"], 3000) << r.dump();
+  EXPECT_EQ(r["answered_twice"], 0) << r.dump();
+  // The burst allowance is taken at once, plus what the bucket refills (10/s) while the burst is
+  // handled, up to what the bridge's queue holds (nobody pops it here); the rest is rate limited
+  // or dropped with a "queue full" answer.
+  const int accepted = r["accepted"].get<int>();
+  EXPECT_GE(accepted, bo.command_burst) << r.dump();
+  EXPECT_LE(accepted, int(bo.command_queue_capacity)) << r.dump();
+  int rejected = 0;
+  for (const auto& [reason, n] : r["reasons"].items()) {
+    EXPECT_TRUE(reason == "rate limited:" || reason == "dropped: queue") << reason;
+    rejected += n.get<int>();
+  }
+  EXPECT_EQ(r["accepted"].get<int>() + rejected, 3000);
+  const DdsBridgeStats s = bridge.stats();
+  EXPECT_EQ(s.commands_received, 3000u);
+  EXPECT_EQ(s.commands_accepted + s.commands_rejected, 3000u);
+  EXPECT_GE(s.commands_rate_limited, 1u);
+  EXPECT_EQ(s.events_dropped, 0u);
+  int queued = 0;
+  Command c;
+  while (bridge.pop_command(c)) ++queued;
+  EXPECT_EQ(queued, accepted);
+  expect_origin_is_the_publication(r);
+}
+
+}  // namespace
