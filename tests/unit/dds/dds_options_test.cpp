@@ -7,6 +7,7 @@
 
 #include "slamadapt/runtime/dds/dds.hpp"
 #include "slamadapt/runtime/dds/dds_bridge.hpp"
+#include "slamadapt/runtime/dds/dds_source.hpp"
 
 namespace {
 
@@ -94,6 +95,16 @@ TEST(DdsLoopbackConfig, KeepsTrafficOnLoopback) {
   EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
   EXPECT_NE(xml.find("<Peer address=\"127.0.0.1\"/>"), std::string::npos);
   EXPECT_NE(xml.find("<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(DdsSourceOptions, DefaultDepthTopicIsTheOneRegisteredToColour) {
+  const slamadapt::runtime::DdsSourceOptions o;
+  EXPECT_EQ(o.colour_topic, "rt/camera/color/image_raw");
+  EXPECT_EQ(o.depth_topic, "rt/camera/aligned_depth_to_color/image_raw");
 }
 
 }  // namespace

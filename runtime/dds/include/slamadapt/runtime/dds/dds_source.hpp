@@ -10,7 +10,7 @@
 // (URI keys fx, fy, cx, cy), for the image size the driver publishes.
 //
 // URI form (for open_source once registered as the `dds:` scheme):
-//   dds:DOMAIN?colour=rt/camera/color/image_raw&depth=rt/camera/depth/image_rect_raw
+//   dds:DOMAIN?colour=rt/camera/color/image_raw&depth=rt/camera/aligned_depth_to_color/image_raw
 //              &config=FILE&fx=..&fy=..&cx=..&cy=..&max_difference=0.005&idle_timeout=5
 #pragma once
 
@@ -28,7 +28,9 @@ namespace slamadapt::runtime {
 struct DdsSourceOptions {
   DdsOptions dds;
   std::string colour_topic = "rt/camera/color/image_raw";
-  std::string depth_topic = "rt/camera/depth/image_rect_raw";
+  /// Depth registered to colour (DESIGN.md's frame convention): the aligned topic of the
+  /// RealSense ROS 2 driver (align_depth.enable), not its raw depth/image_rect_raw.
+  std::string depth_topic = "rt/camera/aligned_depth_to_color/image_raw";
   Intrinsics intrinsics;
   /// Largest |stamp_colour - stamp_depth| of a pair, seconds (>= 0).
   double max_difference_s = 0.005;
