@@ -7,7 +7,8 @@ set(idl_files
   std_msgs.idl)
 file(GLOB extra_idl RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/slamadapt_*.idl ${CMAKE_CURRENT_SOURCE_DIR}/sensor_msgs*.idl
-     ${CMAKE_CURRENT_SOURCE_DIR}/px4*.idl)
+     ${CMAKE_CURRENT_SOURCE_DIR}/px4*.idl ${CMAKE_CURRENT_SOURCE_DIR}/geometry_msgs*.idl
+     ${CMAKE_CURRENT_SOURCE_DIR}/nav_msgs*.idl ${CMAKE_CURRENT_SOURCE_DIR}/tf2_msgs*.idl)
 list(APPEND idl_files ${extra_idl})
 find_program(SLAMADAPT_IDLC idlc REQUIRED)  # Debian: cyclonedds-tools
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
@@ -21,6 +22,7 @@ foreach(idl ${idl_files})
             -o ${gen_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${idl} ${SLAMADAPT_IDLC}
             ${CMAKE_CURRENT_SOURCE_DIR}/builtin_interfaces.idl ${CMAKE_CURRENT_SOURCE_DIR}/std_msgs.idl
+            ${CMAKE_CURRENT_SOURCE_DIR}/geometry_msgs.idl
     COMMENT "idlc ${idl}")
   list(APPEND gen_sources ${gen_dir}/${stem}.c)
 endforeach()
@@ -33,3 +35,7 @@ set_target_properties(slamadapt_idl_types PROPERTIES EXPORT_NAME idl_types)
 install(TARGETS slamadapt_idl_types EXPORT slamadaptTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${gen_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/slamadapt/idl FILES_MATCHING PATTERN "*.h")
 install(FILES ${idl_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/slamadapt/idl)
+# The ROS 2 interface package with the same messages (a colcon workspace builds it; checked field
+# by field against these IDL files by tests/unit/dds/ros2_msgs_test.cpp).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/dds/ros2/slamadapt_msgs
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/slamadapt/ros2)

@@ -6,6 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -13,6 +15,7 @@
 #include "dds_core.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
 #include "dds_mapping.hpp"
+#include "dds_pose.hpp"
 
 namespace slamadapt::runtime {
 
@@ -34,6 +37,17 @@ bool push_drop_oldest(BoundedQueue<T>& queue, const T& value) {
   return queue.push_drop_oldest(T(value), dropped) != PushStatus::kDroppedOldest;
 }
 
+/// tf2 frame ids: not empty, no leading '/' (tf2 refuses those), no white space.
+void validate_frame_id(const std::string& id, const char* field) {
+  const bool bad_char = std::any_of(id.begin(), id.end(), [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+  });
+  if (id.empty() || id.front() == '/' || bad_char) {
+    throw std::invalid_argument(std::string("dds_bridge.") + field + ": '" + id +
+                                "' must be a tf2 frame id (not empty, no leading '/', no spaces)");
+  }
+}
+
 }  // namespace
 
 void DdsBridgeOptions::validate() const {
@@ -50,8 +64,28 @@ void DdsBridgeOptions::validate() const {
   if (decision_queue_capacity < 1) {
     throw std::invalid_argument("dds_bridge.decision_queue_capacity: must be >= 1");
   }
+  if (publish_pose) {
+    validate_frame_id(map_frame, "map_frame");
+    validate_frame_id(camera_frame, "camera_frame");
+    if (map_frame == camera_frame) {
+      throw std::invalid_argument("dds_bridge.camera_frame: must differ from map_frame ('" +
+                                  map_frame + "')");
+    }
+    if (pose_queue_capacity < 1) throw std::invalid_argument("dds_bridge.pose_queue_capacity: must be >= 1");
+  }
   if (command_queue_capacity < 1) {
     throw std::invalid_argument("dds_bridge.command_queue_capacity: must be >= 1");
+  }
+  if (!(command_rate_hz > 0.0) || !std::isfinite(command_rate_hz)) {
+    throw std::invalid_argument("dds_bridge.command_rate_hz: must be finite and > 0, got " +
+                                std::to_string(command_rate_hz));
+  }
+  if (command_burst < 1) {
+    throw std::invalid_argument("dds_bridge.command_burst: must be >= 1, got " +
+                                std::to_string(command_burst));
+  }
+  if (answer_queue_capacity < 1) {
+    throw std::invalid_argument("dds_bridge.answer_queue_capacity: must be >= 1");
   }
   if (!battery_topic.empty() && battery_topic.rfind("rt/", 0) != 0) {
     throw std::invalid_argument("dds_bridge.battery_topic: '" + battery_topic +
@@ -86,7 +120,11 @@ class DdsBridge::Impl {
         participant_(options_.dds),
         events_(options_.event_queue_capacity),
         decisions_(options_.decision_queue_capacity),
-        commands_(options_.command_queue_capacity) {
+        poses_(options_.pose_queue_capacity),
+        commands_(options_.command_queue_capacity),
+        answers_(options_.answer_queue_capacity),
+        command_tokens_(options_.command_burst),
+        tokens_refilled_(std::chrono::steady_clock::now()) {
     const DdsOptions& o = options_.dds;
     {
       Qos q;
@@ -114,6 +152,27 @@ class DdsBridge::Impl {
       decisions_writer_ = make_entity(dds_create_writer(participant_.get(),
                                                         decisions_topic_.get(), q.get(), nullptr),
                                       "dds_create_writer(decisions)");
+    }
+    if (options_.publish_pose) {
+      Qos pose_qos;
+      set_pose_qos(pose_qos);
+      pose_topic_ = create_topic(participant_, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                 o.topic(dds_topics::kPose));
+      pose_writer_ = make_entity(dds_create_writer(participant_.get(), pose_topic_.get(),
+                                                   pose_qos.get(), nullptr),
+                                 "dds_create_writer(pose)");
+      odom_topic_ = create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
+                                 o.topic(dds_topics::kOdom));
+      odom_writer_ = make_entity(dds_create_writer(participant_.get(), odom_topic_.get(),
+                                                   pose_qos.get(), nullptr),
+                                 "dds_create_writer(odom)");
+      Qos tf_qos;
+      set_tf_qos(tf_qos);
+      tf_topic_ = create_topic(participant_, &tf2_msgs_msg_dds__TFMessage__desc,
+                               std::string(dds_topics::kTf));
+      tf_writer_ = make_entity(dds_create_writer(participant_.get(), tf_topic_.get(),
+                                                 tf_qos.get(), nullptr),
+                               "dds_create_writer(tf)");
     }
     waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
     wake_ = make_entity(dds_create_guardcondition(participant_.get()), "dds_create_guardcondition");
@@ -179,6 +238,15 @@ class DdsBridge::Impl {
     dds_set_guardcondition(wake_.get(), true);
   }
 
+  void post_pose(const FramePose& p) noexcept {
+    if (!options_.publish_pose) return;
+    {
+      const std::lock_guard lock(out_mutex_);
+      if (!push_drop_oldest(poses_, p)) ++stats_.poses_dropped;
+    }
+    dds_set_guardcondition(wake_.get(), true);
+  }
+
   std::optional<DdsBatteryReading> latest_battery() const {
     const std::lock_guard lock(in_mutex_);
     return battery_;
@@ -187,6 +255,10 @@ class DdsBridge::Impl {
   bool pop_command(Command& out) {
     return commands_.try_pop(out) == PopStatus::kValue;
   }
+
+  void route_answers_to_runtime() { route_answers_.store(true); }
+
+  bool pop_answer(AdaptationEvent& out) { return answers_.try_pop(out) == PopStatus::kValue; }
 
   void set_profile_names(std::vector<std::string> names) {
     const std::lock_guard lock(in_mutex_);
@@ -203,6 +275,8 @@ class DdsBridge::Impl {
     s.commands_received = in_stats_.commands_received;
     s.commands_accepted = in_stats_.commands_accepted;
     s.commands_rejected = in_stats_.commands_rejected;
+    s.commands_rate_limited = in_stats_.commands_rate_limited;
+    s.answers_not_routed = in_stats_.answers_not_routed;
     s.battery_samples = in_stats_.battery_samples;
     s.battery_invalid = in_stats_.battery_invalid;
     s.last_battery_problem = in_stats_.last_battery_problem;
@@ -271,6 +345,35 @@ class DdsBridge::Impl {
         count_write(dds_write(decisions_writer_.get(), &sample), stats_.decisions_published);
       }
     }
+    if (options_.publish_pose) publish_poses();
+  }
+
+  void publish_poses() {
+    FramePose p;
+    while (true) {
+      {
+        const std::lock_guard lock(out_mutex_);
+        if (poses_.try_pop(p) != PopStatus::kValue) break;
+      }
+      if (p.status != PoseStatus::kOk && p.status != PoseStatus::kDegraded) {
+        const std::lock_guard lock(out_mutex_);
+        ++stats_.poses_untracked;
+        continue;
+      }
+      // The twist needs the previous tracked pose; after a loss it restarts from zero.
+      const CameraTwist twist = have_previous_pose_
+                                    ? twist_between(previous_pose_.T_world_cam, p.T_world_cam,
+                                                    p.t_s - previous_pose_.t_s)
+                                    : CameraTwist{};
+      PoseSamples samples;
+      to_samples(p, twist, options_.map_frame, options_.camera_frame, samples);
+      const bool ok = dds_write(pose_writer_.get(), &samples.pose) >= 0 &&
+                      dds_write(odom_writer_.get(), &samples.odom) >= 0 &&
+                      dds_write(tf_writer_.get(), &samples.tf) >= 0;
+      count_write(ok ? 0 : DDS_RETCODE_ERROR, stats_.poses_published);
+      previous_pose_ = p;
+      have_previous_pose_ = true;
+    }
   }
 
   void write_event(const AdaptationEvent& e) {
@@ -312,6 +415,8 @@ class DdsBridge::Impl {
   }
 
   void answer(const Command& c, const std::string& kind_name, const CommandResult& r) {
+    const bool routed = route_answers_.load();
+    if (routed && r.accepted) return;  // the runtime answers when it applies the command
     AdaptationEvent e;
     e.kind = r.accepted ? EventKind::kCommandAccepted : EventKind::kCommandRejected;
     e.wall_ns = wall_now_ns();
@@ -321,7 +426,45 @@ class DdsBridge::Impl {
     e.command_id = c.id;
     e.command_origin = c.origin;
     e.to_profile = c.kind == CommandKind::kForceProfile ? c.profile : std::string();
+    if (routed) {
+      if (answers_.try_push(AdaptationEvent(e))) return;
+      const std::lock_guard lock(in_mutex_);
+      ++in_stats_.answers_not_routed;
+    }
     write_event(e);
+  }
+
+  /// "dds:<participant GUID>" of the writer of a sample: who sent it, as DDS discovery knows it
+  /// (with DDS Security, a participant that authenticated). Cyclone 0.10's C API does not expose
+  /// the authenticated certificate subject, so the GUID is the origin in both cases.
+  std::string origin_of(dds_instance_handle_t publication) {
+    if (const auto it = origins_.find(publication); it != origins_.end()) return it->second;
+    std::string origin = "dds:unknown-publication";
+    if (dds_builtintopic_endpoint_t* ep =
+            dds_get_matched_publication_data(commands_reader_.get(), publication)) {
+      char hex[40];
+      const auto* g = ep->participant_key.v;
+      std::snprintf(hex, sizeof hex, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x",
+                    g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
+                    g[12], g[13], g[14], g[15]);
+      origin = std::string("dds:").append(hex);
+      dds_builtintopic_free_endpoint(ep);
+      if (origins_.size() > 1024) origins_.clear();  // writers come and go; bound the cache
+      origins_.emplace(publication, origin);
+    }
+    return origin;
+  }
+
+  /// Token bucket: false when the command is over the rate limit.
+  bool take_command_token() {
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed_s = std::chrono::duration<double>(now - tokens_refilled_).count();
+    tokens_refilled_ = now;
+    command_tokens_ = std::min<double>(options_.command_burst,
+                                       command_tokens_ + elapsed_s * options_.command_rate_hz);
+    if (command_tokens_ < 1.0) return false;
+    command_tokens_ -= 1.0;
+    return true;
   }
 
   void take_commands() {
@@ -335,6 +478,9 @@ class DdsBridge::Impl {
         if (!infos[i].valid_data) continue;
         ParsedCommand parsed;
         from_sample(*static_cast<const CommandSample*>(samples[i]), parsed);
+        const std::string claimed = parsed.command.origin;
+        parsed.command.origin = origin_of(infos[i].publication_handle);
+        if (!claimed.empty()) parsed.command.origin.append(" (claims '").append(claimed).append("')");
         handle_command(parsed);
       }
       dds_return_loan(commands_reader_.get(), samples, n);
@@ -342,7 +488,6 @@ class DdsBridge::Impl {
   }
 
   void handle_command(ParsedCommand& parsed) {
-    if (parsed.command.origin.empty()) parsed.command.origin = "dds";
     CommandResult result;
     std::vector<std::string> names;
     {
@@ -350,8 +495,16 @@ class DdsBridge::Impl {
       ++in_stats_.commands_received;
       names = options_.profile_names;
     }
+    bool rate_limited = false;
     if (!options_.accept_commands) {
-      result = {false, "commands are disabled by configuration (accept_commands = false)"};
+      result = {false, "commands are disabled by configuration (accept_commands = false; "
+                       "slamadapt run --dds-commands)"};
+    } else if (!take_command_token()) {
+      rate_limited = true;
+      char limit[96];
+      std::snprintf(limit, sizeof limit, "rate limited: more than %d commands at once or %.4g per second",
+                    options_.command_burst, options_.command_rate_hz);
+      result = {false, limit};
     } else if (!parsed.kind_known) {
       result = {false, "field 'kind': unknown command '" + parsed.kind_name +
                            "' (known: force_profile, release_profile, set_ate_target, "
@@ -361,13 +514,15 @@ class DdsBridge::Impl {
     }
     if (result.accepted) {
       if (!commands_.try_push(Command(parsed.command))) {
-        result = {false, "command queue full (" + std::to_string(options_.command_queue_capacity) +
+        result = {false, "dropped: queue full (" +
+                             std::to_string(options_.command_queue_capacity) +
                              " commands waiting for the runtime)"};
       }
     }
     {
       const std::lock_guard lock(in_mutex_);
       ++(result.accepted ? in_stats_.commands_accepted : in_stats_.commands_rejected);
+      if (rate_limited) ++in_stats_.commands_rate_limited;
     }
     answer(parsed.command, parsed.kind_known ? std::string(to_string(parsed.command.kind))
                                              : parsed.kind_name,
@@ -410,6 +565,7 @@ class DdsBridge::Impl {
   Participant participant_;
   Entity state_topic_, state_writer_, events_topic_, events_writer_, decisions_topic_,
       decisions_writer_;
+  Entity pose_topic_, pose_writer_, odom_topic_, odom_writer_, tf_topic_, tf_writer_;
   Entity waitset_, wake_;
   Entity commands_topic_, commands_reader_, commands_cond_;
   Entity battery_topic_, battery_reader_, battery_cond_;
@@ -420,9 +576,12 @@ class DdsBridge::Impl {
   bool state_dirty_ = false;
   BoundedQueue<AdaptationEvent> events_;
   BoundedQueue<FrameDecision> decisions_;
+  BoundedQueue<FramePose> poses_;
   DdsBridgeStats stats_;
   // DDS thread only.
   RuntimeState state_out_;
+  FramePose previous_pose_;  ///< the last tracked pose published (for the odometry twist)
+  bool have_previous_pose_ = false;
   std::uint64_t next_event_number_ = 0;
   int events_since_ack_wait_ = 0;  ///< events written in the current ack window
   std::chrono::steady_clock::time_point ack_window_start_{};
@@ -431,7 +590,13 @@ class DdsBridge::Impl {
   mutable std::mutex in_mutex_;
   std::optional<DdsBatteryReading> battery_;
   BoundedQueue<Command> commands_;  ///< its own lock: the runtime's gate thread pops
+  BoundedQueue<AdaptationEvent> answers_;  ///< rejections for the runtime; its own lock
   DdsBridgeStats in_stats_;
+  std::atomic<bool> route_answers_{false};
+  // DDS thread only: the rate limit and the origins of command writers.
+  double command_tokens_;
+  std::chrono::steady_clock::time_point tokens_refilled_;
+  std::map<dds_instance_handle_t, std::string> origins_;
 
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -445,8 +610,11 @@ void DdsBridge::post_event(const AdaptationEvent& event) { impl_->post_event(eve
 void DdsBridge::post_decision(const FrameDecision& decision) noexcept {
   impl_->post_decision(decision);
 }
+void DdsBridge::post_pose(const FramePose& pose) noexcept { impl_->post_pose(pose); }
 std::optional<DdsBatteryReading> DdsBridge::latest_battery() const { return impl_->latest_battery(); }
 bool DdsBridge::pop_command(Command& out) { return impl_->pop_command(out); }
+void DdsBridge::route_answers_to_runtime() { impl_->route_answers_to_runtime(); }
+bool DdsBridge::pop_answer(AdaptationEvent& out) { return impl_->pop_answer(out); }
 void DdsBridge::set_profile_names(std::vector<std::string> names) {
   impl_->set_profile_names(std::move(names));
 }

@@ -25,6 +25,7 @@ class DdsObserver final : public RuntimeObserver {
  public:
   explicit DdsObserver(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {}
   void on_decision(const FrameDecision& d) override { bridge_->post_decision(d); }
+  void on_pose(const FramePose& p) override { bridge_->post_pose(p); }
   void on_event(const AdaptationEvent& e) override { bridge_->post_event(e); }
   void on_state(const RuntimeState& s) override { bridge_->post_state(s); }
 
@@ -34,8 +35,12 @@ class DdsObserver final : public RuntimeObserver {
 
 class DdsCommandInbox final : public CommandInbox {
  public:
-  explicit DdsCommandInbox(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {}
+  /// Routes the bridge's answers through the runtime (see DdsBridge::route_answers_to_runtime).
+  explicit DdsCommandInbox(std::shared_ptr<DdsBridge> bridge) : bridge_(std::move(bridge)) {
+    bridge_->route_answers_to_runtime();
+  }
   [[nodiscard]] bool pop(Command& out) override { return bridge_->pop_command(out); }
+  [[nodiscard]] bool pop_answer(AdaptationEvent& out) override { return bridge_->pop_answer(out); }
 
  private:
   std::shared_ptr<DdsBridge> bridge_;
