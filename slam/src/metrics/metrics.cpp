@@ -4,7 +4,7 @@
 // reproduced on purpose: the point is to give the same figures as the tools everyone cites.
 #include "slamadapt/slam/metrics.hpp"
 
-#include <Eigen/SVD>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -197,20 +197,11 @@ AteResult compute_ate(const Trajectory& gt, const Trajectory& est, const AteOpti
     model.col(std::ptrdiff_t(k)) = est[result.associations[k].second].t_world_cam;
     data.col(std::ptrdiff_t(k)) = gt[result.associations[k].first].t_world_cam;
   }
-  const Eigen::Vector3d model_mean = model.rowwise().mean();
-  const Eigen::Vector3d data_mean = data.rowwise().mean();
-  const Eigen::Matrix3Xd model_c = model.colwise() - model_mean;
-  const Eigen::Matrix3Xd data_c = data.colwise() - data_mean;
-  const Eigen::Matrix3d W = model_c * data_c.transpose();  // sum of outer(model_c, data_c)
-  // numpy: U, d, Vh = svd(W^T); rot = U S Vh with S = diag(1, 1, -1) on a reflection.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(W.transpose(),
-                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d U = svd.matrixU();
-  const Eigen::Matrix3d V = svd.matrixV();
-  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
-  if (U.determinant() * V.transpose().determinant() < 0.0) S(2, 2) = -1.0;
-  const Eigen::Matrix3d rot = U * S * V.transpose();
-  const Eigen::Vector3d trans = data_mean - rot * model_mean;
+  // The least-squares rigid motion (Umeyama 1991, without scale): the same closed form as
+  // evaluate_ate.py's SVD of the cross-covariance with the reflection fix.
+  const Eigen::Matrix4d T = Eigen::umeyama(model, data, false);
+  const Eigen::Matrix3d rot = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d trans = T.topRightCorner<3, 1>();
 
   result.T_gt_est.linear() = rot;
   result.T_gt_est.translation() = trans;

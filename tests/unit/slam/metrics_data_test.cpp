@@ -2,7 +2,10 @@
 // figures TUM's evaluate_ate.py / evaluate_rpe.py give (README table there) to 1e-4 m.
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/trajectory.hpp"
@@ -51,6 +54,47 @@ TEST_P(TumReference, AteAndRpeMatchTumTools) {
   EXPECT_NEAR(rpe.translation_m.rmse, ref.rpe_trans_rmse_m, 1e-4);
   EXPECT_NEAR(rpe.translation_m.rmse, ref.rpe_trans_rmse_m, 1e-6);
   EXPECT_GT(rpe.rotation_deg.rmse, 0.0);
+}
+
+/// The oracle: evaluate_ate.py's align() written out (numpy's SVD of W^T with the reflection fix),
+/// the hand-written alignment compute_ate used before Eigen::umeyama.
+std::vector<double> svd_aligned_errors(const Trajectory& gt, const Trajectory& est,
+                                       const std::vector<Association>& pairs) {
+  const auto n = std::ptrdiff_t(pairs.size());
+  Eigen::Matrix3Xd model(3, n), data(3, n);
+  for (std::ptrdiff_t k = 0; k < n; ++k) {
+    model.col(k) = est[pairs[std::size_t(k)].second].t_world_cam;
+    data.col(k) = gt[pairs[std::size_t(k)].first].t_world_cam;
+  }
+  const Eigen::Vector3d model_mean = model.rowwise().mean();
+  const Eigen::Vector3d data_mean = data.rowwise().mean();
+  const Eigen::Matrix3d W = (model.colwise() - model_mean) * (data.colwise() - data_mean).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(W.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+  if (svd.matrixU().determinant() * svd.matrixV().transpose().determinant() < 0.0) S(2, 2) = -1.0;
+  const Eigen::Matrix3d rot = svd.matrixU() * S * svd.matrixV().transpose();
+  const Eigen::Vector3d trans = data_mean - rot * model_mean;
+  std::vector<double> errors;
+  for (std::ptrdiff_t k = 0; k < n; ++k) errors.push_back((rot * model.col(k) + trans - data.col(k)).norm());
+  return errors;
+}
+
+TEST_P(TumReference, AlignmentMatchesTheClosedFormSvdTo1e9) {
+  SLAMADAPT_REQUIRE_DATA("trajectories");
+  const ReferenceFigures& ref = GetParam();
+  const auto dir = test::data_path("trajectories");
+  const Trajectory gt = read_tum_trajectory((dir / ref.ground_truth).string());
+  const Trajectory est = read_tum_trajectory((dir / ref.estimate).string());
+  const AteResult ate = compute_ate(gt, est);
+  const std::vector<double> oracle = svd_aligned_errors(gt, est, ate.associations);
+  ASSERT_EQ(ate.errors_m.size(), oracle.size());
+  double sum_sq = 0.0, worst = 0.0;
+  for (std::size_t k = 0; k < oracle.size(); ++k) {
+    worst = std::max(worst, std::abs(ate.errors_m[k] - oracle[k]));
+    sum_sq += oracle[k] * oracle[k];
+  }
+  EXPECT_LT(worst, 1e-9) << "largest per-pose difference, m";
+  EXPECT_NEAR(ate.translation_m.rmse, std::sqrt(sum_sq / double(oracle.size())), 1e-9);
 }
 
 INSTANTIATE_TEST_SUITE_P(FourPairs, TumReference, ::testing::ValuesIn(kReference),

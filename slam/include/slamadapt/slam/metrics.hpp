@@ -5,8 +5,8 @@
 //   candidate; candidates are taken greedily by increasing difference (ties by stamp), each stamp at
 //   most once; the matches come back sorted by the first stamp.
 // - compute_ate(): evaluate_ate.py — positions of the associated poses, rigid alignment of the
-//   estimate onto the ground truth in closed form (Horn/Umeyama, no scale: SVD of the cross-covariance
-//   with the reflection fix), statistics of the per-pair translational error after alignment.
+//   estimate onto the ground truth in closed form (Eigen::umeyama, no scale: SVD of the
+//   cross-covariance with the reflection fix), statistics of the per-pair translational error after alignment.
 // - compute_rpe(): evaluate_rpe.py --fixed_delta --delta_unit f — pairs (i, i + delta) of *estimate*
 //   poses (sorted by stamp), the ground truth of each found by nearest stamp (TUM's binary search,
 //   reproduced as is), a pair dropped when either ground-truth stamp is more than twice the median
