@@ -14,40 +14,43 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/lab/active_sim.hpp"
 
 namespace slamadapt::cli {
 namespace {
 
 struct ActiveArgs {
+  const runtime::ActiveSimOptions defaults;
   std::string scene = "handheld";
   std::string planner = "active";
   std::string mode = "free";
-  int steps = 150;
+  int steps = defaults.steps;
   int seeds = 1;
   int first_seed = 1;
-  double rho = 0.5;
-  double lambda = 1.0;
-  double ms_intensity = 0.0;  // 0 = planner default
-  double ms_depth = 0.0;
-  double min_valid = -1.0;
-  double t_step_m = 0.0;
-  double r_step_deg = 0.0;
-  int width = 320;
-  int height = 240;
-  int downscale = 2;
+  double rho = defaults.planner_options.rho_intensity;
+  double lambda = defaults.planner_options.lambda;
+  double ms_intensity = defaults.planner_options.ms_intensity;
+  double ms_depth = defaults.planner_options.ms_depth;
+  double min_valid = defaults.planner_options.min_valid_fraction;
+  double t_step_m = defaults.planner_options.steps.translation_m;
+  std::optional<double> r_step_deg;  ///< unset: the planner's step (0.0261799 rad = 1.5 deg)
+  int width = defaults.width;
+  int height = defaults.height;
+  int downscale = defaults.prediction_downscale;
   std::string reference = "predicted";
-  double actuation_sigma_m = 0.002;
-  double actuation_sigma_rad = 0.002;
+  double actuation_sigma_m = defaults.actuation_sigma_m;
+  double actuation_sigma_rad = defaults.actuation_sigma_rad;
   bool no_map_metrics = false;
-  int panel_step = -2;        // -2 = the middle step
-  int volume_resolution = 0;  // 0 = pipeline default
-  int size_ratio = 0;
+  std::optional<int> panel_step;  ///< unset: the middle step
+  std::optional<int> volume_resolution;  ///< unset: the pipeline's default
+  std::optional<int> size_ratio;
   std::string out;
 };
 
@@ -84,8 +87,6 @@ void run(const ActiveArgs& a) {
   } else {
     throw std::invalid_argument("--reference '" + a.reference + "': use predicted or frame");
   }
-  if (a.seeds < 1) throw std::invalid_argument("--seeds: must be >= 1");
-  if (a.out.empty()) throw std::invalid_argument("--out: required");
   o.steps = a.steps;
   o.width = a.width;
   o.height = a.height;
@@ -93,17 +94,18 @@ void run(const ActiveArgs& a) {
   o.actuation_sigma_m = a.actuation_sigma_m;
   o.actuation_sigma_rad = a.actuation_sigma_rad;
   o.map_metrics = !a.no_map_metrics;
-  if (a.volume_resolution > 0)
-    o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
-  if (a.size_ratio > 0) o.pipeline_params["compute_size_ratio"] = std::int64_t{a.size_ratio};
+  if (a.volume_resolution) {
+    o.pipeline_params["volume_resolution"] = std::int64_t{*a.volume_resolution};
+  }
+  if (a.size_ratio) o.pipeline_params["compute_size_ratio"] = std::int64_t{*a.size_ratio};
   auto& po = o.planner_options;
   po.rho_intensity = po.rho_depth = a.rho;
   po.lambda = a.lambda;
-  if (a.ms_intensity > 0.0) po.ms_intensity = a.ms_intensity;
-  if (a.ms_depth > 0.0) po.ms_depth = a.ms_depth;
-  if (a.min_valid >= 0.0) po.min_valid_fraction = a.min_valid;
-  if (a.t_step_m > 0.0) po.steps.translation_m = a.t_step_m;
-  if (a.r_step_deg > 0.0) po.steps.rotation_rad = a.r_step_deg * M_PI / 180.0;
+  po.ms_intensity = a.ms_intensity;
+  po.ms_depth = a.ms_depth;
+  po.min_valid_fraction = a.min_valid;
+  po.steps.translation_m = a.t_step_m;
+  if (a.r_step_deg) po.steps.rotation_rad = *a.r_step_deg * M_PI / 180.0;
   o.validate();
 
   std::filesystem::create_directories(a.out);
@@ -112,7 +114,7 @@ void run(const ActiveArgs& a) {
   int failures = 0;
   for (int s = 0; s < a.seeds; ++s) {
     o.seed = std::uint64_t(a.first_seed + s);
-    o.panel_step = s == 0 ? (a.panel_step == -2 ? o.steps / 2 : a.panel_step) : -1;
+    o.panel_step = s == 0 ? a.panel_step.value_or(o.steps / 2) : -1;
     const runtime::ActiveSimResult r = runtime::run_active_sim(o);
     const std::filesystem::path dir =
         std::filesystem::path(a.out) / ("seed_" + std::to_string(o.seed));
@@ -200,43 +202,46 @@ void add_active_sim_command(CLI::App& app) {
   auto args = std::make_shared<ActiveArgs>();
   CLI::App* c = app.add_subcommand(
       "active-sim", "closed-loop active SLAM in the synthetic world (Algorithm 1 vs random walk)");
-  c->add_option("--scene", args->scene, "synthetic preset: handheld|drone|vacuum|alternating")
-      ->capture_default_str();
-  c->add_option("--planner", args->planner, "active (Algorithm 1) or random (random walk)")
-      ->capture_default_str();
-  c->add_option("--mode", args->mode, "free (49 motions) or fixed-translation (rotation only)")
-      ->capture_default_str();
-  c->add_option("--steps", args->steps, "frames per run")->capture_default_str();
-  c->add_option("--seeds", args->seeds, "runs, seeds first-seed .. first-seed + K - 1")
-      ->capture_default_str();
-  c->add_option("--first-seed", args->first_seed, "first seed")->capture_default_str();
-  c->add_option("--rho", args->rho, "target fraction of the MS bound (rho_I = rho_D)")
-      ->capture_default_str();
-  c->add_option("--lambda", args->lambda, "weight of the depth term")->capture_default_str();
-  c->add_option("--ms-intensity", args->ms_intensity, "M_I (nats; 0 = default)");
-  c->add_option("--ms-depth", args->ms_depth, "M_D (nats; 0 = default)");
-  c->add_option("--min-valid", args->min_valid, "exclude predictions with less valid map");
-  c->add_option("--t-step", args->t_step_m, "translation step (m)");
-  c->add_option("--r-step-deg", args->r_step_deg, "rotation step (degrees)");
-  c->add_option("--width", args->width, "camera width")->capture_default_str();
-  c->add_option("--height", args->height, "camera height")->capture_default_str();
-  c->add_option("--pred-downscale", args->downscale, "predictions at camera size / this")
-      ->capture_default_str();
+  c->add_option("--scene", args->scene, "synthetic preset: handheld|drone|vacuum|alternating");
+  c->add_option("--planner", args->planner, "active (Algorithm 1) or random (random walk)");
+  c->add_option("--mode", args->mode, "free (49 motions) or fixed-translation (rotation only)");
+  add_number(c, "--steps", args->steps, NumberRule::integer_from(2), "frames per run");
+  add_number(c, "--seeds", args->seeds, NumberRule::integer_from(1),
+             "runs, seeds first-seed .. first-seed + K - 1");
+  add_number(c, "--first-seed", args->first_seed, NumberRule::integer_from(0), "first seed");
+  add_number(c, "--rho", args->rho, NumberRule::non_negative(),
+             "target fraction of the MS bound (rho_I = rho_D)");
+  add_number(c, "--lambda", args->lambda, NumberRule::non_negative(), "weight of the depth term");
+  add_number(c, "--ms-intensity", args->ms_intensity, NumberRule::positive(), "M_I (nats)");
+  add_number(c, "--ms-depth", args->ms_depth, NumberRule::positive(), "M_D (nats)");
+  add_number(c, "--min-valid", args->min_valid, NumberRule::in(0.0, 1.0),
+             "exclude predictions with less valid map (fraction of the image)");
+  add_number(c, "--t-step", args->t_step_m, NumberRule::positive(), "translation step (m)");
+  add_number(c, "--r-step-deg", args->r_step_deg, NumberRule::positive(),
+             "rotation step (degrees)")
+      ->default_str("1.5");
+  add_number(c, "--width", args->width, NumberRule::integer_from(8), "camera width");
+  add_number(c, "--height", args->height, NumberRule::integer_from(8), "camera height");
+  add_number(c, "--pred-downscale", args->downscale, NumberRule::integer_from(1),
+             "predictions at camera size / this");
   c->add_option("--reference",
                 args->reference,
-                "divergence reference: predicted (map at current pose) or frame (last frame)")
-      ->capture_default_str();
-  c->add_option("--actuation-sigma-m", args->actuation_sigma_m, "actuation noise (m per axis)")
-      ->capture_default_str();
-  c->add_option(
-       "--actuation-sigma-rad", args->actuation_sigma_rad, "actuation noise (rad per axis)")
-      ->capture_default_str();
+                "divergence reference: predicted (map at current pose) or frame (last frame)");
+  add_number(c, "--actuation-sigma-m", args->actuation_sigma_m, NumberRule::non_negative(),
+             "actuation noise (m per axis)");
+  add_number(c, "--actuation-sigma-rad", args->actuation_sigma_rad, NumberRule::non_negative(),
+             "actuation noise (rad per axis)");
   c->add_flag("--no-map-metrics", args->no_map_metrics, "skip RER/RCM");
-  c->add_option("--panel-step", args->panel_step, "step of the figure-7 panel (default middle)");
-  c->add_option(
-      "--volume-resolution", args->volume_resolution, "kinfu TSDF voxels per side (0 = default)");
-  c->add_option("--size-ratio", args->size_ratio, "kinfu compute_size_ratio (0 = default)");
-  c->add_option("--out", args->out, "output directory")->required();
+  add_number(c, "--panel-step", args->panel_step, NumberRule::integer_from(-1),
+             "step of the figure-7 panel (-1: none)")
+      ->default_str("the middle step");
+  add_number(c, "--volume-resolution", args->volume_resolution, NumberRule::integer_from(1),
+             "kinfu TSDF voxels per side")
+      ->default_str("the pipeline's");
+  add_number(c, "--size-ratio", args->size_ratio, NumberRule::integer_from(1),
+             "kinfu compute_size_ratio")
+      ->default_str("the pipeline's");
+  c->add_option("-o,--out", args->out, "output directory")->required();
   c->callback([args] { run(*args); });
 }
 

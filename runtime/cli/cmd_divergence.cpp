@@ -6,6 +6,7 @@
 // Each row compares frame t with frame t-K (K = --skip, default 1); `timestamp` is frame t's.
 // delta_d is empty when either frame has too few depth normals
 // (DivergenceOptions::min_valid_normals).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 
@@ -117,20 +119,11 @@ void print_row(std::FILE* out,
   std::fprintf(out, "\n");
 }
 
-std::string source_uri(const std::string& s) {
-  // A plain folder means a TUM folder.
-  if (s.find(':') == std::string::npos || std::filesystem::is_directory(s)) return "tum:" + s;
-  return s;
-}
-
 void run(DivergenceArgs& a) {
-  if (a.skip < 1)
-    throw std::invalid_argument("--skip must be >= 1 (got " + std::to_string(a.skip) + ")");
   if (a.pair.empty() == a.source.empty()) {
     throw std::invalid_argument(
         "give either a SOURCE (e.g. tum:PATH) or --pair RGB1 DEPTH1 RGB2 DEPTH2");
   }
-  if (!(a.depth_scale > 0.0)) throw std::invalid_argument("--depth-scale must be > 0");
   if (a.exposure_mode == "mean") {
     a.options.exposure_mode = runtime::ExposureNormalisation::kMean;
   } else if (a.exposure_mode == "mean-std") {
@@ -185,7 +178,7 @@ void run(DivergenceArgs& a) {
     if (!preset) throw std::invalid_argument("--intrinsics: unknown preset '" + a.intrinsics + "'");
     so.intrinsics = *preset;
   }
-  auto source = runtime::open_source(source_uri(a.source), so);
+  auto source = runtime::open_source(a.source, so);
   print_header(out, variants);
   // Ring of the last skip + 1 signatures: slot i % (skip + 1) holds frame i.
   std::vector<FrameSignature> ring(size_t(a.skip) + 1);
@@ -225,39 +218,34 @@ void add_divergence_command(CLI::App& app) {
   cmd->add_option(
          "--pair", args->pair, "Two RGB-D pairs: RGB1 DEPTH1 RGB2 DEPTH2 (delta of 2 vs 1)")
       ->expected(4);
-  cmd->add_option("--skip", args->skip, "Compare frame t with frame t-K")->capture_default_str();
+  add_number(cmd, "--skip", args->skip, NumberRule::integer_from(1), "Compare frame t with frame t-K");
   cmd->add_option("--measures",
                   args->measures,
                   "Extra columns, comma-separated: emd (grey levels), windowed, exposure");
-  cmd->add_option("-o,--output", args->output, "Write the CSV here instead of stdout");
+  cmd->add_option("-o,--out,--output", args->output,
+                  "Write the CSV here instead of stdout (--output: old spelling)")
+      ->default_str("stdout");
   cmd->add_option("--intrinsics",
                   args->intrinsics,
-                  "Intrinsics preset: auto, tum, freiburg1, freiburg2, freiburg3, icl")
-      ->capture_default_str();
-  cmd->add_option("--depth-scale", args->depth_scale, "--pair only: depth units per metre")
-      ->capture_default_str();
-  cmd->add_option(
-         "--smoothing", args->options.intensity_smoothing, "Pseudo-count per grey-level bin")
-      ->capture_default_str();
-  cmd->add_option(
-         "--depth-smoothing", args->options.depth_smoothing, "Pseudo-weight per sphere bin")
-      ->capture_default_str();
-  cmd->add_option("--rings", args->options.sphere_rings, "Sphere rings N")->capture_default_str();
-  cmd->add_option(
-         "--alpha", args->options.influence_angle_rad, "Influence angle in radians (0 = pi/N)")
-      ->capture_default_str();
-  cmd->add_option("--stride",
-                  args->options.normal_stride_px,
-                  "Compute normals on every K-th pixel in x and y")
-      ->capture_default_str();
-  cmd->add_option("--max-depth-jump",
-                  args->options.max_relative_depth_jump,
-                  "Relative depth jump that ends a surface")
-      ->capture_default_str();
-  cmd->add_option("--windows-x", args->options.window_cols, "Windowed measure: columns")
-      ->capture_default_str();
-  cmd->add_option("--windows-y", args->options.window_rows, "Windowed measure: rows")
-      ->capture_default_str();
+                  "Intrinsics preset: auto, tum, freiburg1, freiburg2, freiburg3, icl");
+  add_number(cmd, "--depth-scale", args->depth_scale, NumberRule::positive(),
+             "--pair only: depth units per metre");
+  add_number(cmd, "--smoothing", args->options.intensity_smoothing, NumberRule::positive(),
+             "Pseudo-count per grey-level bin");
+  add_number(cmd, "--depth-smoothing", args->options.depth_smoothing, NumberRule::positive(),
+             "Pseudo-weight per sphere bin");
+  add_number(cmd, "--rings", args->options.sphere_rings, NumberRule::integer_in(2, 64),
+             "Sphere rings N");
+  add_number(cmd, "--alpha", args->options.influence_angle_rad, NumberRule::in(0.0, M_PI / 2),
+             "Influence angle in radians (0 = pi/N)");
+  add_number(cmd, "--stride", args->options.normal_stride_px, NumberRule::integer_from(1),
+             "Compute normals on every K-th pixel in x and y");
+  add_number(cmd, "--max-depth-jump", args->options.max_relative_depth_jump,
+             NumberRule::positive(), "Relative depth jump that ends a surface");
+  add_number(cmd, "--windows-x", args->options.window_cols, NumberRule::integer_from(1),
+             "Windowed measure: columns");
+  add_number(cmd, "--windows-y", args->options.window_rows, NumberRule::integer_from(1),
+             "Windowed measure: rows");
   cmd->add_option(
          "--exposure-mode", args->exposure_mode, "Exposure normalisation: mean or mean-std")
       ->capture_default_str();

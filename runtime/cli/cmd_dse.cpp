@@ -19,6 +19,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/profiles/dse.hpp"
 #include "slamadapt/profiles/dse_front.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
@@ -266,25 +267,26 @@ void add_dse_command(CLI::App& app) {
              "time, memory, energy and MS parameters; write the Pareto front as a profile file");
   cmd->add_option("--space", a->space, "parameter-space YAML (docs/dse.md)")->required();
   cmd->add_option("--source", a->source, "dataset source string, e.g. tum:PATH")->required();
-  cmd->add_option("--budget", a->budget, "total number of samples (over all shards)")->required();
-  cmd->add_option("--out", a->out, "output folder (samples.csv is resumed if present)")->required();
-  cmd->add_option("--sampler", a->sampler, "random (the paper) or refine (local search on the front)")
-      ->default_val("random");
-  cmd->add_option("--workers", a->workers, "parallel worker processes")->default_val(1);
-  cmd->add_option("--shard", a->shard, "run only ids with id % n == i")->default_val("0/1");
-  cmd->add_option("--seed", a->seed, "sampler seed")->default_val(1);
-  cmd->add_option("--max-frames", a->max_frames, "use the first N frames (0 = all)");
-  cmd->add_option("--cpu-power-w", a->cpu_power_w, "energy model: watts per busy core")
-      ->default_val(2.0);
-  cmd->add_option("--max-lost-fraction", a->max_lost_fraction,
-                  "a sample losing track on more of its frames fails")
-      ->default_val(0.5);
-  cmd->add_option("--sample-timeout", a->sample_timeout_s, "seconds before a sample is killed (0 = none)");
-  cmd->add_option("--refine-initial", a->initial_fraction,
-                  "refine: fraction of the budget sampled at random first")
-      ->default_val(0.3);
-  cmd->add_option("--refine-step", a->step, "refine: perturbation, fraction of a range")
-      ->default_val(0.15);
+  add_number(cmd, "--budget", a->budget, NumberRule::integer_from(1),
+             "total number of samples (over all shards)")
+      ->required();
+  cmd->add_option("-o,--out", a->out, "output folder (samples.csv is resumed if present)")->required();
+  cmd->add_option("--sampler", a->sampler, "random (the paper) or refine (local search on the front)");
+  add_number(cmd, "--workers", a->workers, NumberRule::integer_from(1), "parallel worker processes");
+  cmd->add_option("--shard", a->shard, "run only ids with id % n == i");
+  add_number(cmd, "--seed", a->seed, NumberRule::integer_from(0), "sampler seed");
+  add_number(cmd, "--max-frames", a->max_frames, NumberRule::integer_from(0),
+             "use the first N frames (0 = all)");
+  add_number(cmd, "--cpu-power-w", a->cpu_power_w, NumberRule::non_negative(),
+             "energy model: watts per busy core");
+  add_number(cmd, "--max-lost-fraction", a->max_lost_fraction, NumberRule::in(0.0, 1.0),
+             "a sample losing track on more of its frames fails");
+  add_number(cmd, "--sample-timeout", a->sample_timeout_s, NumberRule::non_negative(),
+             "seconds before a sample is killed (0 = none)");
+  add_number(cmd, "--refine-initial", a->initial_fraction, NumberRule::in(0.0, 1.0),
+             "refine: fraction of the budget sampled at random first");
+  add_number(cmd, "--refine-step", a->step, NumberRule::positive(),
+             "refine: perturbation, fraction of a range");
   cmd->add_option("--time-clock", a->time_clock,
                   "clock of the time objective: cpu (process CPU time; default) or wall")
       ->default_val("cpu");
@@ -297,7 +299,7 @@ void add_dse_command(CLI::App& app) {
   auto merge_in = std::make_shared<std::vector<std::string>>();
   CLI::App* merge = app.add_subcommand(
       "dse-merge", "Merge the samples.csv of several DSE shards into one results file");
-  merge->add_option("--out", *merge_out, "merged results file")->required();
+  merge->add_option("-o,--out", *merge_out, "merged results file")->required();
   merge->add_option("inputs", *merge_in, "shard results files")->required();
   merge->callback([merge_out, merge_in] {
     std::vector<fs::path> inputs(merge_in->begin(), merge_in->end());
@@ -315,7 +317,7 @@ void add_dse_command(CLI::App& app) {
   CLI::App* report = app.add_subcommand(
       "dse-report", "Front (profile file), plots and analysis from an existing results file");
   report->add_option("--results", r->results, "results file (samples.csv or a merge)")->required();
-  report->add_option("--out", r->out, "output folder")->required();
+  report->add_option("-o,--out", r->out, "output folder")->required();
   report->add_option("--dataset", r->dataset, "dataset description for the provenance");
   add_output_options(report, r->output);
   report->callback([r] {
@@ -347,7 +349,8 @@ void add_dse_command(CLI::App& app) {
   hv->add_option("--results", h->results, "results files (samples.csv), one per run")->required();
   hv->add_option("--objectives", h->objectives, "objectives of the hypervolume")
       ->default_val("ate,time");
-  hv->add_option("--first", h->first, "use only the first N sample ids of each run (-1 = all)");
+  add_number(hv, "--first", h->first, NumberRule::integer_from(-1),
+             "use only the first N sample ids of each run (-1 = all)");
   hv->add_option("--pipeline", h->pipeline, "SLAM pipeline the results are for");
   hv->callback([h] {
     const auto objectives = profiles::parse_objectives(h->objectives);

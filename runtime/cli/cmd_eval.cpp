@@ -2,7 +2,7 @@
 // evaluate_ate.py and evaluate_rpe.py (--fixed_delta --delta N --delta_unit f) compute them.
 //
 //   slamadapt eval --gt groundtruth.txt --est estimate.txt [--json] [--max-diff 0.02]
-//                  [--rpe-delta 1] [--offset 0] [--output FILE]
+//                  [--rpe-delta 1] [--offset 0] [-o FILE]
 // Both files are TUM trajectories (`timestamp tx ty tz qx qy qz qw`). A malformed line is an error
 // naming the file and line. See docs/metrics.md.
 #include <cstdio>
@@ -15,6 +15,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/trajectory.hpp"
 
@@ -114,17 +115,15 @@ void add_eval_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_flag("--json", args->json, "print JSON instead of text");
-  cmd->add_option("--max-diff", args->max_diff_s,
-                  "largest timestamp difference of an association, seconds")
-      ->capture_default_str()
-      ->check(CLI::Range(1e-6, 3600.0));
-  cmd->add_option("--rpe-delta", args->rpe_delta_frames, "RPE over this many estimate frames")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--offset", args->offset_s,
-                  "time offset added to the estimate's stamps, seconds")
-      ->capture_default_str();
-  cmd->add_option("--output,-o", args->output, "write the report to this file instead of stdout");
+  add_number(cmd, "--max-diff", args->max_diff_s, NumberRule::in(1e-6, 3600.0),
+             "largest timestamp difference of an association, seconds");
+  add_number(cmd, "--rpe-delta", args->rpe_delta_frames, NumberRule::integer_in(1, 1000000),
+             "RPE over this many estimate frames");
+  add_number(cmd, "--offset", args->offset_s, NumberRule::any(),
+             "time offset added to the estimate's stamps, seconds");
+  cmd->add_option("-o,--out,--output", args->output,
+                  "write the report to this file instead of stdout (--output: old spelling)")
+      ->default_str("stdout");
   cmd->callback([args] { run_eval(*args); });
 }
 

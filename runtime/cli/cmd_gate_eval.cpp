@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/lab/gate_eval.hpp"
 #include "slamadapt/slam/factory.hpp"
 #include "slamadapt/slam/params.hpp"
@@ -58,19 +59,14 @@ std::vector<std::string> split(const std::string& text) {
   return items;
 }
 
-/// "0.25" or "1/4".
-bool parse_number(const std::string& text, double& value) {
-  const char* s = text.c_str();
-  char* end = nullptr;
-  value = std::strtod(s, &end);
-  if (end == s) return false;
-  if (*end == '/') {
-    const char* d = end + 1;
-    const double denominator = std::strtod(d, &end);
-    if (end == d || !(denominator != 0.0)) return false;
-    value /= denominator;
-  }
-  return *end == '\0' && std::isfinite(value);
+/// "0.25" or "1/4", each part read by the strict parser.
+double parse_fraction(const std::string& text, const std::string& what) {
+  const auto slash = text.find('/');
+  if (slash == std::string::npos) return parse_number(text, what);
+  const double numerator = parse_number(text.substr(0, slash), what + " numerator");
+  const double denominator =
+      parse_number(text.substr(slash + 1), what + " denominator", NumberRule{0.0, 1e300, true});
+  return numerator / denominator;
 }
 
 /// A comma-separated list of numbers (or a/b fractions); "" or "none" is the empty list when
@@ -82,12 +78,7 @@ std::vector<double> parse_numbers(const std::string& text, const char* option, b
     throw std::invalid_argument(std::string(option) + ": empty list");
   }
   for (const std::string& item : split(text)) {
-    double v = 0.0;
-    if (!parse_number(item, v)) {
-      throw std::invalid_argument(std::string(option) + " '" + text + "': '" + item +
-                                  "' is not a number (expected e.g. 0.5,1/3)");
-    }
-    values.push_back(v);
+    values.push_back(parse_fraction(item, std::string(option) + " '" + text + "' (e.g. 0.5,1/3): item"));
   }
   return values;
 }
@@ -191,12 +182,10 @@ void add_gate_eval_command(CLI::App& app) {
                   args->nearby,
                   "Nearby budgets of each gate, as factors of F, comma-separated, or none")
       ->capture_default_str();
-  cmd->add_option("--segments",
-                  args->segments,
-                  "Also evaluate N equal consecutive parts of the stream, each as its own stream")
-      ->capture_default_str();
-  cmd->add_option("--max-frames", args->max_frames, "Use only the first N frames (0 = all)")
-      ->capture_default_str();
+  add_number(cmd, "--segments", args->segments, NumberRule::integer_from(0),
+             "Also evaluate N equal consecutive parts of the stream, each as its own stream");
+  add_number(cmd, "--max-frames", args->max_frames, NumberRule::integer_from(0),
+             "Use only the first N frames (0 = all)");
   cmd->add_option("--pipeline", args->pipeline, "SLAM pipeline name")->capture_default_str();
   cmd->add_option("--set",
                   args->set,

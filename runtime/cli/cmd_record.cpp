@@ -1,12 +1,14 @@
-// `slamadapt record SOURCE OUT_DIR [--frames N] [--overwrite]`: saves any source as a TUM RGB-D
+// `slamadapt record SOURCE OUT_DIR|-o OUT_DIR [--frames N] [--overwrite]`: saves any source as a TUM RGB-D
 // folder (rgb/, depth/ 16-bit PNG x5000, rgb.txt, depth.txt, groundtruth.txt), readable back with
 // `tum:OUT_DIR` and by TUM's and evo's tools. See docs/sources.md.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/runtime/sources/tum_writer.hpp"
 
@@ -16,7 +18,7 @@ void add_record_command(CLI::App& app) {
   struct Args {
     std::string source;
     std::string out_dir;
-    long long frames = -1;
+    std::optional<long long> frames;  ///< unset: the whole source
     bool overwrite = false;
   };
   auto args = std::make_shared<Args>();
@@ -25,9 +27,9 @@ void add_record_command(CLI::App& app) {
   cmd->add_option("source", args->source,
                   "Source string, e.g. synthetic:drone?seed=2, tum:PATH, openni2: (see docs/sources.md)")
       ->required();
-  cmd->add_option("out_dir", args->out_dir, "Folder to write (created)")->required();
-  cmd->add_option("--frames", args->frames, "Stop after N frames (default: the whole source)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("out_dir,-o,--out", args->out_dir, "Folder to write (created)")->required();
+  add_number(cmd, "--frames", args->frames, NumberRule::integer_from(0), "Stop after N frames")
+      ->default_str("the whole source");
   cmd->add_flag("--overwrite", args->overwrite, "Write into a folder that already holds rgb.txt");
   cmd->callback([args] {
     auto source = runtime::open_source(args->source);
@@ -35,7 +37,7 @@ void add_record_command(CLI::App& app) {
       std::fprintf(stderr, "slamadapt record: warning: %s\n", warning.c_str());
     }
     const runtime::RecordResult result =
-        runtime::record_to_tum(*source, args->out_dir, args->frames, args->overwrite);
+        runtime::record_to_tum(*source, args->out_dir, args->frames.value_or(-1), args->overwrite);
     std::printf("%s\nwrote %lld frames to %s", source->info().description.c_str(),
                 static_cast<long long>(result.frames_written), args->out_dir.c_str());
     if (result.frames_skipped > 0) {

@@ -20,13 +20,14 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "commands.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
@@ -55,27 +56,27 @@ struct RunArgs {
   std::string profiles;
   std::string pipeline = std::string(slam::kDefaultPipeline);
   std::string battery = "sim";
-  double target_ate_m = 0.0;
-  double frame_budget_ms = 0.0;
+  // Numbers left unset keep the runtime's defaults (RuntimeOptions; shown by --help).
+  std::optional<double> target_ate_m, frame_budget_ms;
   bool realtime = false;
   double speed = 1.0;
   std::string out;
-  std::int64_t max_frames = 0;
+  std::int64_t max_frames = 0;  ///< 0: all
   std::string gate;  ///< empty: divergence, or budget with --keep-fraction / --max-slam-fps
-  double keep_fraction = 0.0;  ///< 0: not given
-  double max_slam_fps = 0.0;   ///< 0: not given
+  std::optional<double> keep_fraction;
+  std::optional<double> max_slam_fps;
   double stream_fps = 30.0;    ///< the source's nominal rate (set after opening it)
   std::string tau_i, tau_d;
-  double gamma = 0.0, kappa = 0.0, max_gap_s = 0.0, backlog_weight = -1.0;
+  std::optional<double> gamma, kappa, max_gap_s, backlog_weight;
   std::string law;
   bool no_switching = false;
   std::string statistic;
-  double min_dwell_s = -1.0, down_dwell_s = -1.0, down_margin = 0.0;
+  std::optional<double> min_dwell_s, down_dwell_s, down_margin;
   std::string initial_profile;
   std::string intensity_measure;
-  double watchdog_s = 0.0;
+  std::optional<double> watchdog_s;
   std::string on_fault = "restart";
-  int input_queue = 0, slam_queue = 0;
+  std::optional<int> input_queue, slam_queue;
   std::vector<std::string> set;
   bool quiet = false;
   int dds_domain = -1;  ///< < 0: no DDS
@@ -84,25 +85,23 @@ struct RunArgs {
   bool no_plot = false;
 };
 
-/// "MIN" or "MIN:MAX" for a threshold range.
+/// "MIN" or "MIN:MAX" for a threshold range, nats.
 void parse_range(const std::string& text, const char* option, double& lo, double& hi) {
   if (text.empty()) return;
   const auto colon = text.find(':');
-  try {
-    std::size_t used = 0;
-    lo = std::stod(text.substr(0, colon), &used);
-    hi = colon == std::string::npos ? lo : std::stod(text.substr(colon + 1));
-  } catch (const std::exception&) {
-    throw std::invalid_argument(std::string(option) + " '" + text +
-                                "': expected MIN or MIN:MAX (nats)");
-  }
+  const std::string what = std::string(option) + " '" + text + "' (MIN or MIN:MAX, nats):";
+  lo = parse_number(text.substr(0, colon), what + " MIN", NumberRule::non_negative());
+  hi = colon == std::string::npos
+           ? lo
+           : parse_number(text.substr(colon + 1), what + " MAX", NumberRule::non_negative());
+  if (hi < lo) throw std::invalid_argument(what + " MAX is below MIN");
 }
 
 RuntimeOptions make_options(const RunArgs& a) {
   RuntimeOptions o;
   o.block_when_full = !a.realtime;
   // --keep-fraction / --max-slam-fps alone mean the budget gate.
-  const bool budget_given = a.keep_fraction > 0.0 || a.max_slam_fps > 0.0;
+  const bool budget_given = a.keep_fraction || a.max_slam_fps;
   try {
     apply_gate_spec(a.gate.empty() ? (budget_given ? "budget" : "divergence") : a.gate, o);
   } catch (const std::invalid_argument& e) {
@@ -112,25 +111,19 @@ RuntimeOptions make_options(const RunArgs& a) {
     throw std::invalid_argument("--keep-fraction / --max-slam-fps need the budget gate (--gate "
                                 "budget[:MEASURES]), not '" + a.gate + "'");
   }
-  if (a.keep_fraction != 0.0) {
-    if (!(a.keep_fraction > 0.0 && a.keep_fraction <= 1.0)) {
-      throw std::invalid_argument("--keep-fraction " + std::to_string(a.keep_fraction) +
-                                  ": must be in (0, 1]");
-    }
-    o.gate.budget.keep_fraction = a.keep_fraction;
-  }
-  if (a.max_slam_fps != 0.0) {
-    if (a.keep_fraction != 0.0) {
+  if (a.keep_fraction) o.gate.budget.keep_fraction = *a.keep_fraction;
+  if (a.max_slam_fps) {
+    if (a.keep_fraction) {
       throw std::invalid_argument("give --keep-fraction or --max-slam-fps, not both");
     }
-    o.gate.budget.keep_fraction = policies::keep_fraction_for_rate(a.max_slam_fps, a.stream_fps);
+    o.gate.budget.keep_fraction = policies::keep_fraction_for_rate(*a.max_slam_fps, a.stream_fps);
   }
   parse_range(a.tau_i, "--tau-i", o.gate.tau_min_intensity, o.gate.tau_max_intensity);
   parse_range(a.tau_d, "--tau-d", o.gate.tau_min_depth, o.gate.tau_max_depth);
-  if (a.gamma > 0) o.gate.gamma = a.gamma;
-  if (a.kappa > 0) o.gate.kappa = a.kappa;
-  if (a.max_gap_s > 0) o.gate.max_gap_s = a.max_gap_s;
-  if (a.backlog_weight >= 0) o.gate.backlog_weight = a.backlog_weight;
+  if (a.gamma) o.gate.gamma = *a.gamma;
+  if (a.kappa) o.gate.kappa = *a.kappa;
+  if (a.max_gap_s) o.gate.max_gap_s = *a.max_gap_s;
+  if (a.backlog_weight) o.gate.backlog_weight = *a.backlog_weight;
   if (!a.law.empty()) {
     if (a.law == "power") o.gate.law = policies::ThresholdLaw::kPower;
     else if (a.law == "linear") o.gate.law = policies::ThresholdLaw::kLinear;
@@ -145,11 +138,11 @@ RuntimeOptions make_options(const RunArgs& a) {
   } else {
     throw std::invalid_argument("--switch-statistic '" + a.statistic + "': expected raw or quantile");
   }
-  if (a.min_dwell_s >= 0) o.switcher.min_dwell_s = a.min_dwell_s;
-  if (a.down_dwell_s >= 0) o.switcher.down_dwell_s = a.down_dwell_s;
-  if (a.down_margin > 0) o.switcher.down_margin = a.down_margin;
-  if (a.target_ate_m > 0) o.targets.max_ate_m = a.target_ate_m;
-  if (a.frame_budget_ms > 0) o.targets.frame_budget_ms = a.frame_budget_ms;
+  if (a.min_dwell_s) o.switcher.min_dwell_s = *a.min_dwell_s;
+  if (a.down_dwell_s) o.switcher.down_dwell_s = *a.down_dwell_s;
+  if (a.down_margin) o.switcher.down_margin = *a.down_margin;
+  if (a.target_ate_m) o.targets.max_ate_m = *a.target_ate_m;
+  if (a.frame_budget_ms) o.targets.frame_budget_ms = *a.frame_budget_ms;
   o.initial_profile = a.initial_profile;
   if (!a.intensity_measure.empty()) {
     const auto m = runtime::parse_measure(a.intensity_measure);
@@ -160,7 +153,7 @@ RuntimeOptions make_options(const RunArgs& a) {
     o.intensity_measure = *m;
     o.divergence.measures.add(*m);
   }
-  if (a.watchdog_s > 0) o.slam_watchdog_timeout_s = a.watchdog_s;
+  if (a.watchdog_s) o.slam_watchdog_timeout_s = *a.watchdog_s;
   if (a.on_fault == "restart") {
     o.on_slam_fault = runtime::FaultPolicy::kRestartPipeline;
   } else if (a.on_fault == "stop") {
@@ -168,32 +161,17 @@ RuntimeOptions make_options(const RunArgs& a) {
   } else {
     throw std::invalid_argument("--on-fault '" + a.on_fault + "': expected restart or stop");
   }
-  if (a.input_queue > 0) o.input_queue_capacity = std::size_t(a.input_queue);
-  if (a.slam_queue > 0) o.slam_queue_capacity = std::size_t(a.slam_queue);
+  if (a.input_queue) o.input_queue_capacity = std::size_t(*a.input_queue);
+  if (a.slam_queue) o.slam_queue_capacity = std::size_t(*a.slam_queue);
   o.validate();
   return o;
 }
 
 /// The simulated battery's options from a "sim[:k=v,...]" spec, so that the energy model charged
-/// per frame is the battery's own; defaults otherwise.
+/// per frame is the battery's own; defaults for any other battery.
 policies::SimulatedBatteryOptions energy_model_of(const std::string& spec) {
-  policies::SimulatedBatteryOptions o;
-  if (spec.rfind("sim", 0) != 0) return o;
-  const auto colon = spec.find(':');
-  if (colon == std::string::npos) return o;
-  std::stringstream ss(spec.substr(colon + 1));
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto eq = item.find('=');
-    if (eq == std::string::npos) continue;
-    const std::string key = item.substr(0, eq);
-    const double v = std::atof(item.c_str() + eq + 1);
-    if (key == "capacity_j") o.capacity_j = v;
-    if (key == "initial") o.initial_state_of_charge = v;
-    if (key == "idle_w") o.idle_power_w = v;
-    if (key == "processing_w") o.processing_power_w = v;
-  }
-  return o;
+  if (spec != "sim" && spec.rfind("sim:", 0) != 0) return {};
+  return runtime::parse_simulated_battery(spec);
 }
 
 void print_summary(const RunArgs& a, const runtime::RunSummary& s,
@@ -393,53 +371,91 @@ void add_run_command(CLI::App& app) {
       "run",
       "Run a frame source through the runtime (divergence, battery-aware gate, profile switching) "
       "into SLAM; with no arguments: the synthetic scene, shipped profiles, simulated battery");
+  const RuntimeOptions defaults;
   cmd->add_option("--source", args->source,
-                  "Frame source: tum:PATH, icl:PATH, synthetic:PRESET?seed=N, openni2:DEVICE "
-                  "(default " + std::string(runtime::kDefaultSourceUri) + ")");
+                  "Frame source: tum:PATH, icl:PATH, synthetic:PRESET?seed=N, openni2:DEVICE, or "
+                  "a plain TUM-layout folder (docs/sources.md)")
+      ->default_str(std::string(runtime::kDefaultSourceUri));
   cmd->add_option("--profiles", args->profiles,
-                  "Profile file or folder (default: the shipped profiles for the pipeline; 'none': "
-                  "one profile with the pipeline's defaults)");
-  cmd->add_option("--pipeline", args->pipeline, "SLAM pipeline name (default kinfu)");
+                  "Profile file or folder ('none': one profile with the pipeline's defaults)")
+      ->default_str("the shipped profiles for the pipeline");
+  cmd->add_option("--pipeline", args->pipeline, "SLAM pipeline name");
   cmd->add_option("--battery", args->battery,
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
                   "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
-                  "needs --dds-domain) (default sim)");
-  cmd->add_option("--target-ate", args->target_ate_m, "Application's maximum ATE, metres");
-  cmd->add_option("--frame-budget-ms", args->frame_budget_ms, "Maximum SLAM time per frame, ms");
+                  "needs --dds-domain)");
+  add_number(cmd, "--target-ate", args->target_ate_m, NumberRule::positive(),
+             "Application's maximum ATE, metres")
+      ->default_str("none");
+  add_number(cmd, "--frame-budget-ms", args->frame_budget_ms, NumberRule::positive(),
+             "Maximum SLAM time per frame, ms")
+      ->default_str("none");
   cmd->add_flag("--realtime", args->realtime,
                 "Play recorded data at its recorded rate; frames the runtime cannot take are dropped "
                 "(default: as fast as consumed, nothing dropped for lack of room)");
-  cmd->add_option("--speed", args->speed, "Real-time playback speed factor (default 1)");
-  cmd->add_option("--out", args->out, "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png");
-  cmd->add_option("--max-frames", args->max_frames, "Stop after this many source frames");
+  add_number(cmd, "--speed", args->speed, NumberRule::positive(), "Real-time playback speed factor");
+  cmd->add_option("-o,--out,--output", args->out,
+                  "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png "
+                  "(--output: old spelling)")
+      ->default_str("none");
+  add_number(cmd, "--max-frames", args->max_frames, NumberRule::integer_from(0),
+             "Stop after this many source frames (0 = all)");
   cmd->add_option("--gate", args->gate,
-                  "divergence (default) | every | fixed:K[:P] (keep 1 in K from frame P) | "
+                  "divergence | every | fixed:K[:P] (keep 1 in K from frame P) | "
                   "budget[:M1+M2][@guard] (hold --keep-fraction with motion measures; default "
-                  "measure photometric; @guard: SLAM's tracking quality forces keeps)");
-  cmd->add_option("--keep-fraction", args->keep_fraction,
-                  "Budget gate: keep this fraction of the frames, in (0, 1] (implies --gate budget)");
-  cmd->add_option("--max-slam-fps", args->max_slam_fps,
-                  "Budget gate: at most this many SLAM frames per second of stream (implies --gate "
-                  "budget)");
-  cmd->add_option("--tau-i", args->tau_i, "Intensity threshold range MIN[:MAX], nats");
-  cmd->add_option("--tau-d", args->tau_d, "Depth threshold range MIN[:MAX], nats");
-  cmd->add_option("--law", args->law, "Threshold law of the battery: power (default) | linear | constant");
-  cmd->add_option("--gamma", args->gamma, "Exponent of the power law (default 2)");
-  cmd->add_option("--kappa", args->kappa, "Cap: tau <= kappa * active profile's MS bound (default 0.5)");
-  cmd->add_option("--max-gap", args->max_gap_s, "Keep a frame when this long passed since the last kept one, s");
-  cmd->add_option("--backlog-weight", args->backlog_weight, "Threshold pressure per unit of SLAM backlog");
+                  "measure photometric; @guard: SLAM's tracking quality forces keeps)")
+      ->default_str("divergence, or budget with --keep-fraction / --max-slam-fps");
+  add_number(cmd, "--keep-fraction", args->keep_fraction, NumberRule{0.0, 1.0, true},
+             "Budget gate: keep this fraction of the frames (implies --gate budget)")
+      ->default_str(format_number(defaults.gate.budget.keep_fraction));
+  add_number(cmd, "--max-slam-fps", args->max_slam_fps, NumberRule::positive(),
+             "Budget gate: at most this many SLAM frames per second of stream (implies --gate "
+             "budget)")
+      ->default_str("none");
+  cmd->add_option("--tau-i", args->tau_i, "Intensity threshold range MIN[:MAX], nats")
+      ->default_str(format_number(defaults.gate.tau_min_intensity) + ":" +
+                    format_number(defaults.gate.tau_max_intensity));
+  cmd->add_option("--tau-d", args->tau_d, "Depth threshold range MIN[:MAX], nats")
+      ->default_str(format_number(defaults.gate.tau_min_depth) + ":" +
+                    format_number(defaults.gate.tau_max_depth));
+  cmd->add_option("--law", args->law, "Threshold law of the battery: power | linear | constant")
+      ->default_str("power");
+  add_number(cmd, "--gamma", args->gamma, NumberRule::positive(), "Exponent of the power law")
+      ->default_str(format_number(defaults.gate.gamma));
+  add_number(cmd, "--kappa", args->kappa, NumberRule{0.0, 1.0, true},
+             "Cap: tau <= kappa * active profile's MS bound")
+      ->default_str(format_number(defaults.gate.kappa));
+  add_number(cmd, "--max-gap", args->max_gap_s, NumberRule::positive(),
+             "Keep a frame when this long passed since the last kept one, s")
+      ->default_str(format_number(defaults.gate.max_gap_s));
+  add_number(cmd, "--backlog-weight", args->backlog_weight, NumberRule::non_negative(),
+             "Threshold pressure per unit of SLAM backlog")
+      ->default_str(format_number(defaults.gate.backlog_weight));
   cmd->add_flag("--no-switching", args->no_switching, "Keep the initial profile (commands still apply)");
-  cmd->add_option("--switch-statistic", args->statistic, "raw | quantile (default)");
-  cmd->add_option("--min-dwell", args->min_dwell_s, "Minimum time between switches, s");
-  cmd->add_option("--down-dwell", args->down_dwell_s, "Calm time before switching down, s");
-  cmd->add_option("--down-margin", args->down_margin, "Calm means s <= margin * cheaper bound");
-  cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with");
+  cmd->add_option("--switch-statistic", args->statistic, "raw | quantile")->default_str("quantile");
+  add_number(cmd, "--min-dwell", args->min_dwell_s, NumberRule::non_negative(),
+             "Minimum time between switches, s")
+      ->default_str(format_number(defaults.switcher.min_dwell_s));
+  add_number(cmd, "--down-dwell", args->down_dwell_s, NumberRule::non_negative(),
+             "Calm time before switching down, s")
+      ->default_str(format_number(defaults.switcher.down_dwell_s));
+  add_number(cmd, "--down-margin", args->down_margin, NumberRule{0.0, 1.0, true},
+             "Calm means s <= margin * cheaper bound")
+      ->default_str(format_number(defaults.switcher.down_margin));
+  cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with")
+      ->default_str("the cheapest eligible");
   cmd->add_option("--intensity-measure", args->intensity_measure,
-                  "Intensity measure of the divergence gate and the switcher: intensity_kl (default), exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units");
-  cmd->add_option("--watchdog", args->watchdog_s, "SLAM stall timeout, s (default 5)");
-  cmd->add_option("--on-fault", args->on_fault, "restart (default) | stop");
-  cmd->add_option("--input-queue", args->input_queue, "Input queue capacity (default 4)");
-  cmd->add_option("--slam-queue", args->slam_queue, "SLAM queue capacity (default 2)");
+                  "Intensity measure of the divergence gate and the switcher: intensity_kl, exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units")
+      ->default_str("intensity_kl");
+  add_number(cmd, "--watchdog", args->watchdog_s, NumberRule::positive(), "SLAM stall timeout, s")
+      ->default_str(format_number(defaults.slam_watchdog_timeout_s));
+  cmd->add_option("--on-fault", args->on_fault, "restart | stop");
+  add_number(cmd, "--input-queue", args->input_queue, NumberRule::integer_from(1),
+             "Input queue capacity, frames")
+      ->default_str(std::to_string(defaults.input_queue_capacity));
+  add_number(cmd, "--slam-queue", args->slam_queue, NumberRule::integer_from(1),
+             "SLAM queue capacity, frames")
+      ->default_str(std::to_string(defaults.slam_queue_capacity));
   cmd->add_option("--set", args->set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");
   cmd->add_flag("--quiet", args->quiet, "No progress line");
   cmd->add_option("--dds-domain", args->dds_domain,

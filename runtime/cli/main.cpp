@@ -1,6 +1,9 @@
 // The `slamadapt` program: one binary, one sub-command per job (see `slamadapt --help`).
 #include <cstdio>
 #include <exception>
+#include <functional>
+#include <string>
+#include <utility>
 
 #include "commands.hpp"
 
@@ -8,6 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{"slamadapt: run-time adaptation middleware for embedded RGB-D SLAM"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "slamadapt 0.1.0");
+  // Every option shows its default in --help (options without one say what applies instead).
+  app.option_defaults()->always_capture_default();
   slamadapt::cli::add_divergence_command(app);
   slamadapt::cli::add_echo_command(app);
   slamadapt::cli::add_eval_command(app);
@@ -17,6 +22,20 @@ int main(int argc, char** argv) {
   slamadapt::cli::add_record_command(app);
   slamadapt::cli::add_active_sim_command(app);
   slamadapt::cli::add_gate_eval_command(app);
+  // CLI11 would say "The following arguments were not expected"; name the sub-command instead.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : std::as_const(app).get_subcommands(std::function<bool(const CLI::App*)>{})) {
+      found = found || sub->check_name(argv[1]);
+      if (!sub->get_group().empty()) known.append(known.empty() ? "" : ", ").append(sub->get_name());
+    }
+    if (!found) {
+      std::fprintf(stderr, "slamadapt: unknown sub-command '%s' (known: %s; see slamadapt --help)\n",
+                   argv[1], known.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

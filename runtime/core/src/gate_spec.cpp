@@ -1,19 +1,17 @@
 #include "slamadapt/runtime/core/gate_spec.hpp"
 
-#include <charconv>
+#include <limits>
 #include <stdexcept>
+#include <string>
+
+#include "slamadapt/slam/parse_number.hpp"
 
 namespace slamadapt::runtime {
 namespace {
 
 int parse_int(std::string_view spec, std::string_view text, const char* what) {
-  int v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size()) {
-    throw std::invalid_argument("gate '" + std::string(spec) + "': " + what + " '" +
-                                std::string(text) + "' is not an integer");
-  }
-  return v;
+  return int(parse_integer(text, "gate '" + std::string(spec) + "': " + what,
+                           NumberRule::integer_in(0, std::numeric_limits<int>::max())));
 }
 
 }  // namespace

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
 
 #include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/slam/parse_number.hpp"
 
 namespace slamadapt::runtime {
 
@@ -24,11 +26,9 @@ std::string_view trim(std::string_view s) {
 }
 
 bool parse_double(std::string_view text, double& out) {
-  text = trim(text);
-  if (text.empty()) return false;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, out);
-  return ec == std::errc() && ptr == end;
+  const std::optional<double> value = to_number(trim(text));
+  if (value) out = *value;
+  return value.has_value();
 }
 
 class FixedBattery final : public BatteryReader {
@@ -149,6 +149,45 @@ std::unique_ptr<BatteryReader> make_simulated_battery(
   return std::make_unique<SimulatedBatteryReader>(options);
 }
 
+policies::SimulatedBatteryOptions parse_simulated_battery(const std::string& spec) {
+  if (spec.rfind("sim", 0) != 0 || (spec.size() > 3 && spec[3] != ':')) {
+    throw std::invalid_argument("battery '" + spec + "': not a sim[:key=value,...] spec");
+  }
+  const std::string arg = spec.size() > 4 ? spec.substr(4) : std::string();
+  policies::SimulatedBatteryOptions options;
+  std::string_view rest = arg;
+  while (!rest.empty()) {
+    const auto comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+    const auto eq = item.find('=');
+    double value = 0.0;
+    if (eq == std::string_view::npos || !parse_double(item.substr(eq + 1), value)) {
+      throw std::invalid_argument("battery '" + spec + "': '" + std::string(item) +
+                                  "' is not key=number");
+    }
+    const std::string_view key = trim(item.substr(0, eq));
+    if (key == "capacity_j") {
+      options.capacity_j = value;
+    } else if (key == "initial") {
+      options.initial_state_of_charge = value;
+    } else if (key == "idle_w") {
+      options.idle_power_w = value;
+    } else if (key == "processing_w") {
+      options.processing_power_w = value;
+    } else {
+      throw std::invalid_argument("battery '" + spec + "': unknown key '" + std::string(key) +
+                                  "' (known: capacity_j, initial, idle_w, processing_w)");
+    }
+  }
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("battery '" + spec + "': " + e.what());
+  }
+  return options;
+}
+
 std::unique_ptr<BatteryReader> make_battery_reader(const std::string& spec) {
   const auto colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
@@ -171,40 +210,7 @@ std::unique_ptr<BatteryReader> make_battery_reader(const std::string& spec) {
     if (arg.empty()) throw std::invalid_argument("battery '" + spec + "': script needs a file" + usage);
     return make_scripted_battery(arg);
   }
-  if (kind == "sim") {
-    policies::SimulatedBatteryOptions options;
-    std::string_view rest = arg;
-    while (!rest.empty()) {
-      const auto comma = rest.find(',');
-      const std::string_view item = rest.substr(0, comma);
-      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
-      const auto eq = item.find('=');
-      double value = 0.0;
-      if (eq == std::string_view::npos || !parse_double(item.substr(eq + 1), value)) {
-        throw std::invalid_argument("battery '" + spec + "': '" + std::string(item) +
-                                    "' is not key=number");
-      }
-      const std::string_view key = trim(item.substr(0, eq));
-      if (key == "capacity_j") {
-        options.capacity_j = value;
-      } else if (key == "initial") {
-        options.initial_state_of_charge = value;
-      } else if (key == "idle_w") {
-        options.idle_power_w = value;
-      } else if (key == "processing_w") {
-        options.processing_power_w = value;
-      } else {
-        throw std::invalid_argument("battery '" + spec + "': unknown key '" + std::string(key) +
-                                    "' (known: capacity_j, initial, idle_w, processing_w)");
-      }
-    }
-    try {
-      options.validate();
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument("battery '" + spec + "': " + e.what());
-    }
-    return make_simulated_battery(options);
-  }
+  if (kind == "sim") return make_simulated_battery(parse_simulated_battery(spec));
   throw std::invalid_argument("battery '" + spec + "': unknown kind '" + kind + "'" + usage);
 }
 

@@ -1,10 +1,14 @@
 // open_source: parses the source string and dispatches to the scheme's factory.
-#include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <mutex>
 #include <stdexcept>
+#include <vector>
 
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "slamadapt/slam/parse_number.hpp"
 #include "source_factories.hpp"
 
 namespace slamadapt::runtime {
@@ -45,8 +49,29 @@ bool parse_bool(const std::string& value, bool& out) {
   throw SourceError(uri + ": bad value '" + value + "' for '" + key + "' (expected " + expected + ")");
 }
 
+double number(const std::string& uri, const std::string& key, const std::string& value,
+              const NumberRule& rule) {
+  try {
+    return parse_number(value, "key '" + key + "'", rule);
+  } catch (const std::invalid_argument& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  }
+}
+
+std::int64_t integer(const std::string& uri, const std::string& key, const std::string& value,
+                     const NumberRule& rule) {
+  try {
+    return parse_integer(value, "key '" + key + "'", rule);
+  } catch (const std::invalid_argument& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  }
+}
+
 // Applies the keys every scheme understands to `options`; leaves the others in `params`.
 void apply_common(const std::string& uri, detail::QueryParams& params, SourceOptions& options) {
+  std::map<std::string, double> pinhole_keys;
+  std::string calibration_file;
+  bool depth_scale_given = false;
   for (auto it = params.begin(); it != params.end();) {
     const std::string& key = it->first;
     const std::string& value = it->second;
@@ -57,10 +82,7 @@ void apply_common(const std::string& uri, detail::QueryParams& params, SourceOpt
       else if (v == "realtime" || v == "real-time") options.playback = PlaybackMode::kRealTime;
       else bad_value(uri, key, value, "fast or realtime");
     } else if (key == "speed") {
-      char* end = nullptr;
-      options.speed = std::strtod(value.c_str(), &end);
-      if (value.empty() || *end != '\0' || !(options.speed > 0.0) || !std::isfinite(options.speed))
-        bad_value(uri, key, value, "a number > 0");
+      options.speed = number(uri, key, value, NumberRule::positive());
     } else if (key == "intrinsics") {
       const auto preset = parse_intrinsics_preset(value);
       if (!preset) bad_value(uri, key, value, "auto, tum, freiburg1, freiburg2, freiburg3 or icl");
@@ -72,15 +94,37 @@ void apply_common(const std::string& uri, detail::QueryParams& params, SourceOpt
     } else if (key == "colour" || key == "color") {
       if (!parse_bool(value, options.load_colour)) bad_value(uri, key, value, "0 or 1");
     } else if (key == "max_frames") {
-      std::int64_t n = 0;
-      const auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
-      if (ec != std::errc() || ptr != value.data() + value.size() || n < 0)
-        bad_value(uri, key, value, "an integer >= 0");
-      options.max_frames = n;
+      options.max_frames = integer(uri, key, value, NumberRule::integer_from(0));
+    } else if (key == "depth_scale") {
+      options.depth_scale = number(uri, key, value, NumberRule::positive());
+      depth_scale_given = true;
+    } else if (key == "calibration") {
+      calibration_file = value;
+    } else if (key == "fx" || key == "fy") {
+      pinhole_keys[key] = number(uri, key, value, NumberRule::positive());
+    } else if (key == "cx" || key == "cy") {
+      pinhole_keys[key] = number(uri, key, value, NumberRule::any());
     } else {
       known = false;
     }
     it = known ? params.erase(it) : std::next(it);
+  }
+  if (!calibration_file.empty()) {
+    if (!pinhole_keys.empty()) {
+      throw SourceError("source '" + uri + "': give calibration=FILE or fx, fy, cx, cy, not both");
+    }
+    const CalibrationFile file = read_calibration_file(calibration_file);
+    options.pinhole = file.pinhole;
+    if (file.depth_scale && !depth_scale_given) options.depth_scale = *file.depth_scale;
+  } else if (!pinhole_keys.empty()) {
+    for (const char* key : {"fx", "fy", "cx", "cy"}) {
+      if (!pinhole_keys.count(key)) {
+        throw SourceError("source '" + uri + "': key '" + key +
+                          "' missing: fx, fy, cx and cy are given together (pixels)");
+      }
+    }
+    options.pinhole = Intrinsics{pinhole_keys["fx"], pinhole_keys["fy"], pinhole_keys["cx"],
+                                 pinhole_keys["cy"]};
   }
 }
 
@@ -113,6 +157,39 @@ Calibration calibration_of(IntrinsicsPreset preset) {
   throw std::invalid_argument("calibration_of: kAuto is resolved per scheme and has no calibration");
 }
 
+CalibrationFile read_calibration_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SourceError("calibration file " + path + ": cannot open it");
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::istringstream fields(line);
+    std::vector<std::string> f;
+    for (std::string field; fields >> field;) f.push_back(field);
+    if (f.empty() || f.front().front() == '#') continue;
+    const std::string where = path + ":" + std::to_string(line_no) + ":";
+    if (f.size() != 4 && f.size() != 5) {
+      throw SourceError(where + " expected 'fx fy cx cy [depth_scale]', got " +
+                        std::to_string(f.size()) + " fields");
+    }
+    CalibrationFile c;
+    try {
+      c.pinhole.fx = parse_number(f[0], where + " fx", NumberRule::positive());
+      c.pinhole.fy = parse_number(f[1], where + " fy", NumberRule::positive());
+      c.pinhole.cx = parse_number(f[2], where + " cx", NumberRule::any());
+      c.pinhole.cy = parse_number(f[3], where + " cy", NumberRule::any());
+      if (f.size() == 5) {
+        c.depth_scale = parse_number(f[4], where + " depth_scale", NumberRule::positive());
+      }
+    } catch (const std::invalid_argument& e) {
+      throw SourceError(std::string("calibration file ") + e.what());
+    }
+    return c;
+  }
+  throw SourceError("calibration file " + path + ": no 'fx fy cx cy' line");
+}
+
 std::optional<IntrinsicsPreset> parse_intrinsics_preset(std::string_view name) {
   const std::string n = lower(name);
   if (n == "auto") return IntrinsicsPreset::kAuto;
@@ -131,16 +208,26 @@ void SourceOptions::validate() const {
   if (!(max_difference_s > 0.0) || !std::isfinite(max_difference_s))
     throw std::invalid_argument("SourceOptions::max_difference_s must be > 0, got " +
                                 std::to_string(max_difference_s));
+  if (!(depth_scale > 0.0) || !std::isfinite(depth_scale))
+    throw std::invalid_argument("SourceOptions::depth_scale must be a finite number > 0 (units per "
+                                "metre), got " + std::to_string(depth_scale));
+  if (pinhole && !(pinhole->fx > 0.0 && pinhole->fy > 0.0 && std::isfinite(pinhole->cx) &&
+                   std::isfinite(pinhole->cy)))
+    throw std::invalid_argument("SourceOptions::pinhole needs fx, fy > 0 and finite cx, cy");
   if (max_frames && *max_frames < 0)
     throw std::invalid_argument("SourceOptions::max_frames must be >= 0");
 }
 
 std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const SourceOptions& options_in) {
-  const std::string uri(uri_view);
+  // A plain folder (keys may follow after '?') is a TUM folder, as `divergence` has always read it.
+  const std::string given(uri_view);
+  std::error_code ec;
+  const bool plain_folder = std::filesystem::is_directory(given.substr(0, given.find('?')), ec);
+  const std::string uri = plain_folder ? "tum:" + given : given;
   const auto colon = uri.find(':');
   if (colon == std::string::npos) {
     throw SourceError("source '" + uri +
-                      "': expected SCHEME:TARGET, e.g. tum:PATH, icl:PATH, synthetic:handheld, "
+                      "': no such folder; expected a folder or SCHEME:TARGET, e.g. tum:PATH, icl:PATH, synthetic:handheld, "
                       "openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID");
   }
   const std::string scheme = lower(uri.substr(0, colon));

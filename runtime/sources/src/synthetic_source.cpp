@@ -1,10 +1,11 @@
 // Synthetic scene source: the preset's scene along the preset's trajectory, one frame per 1/rate s.
-#include <charconv>
+#include <cstdint>
 #include <limits>
 #include <type_traits>
 #include <sstream>
 #include <stdexcept>
 
+#include "slamadapt/slam/parse_number.hpp"
 #include "source_factories.hpp"
 #include "synthetic_detail.hpp"
 
@@ -94,25 +95,24 @@ std::unique_ptr<FrameSource> open_synthetic(const std::string& uri, const std::s
                       "' (known: handheld, drone, vacuum, alternating)");
   }
   options.preset = *preset;
-  const auto take_int = [&](const char* key, auto& field, long long lo, long long hi) {
+  const auto take_int = [&](const char* key, auto& field, double lo, double hi) {
     const auto it = params.find(key);
     if (it == params.end()) return;
-    long long v = 0;
-    const std::string& s = it->second;
-    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || ptr != s.data() + s.size() || v < lo || v > hi) {
-      throw SourceError(uri + ": bad value '" + s + "' for '" + key + "' (expected an integer in [" +
-                        std::to_string(lo) + ", " + std::to_string(hi) + "])");
+    try {
+      const std::int64_t v = parse_integer(it->second, std::string("key '") + key + "'",
+                                           NumberRule::integer_in(lo, hi));
+      field = static_cast<std::remove_reference_t<decltype(field)>>(v);
+    } catch (const std::invalid_argument& e) {
+      throw SourceError(uri + ": " + e.what());
     }
-    field = static_cast<std::remove_reference_t<decltype(field)>>(v);
     params.erase(it);
   };
   const bool width_given = params.count("width") > 0;
   const bool height_given = params.count("height") > 0;
-  take_int("seed", options.seed, 0, std::numeric_limits<long long>::max());
+  take_int("seed", options.seed, 0, double(std::numeric_limits<std::int64_t>::max()));
   take_int("width", options.width, 8, 4096);
   take_int("height", options.height, 8, 4096);
-  take_int("frames", options.frames, 0, std::numeric_limits<long long>::max());
+  take_int("frames", options.frames, 0, double(std::numeric_limits<std::int64_t>::max()));
   if (width_given && !height_given) options.height = options.width * 3 / 4;  // 4:3 like the Kinect
   if (const auto it = params.find("noise"); it != params.end()) {
     if (it->second == "1" || it->second == "true" || it->second == "on") options.noise = true;
@@ -121,10 +121,10 @@ std::unique_ptr<FrameSource> open_synthetic(const std::string& uri, const std::s
     params.erase(it);
   }
   if (const auto it = params.find("rate"); it != params.end()) {
-    char* end = nullptr;
-    options.rate_hz = std::strtod(it->second.c_str(), &end);
-    if (it->second.empty() || *end != '\0' || !(options.rate_hz > 0.0) || options.rate_hz > 10000.0) {
-      throw SourceError(uri + ": bad value '" + it->second + "' for 'rate' (expected Hz in (0, 10000])");
+    try {
+      options.rate_hz = parse_number(it->second, "key 'rate' (Hz)", NumberRule{0.0, 10000.0, true});
+    } catch (const std::invalid_argument& e) {
+      throw SourceError(uri + ": " + e.what());
     }
     params.erase(it);
   }

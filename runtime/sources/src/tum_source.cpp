@@ -9,14 +9,13 @@
 #include <sstream>
 
 #include "slamadapt/runtime/sources/tum.hpp"
+#include "slamadapt/slam/parse_number.hpp"
 #include "source_factories.hpp"
 
 namespace slamadapt::runtime::detail {
 namespace {
 
 static_assert(sizeof(Rgb8) == 3, "Rgb8 must be tightly packed to wrap it in a cv::Mat");
-
-constexpr double kTumDepthScale = 5000.0;  // 16-bit value / 5000 = metres
 
 struct FramePair {
   double t_rgb_s = 0.0;
@@ -112,7 +111,7 @@ class TumSource final : public FrameSource {
     }
     frame.depth_m.resize(w, h);
     cv::Mat depth(h, w, CV_32FC1, frame.depth_m.data());
-    depth16->convertTo(depth, CV_32F, 1.0 / kTumDepthScale);
+    depth16->convertTo(depth, CV_32F, 1.0 / options_.depth_scale);
     ++counters_.delivered;
     return {PullStatus::kFrame, {}};
   }
@@ -142,7 +141,7 @@ class TumSource final : public FrameSource {
       out.release();
     }
     if (out.empty()) {
-      reason = path.string() + ": cannot decode image (corrupt or truncated PNG)";
+      reason = path.string() + ": cannot decode image (corrupt or truncated PNG/JPEG)";
       return false;
     }
     return true;
@@ -174,7 +173,8 @@ class TumSource final : public FrameSource {
     if (depth16_.type() != CV_16UC1) {
       reason = path.string() + ": depth image is " + std::to_string(8 * depth16_.elemSize1()) +
                "-bit with " + std::to_string(depth16_.channels()) +
-               " channel(s), expected 16-bit single channel (value / 5000 = metres)";
+               " channel(s), expected 16-bit single channel (value / " +
+               format_number(options_.depth_scale) + " = metres; key depth_scale)";
       return false;
     }
     return true;
@@ -281,7 +281,9 @@ std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
                                            : IntrinsicsPreset::kTumRecommended;
   }
   Calibration calibration = calibration_of(preset);
-  if (size.width != 640) {
+  if (options.pinhole) {
+    calibration = Calibration{*options.pinhole};  // the camera's own, at the images' size
+  } else if (size.width != 640) {
     // The presets are for 640x480; a downscaled recording keeps the same field of view.
     calibration.intrinsics = calibration.intrinsics.scaled(size.width / 640.0);
   }

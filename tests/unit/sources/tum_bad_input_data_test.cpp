@@ -203,14 +203,66 @@ TEST(TumBadInput, ListsWithoutEntriesSaySo) {
 }
 
 TEST(TumBadInput, WrongSourceStringsSayWhatIsWrong) {
-  EXPECT_TRUE(contains(open_error("fr1_rpy"), "expected SCHEME:TARGET"));
+  EXPECT_TRUE(contains(open_error("fr1_rpy"), "no such folder; expected a folder or SCHEME:TARGET"));
   EXPECT_TRUE(contains(open_error("kinect:/dev/video0"), "unknown scheme 'kinect'"));
   EXPECT_TRUE(contains(open_error("tum:/no/such/folder"), "/no/such/folder does not exist"));
   EXPECT_TRUE(contains(open_error("tum:"), "no folder given"));
   EXPECT_TRUE(contains(open_error("tum:/tmp?intrinsics=fr9"), "bad value 'fr9' for 'intrinsics'"));
   EXPECT_TRUE(contains(open_error("tum:/tmp?seed=3"), "unknown option 'seed'"));
   EXPECT_TRUE(contains(open_error("tum:/tmp?playback"), "malformed option 'playback'"));
-  EXPECT_TRUE(contains(open_error("tum:/tmp?speed=-1"), "bad value '-1' for 'speed'"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?speed=-1"), "key 'speed' '-1': expected a number > 0"));
+}
+
+TEST(TumBadInput, EveryNumberOfASourceStringIsStrict) {
+  // Each was read by strtod/from_chars before (trailing text, nan) or not a key at all.
+  EXPECT_TRUE(contains(open_error("tum:/tmp?speed=2x"), "key 'speed' '2x': expected a number > 0"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?speed=nan"), "key 'speed' 'nan'"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?max_frames=-1"), "key 'max_frames' '-1': expected an integer >= 0"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?max_frames=1.5"), "key 'max_frames' '1.5'"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?depth_scale=1000mm"), "key 'depth_scale' '1000mm': expected a number > 0"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?fx=585&fy=585&cx=320"), "key 'cy' missing"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?fx=0&fy=585&cx=320&cy=240"), "key 'fx' '0': expected a number > 0"));
+  EXPECT_TRUE(contains(open_error("tum:/tmp?cx=inf&fx=1&fy=1&cy=1"), "key 'cx' 'inf': expected a number"));
+  EXPECT_TRUE(contains(open_error("synthetic:drone?frames=-3"), "key 'frames' '-3': expected an integer in [0,"));
+  EXPECT_TRUE(contains(open_error("synthetic:drone?rate=30Hz"), "key 'rate' (Hz) '30Hz': expected a number in (0, 10000]"));
+  EXPECT_TRUE(contains(open_error("synthetic:drone?width=2"), "key 'width' '2': expected an integer in [8, 4096]"));
+}
+
+TEST(TumBadInput, CalibrationFilesAreReadStrictly) {
+  const fs::path dir = test::scratch_dir("calibration");
+  std::ofstream(dir / "ok.txt") << "# fx fy cx cy (pixels) of tum:x\n\n585 586.5 320 240\n";
+  std::ofstream(dir / "scale.txt") << "585 585 320 240 1000\n";
+  std::ofstream(dir / "short.txt") << "585 585 320\n";
+  std::ofstream(dir / "bad.txt") << "# c\n585 585 320 24O\n";
+  std::ofstream(dir / "empty.txt") << "# nothing\n";
+  const CalibrationFile ok = read_calibration_file((dir / "ok.txt").string());
+  EXPECT_EQ(ok.pinhole.fy, 586.5);
+  EXPECT_EQ(ok.pinhole.cx, 320.0);
+  EXPECT_FALSE(ok.depth_scale.has_value());
+  EXPECT_EQ(read_calibration_file((dir / "scale.txt").string()).depth_scale, 1000.0);
+  const auto error = [&](const char* name) {
+    try {
+      (void)read_calibration_file((dir / name).string());
+    } catch (const SourceError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_TRUE(contains(error("short.txt"), "short.txt:1: expected 'fx fy cx cy [depth_scale]', got 3 fields"));
+  EXPECT_TRUE(contains(error("bad.txt"), "bad.txt:2: cy '24O': expected a number"));
+  EXPECT_TRUE(contains(error("empty.txt"), "no 'fx fy cx cy' line"));
+  EXPECT_TRUE(contains(error("missing.txt"), "cannot open"));
+}
+
+TEST(TumBadInput, APlainFolderIsATumFolder) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  SourceOptions o;
+  o.max_frames = 2;
+  const auto plain = open_source(test::data_path("tum_fr1_rpy").string(), o);
+  EXPECT_EQ(plain->info().frame_count, 2);
+  EXPECT_NE(plain->info().description.find("TUM RGB-D folder"), std::string::npos);
+  const auto with_keys = open_source(test::data_path("tum_fr1_rpy").string() + "?max_frames=1");
+  EXPECT_EQ(with_keys->info().frame_count, 1);
 }
 
 }  // namespace

@@ -88,6 +88,10 @@ struct SysfsBatteryOptions {
 [[nodiscard]] std::unique_ptr<BatteryReader> make_simulated_battery(
     const policies::SimulatedBatteryOptions& options);
 
+/// The options of a "sim[:key=value,...]" spec (keys capacity_j, initial, idle_w, processing_w;
+/// defaults for the others), validated. Throws std::invalid_argument naming the spec and the key.
+[[nodiscard]] policies::SimulatedBatteryOptions parse_simulated_battery(const std::string& spec);
+
 /// Builds a reader from a command-line spec:
 ///   "sim" | "sim:capacity_j=36000,initial=1,idle_w=2,processing_w=5" (any subset of the keys)
 ///   "fixed:0.6" | "sysfs" | "sysfs:/sys/class/power_supply/BAT1" | "script:levels.csv"

@@ -9,7 +9,10 @@
 //                    or an .oni recording; only when built with libopenni2
 // Keys common to every scheme override the matching SourceOptions field: `playback=fast|realtime`,
 // `speed=X`, `intrinsics=auto|tum|freiburg1|freiburg2|freiburg3|icl`, `undistort=0|1`,
-// `colour=0|1`, `max_frames=N`. An unknown scheme or key, a bad value, or a missing path throws
+// `colour=0|1`, `max_frames=N`; datasets also take their camera's own calibration: `fx=..&fy=..&
+// cx=..&cy=..` or `calibration=FILE` (the calibration.txt that `record` writes) and
+// `depth_scale=UNITS_PER_METRE`. A plain folder (no scheme) is read as `tum:FOLDER`. Every number is
+// read by parse_number (slamadapt/slam/parse_number.hpp). An unknown scheme or key, a bad value, or a missing path throws
 // SourceError naming the string and what is wrong. See docs/sources.md.
 #pragma once
 
@@ -72,6 +75,12 @@ struct SourceOptions {
 
   /// Datasets: intrinsics attached to frames.
   IntrinsicsPreset intrinsics = IntrinsicsPreset::kAuto;
+  /// Datasets: the camera's own pinhole intrinsics at the images' size (keys `fx`, `fy`, `cx`, `cy`
+  /// together, or `calibration=FILE`), replacing the preset and its distortion. Unset: the preset.
+  std::optional<Intrinsics> pinhole;
+  /// Datasets: depth image units per metre (TUM and ICL-NUIM 5000; RealSense, Kinect v2 and
+  /// 7-Scenes 1000), > 0. Key `depth_scale`.
+  double depth_scale = 5000.0;
   /// Datasets: undistort colour (and the intensity made from it) with the preset's distortion,
   /// keeping the preset's pinhole matrix. No effect for presets without distortion.
   bool undistort = false;
@@ -113,6 +122,15 @@ void register_source_scheme(std::string scheme, SchemeOpener opener);
 /// `options.speed` and `options.queue_capacity` apply.
 [[nodiscard]] std::unique_ptr<FrameSource> make_realtime(std::unique_ptr<FrameSource> inner,
                                                          const SourceOptions& options);
+
+/// Reads a calibration file: the first line that is not empty or a `#` comment holds
+/// `fx fy cx cy` (pixels) and optionally the depth scale (units per metre), as `record` writes it.
+/// Throws SourceError naming the file, the line and the field that is wrong.
+struct CalibrationFile {
+  Intrinsics pinhole;
+  std::optional<double> depth_scale;
+};
+[[nodiscard]] CalibrationFile read_calibration_file(const std::string& path);
 
 /// True when this build can open `openni2:` sources (libopenni2 was found at configure time).
 [[nodiscard]] bool openni2_supported();

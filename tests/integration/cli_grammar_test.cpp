@@ -1,0 +1,140 @@
+// The command line's one grammar, end to end through the real binary: every number is read by the
+// strict parser and a bad one is refused naming the option; -o/--out (with --output as the old
+// spelling) everywhere; defaults in --help; an unknown sub-command named; a plain folder as a source.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "spawn_program.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+Result run_program(const std::vector<std::string>& args, const fs::path& dir) {
+  Result r;
+  r.exit_code = slamadapt::test::wait_exit(slamadapt::test::spawn_program(kProgram, args, dir));
+  r.out = slurp(dir / "stdout.txt");
+  r.err = slurp(dir / "stderr.txt");
+  return r;
+}
+
+struct BadNumber {
+  std::vector<std::string> args;
+  std::string must_say;  ///< the option and what it expected
+};
+
+// The "loose numbers" row of issue 15, plus one of each kind per sub-command. All of these were
+// accepted (or silently ignored) before the strict parser.
+const std::vector<BadNumber> kBadNumbers = {
+    {{"run", "--tau-i", "0.1abc"}, "--tau-i '0.1abc'"},
+    {{"run", "--gate", "fixed:2x"}, "K '2x': expected an integer"},
+    {{"run", "--max-frames", "-5"}, "--max-frames '-5': expected an integer >= 0"},
+    {{"run", "--kappa", "-1"}, "--kappa '-1': expected a number in (0, 1]"},
+    {{"run", "--slam-queue", "0"}, "--slam-queue '0': expected an integer >= 1"},
+    {{"run", "--input-queue", "-1"}, "--input-queue '-1': expected an integer >= 1"},
+    {{"run", "--gamma", "nan"}, "--gamma 'nan': expected a number > 0"},
+    {{"run", "--keep-fraction", "1.5"}, "--keep-fraction '1.5': expected a number in (0, 1]"},
+    {{"run", "--speed", "2x"}, "--speed '2x'"},
+    {{"run", "--battery", "sim:capacity_j=1e3x"}, "capacity_j=1e3x"},
+    {{"run", "--source", "synthetic:handheld?frames=-3"}, "key 'frames' '-3'"},
+    {{"run", "--source", "synthetic:handheld?speed=fast"}, "key 'speed' 'fast': expected a number > 0"},
+    {{"difficulty", "synthetic:handheld", "--max-frames", "-2"}, "--max-frames '-2'"},
+    {{"difficulty", "synthetic:handheld", "--skips", "1,2x"}, "--skips '1,2x'"},
+    {{"active-sim", "--r-step-deg", "nan", "-o", "x"}, "--r-step-deg 'nan': expected a number > 0"},
+    {{"active-sim", "--seeds", "0", "-o", "x"}, "--seeds '0': expected an integer >= 1"},
+    {{"divergence", "synthetic:handheld", "--rings", "1"}, "--rings '1': expected an integer in [2, 64]"},
+    {{"eval", "--gt", "/dev/null", "--est", "/dev/null", "--rpe-delta", "1.5"}, "--rpe-delta '1.5'"},
+    {{"gate-eval", "synthetic:handheld", "--keep", "1/0", "-o", "x"}, "denominator '0'"},
+    {{"record", "synthetic:handheld", "x", "--frames", "-1"}, "--frames '-1': expected an integer >= 0"},
+    {{"dse", "--space", "s", "--source", "t", "--budget", "0", "-o", "x"}, "--budget '0'"},
+};
+
+TEST(CliGrammar, EveryLooseNumberIsRefusedNamingTheOption) {
+  const fs::path dir = slamadapt::test::scratch_dir("numbers");
+  for (const BadNumber& c : kBadNumbers) {
+    const Result r = run_program(c.args, dir);
+    std::string command;
+    for (const auto& a : c.args) command.append(a).append(" ");
+    EXPECT_NE(r.exit_code, 0) << command << "was accepted";
+    EXPECT_NE(r.err.find(c.must_say), std::string::npos)
+        << command << ": stderr does not say \"" << c.must_say << "\":\n" << r.err;
+    EXPECT_FALSE(fs::exists(dir / "x")) << command << "wrote output";
+  }
+}
+
+TEST(CliGrammar, HelpShowsTheDefaultOfEveryNumber) {
+  const fs::path dir = slamadapt::test::scratch_dir("help");
+  const Result run = run_program({"run", "--help"}, dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* shown : {"--kappa NUMBER=0.5", "--gamma NUMBER=2", "--max-gap NUMBER=0.5",
+                            "--slam-queue INT=2", "--input-queue INT=4", "--watchdog NUMBER=5",
+                            "--speed NUMBER=1", "--tau-i TEXT=0.02:0.2", "--pipeline TEXT=kinfu",
+                            "--battery TEXT=sim", "-o,--out,--output TEXT=none"}) {
+    EXPECT_NE(run.out.find(shown), std::string::npos) << "run --help lacks " << shown << ":\n"
+                                                      << run.out;
+  }
+  const Result sim = run_program({"active-sim", "--help"}, dir);
+  EXPECT_NE(sim.out.find("--r-step-deg NUMBER=1.5"), std::string::npos) << sim.out;
+  EXPECT_NE(sim.out.find("--steps INT=150"), std::string::npos) << sim.out;
+}
+
+TEST(CliGrammar, UnknownSubCommandIsNamed) {
+  const fs::path dir = slamadapt::test::scratch_dir("unknown");
+  const Result r = run_program({"rnu", "--out", "o"}, dir);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("unknown sub-command 'rnu'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("run"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("dse-worker"), std::string::npos) << "internal command listed: " << r.err;
+}
+
+TEST(CliGrammar, OutAndTheOldOutputSpellingWriteTheSameFile) {
+  const fs::path dir = slamadapt::test::scratch_dir("out");
+  const fs::path traj = dir / "t.txt";
+  {
+    std::ofstream out(traj);
+    for (int k = 0; k < 10; ++k) out << 1.0 + 0.1 * k << ' ' << 0.1 * k << " 0 " << 0.01 * k * k << " 0 0 0 1\n";
+  }
+  const std::vector<std::string> eval = {"eval", "--gt", traj.string(), "--est", traj.string()};
+  for (const char* spelling : {"-o", "--out", "--output"}) {
+    std::vector<std::string> args = eval;
+    const fs::path report = dir / (std::string("report") + spelling + ".txt");
+    args.insert(args.end(), {spelling, report.string()});
+    const Result r = run_program(args, dir);
+    EXPECT_EQ(r.exit_code, 0) << spelling << ": " << r.err;
+    EXPECT_NE(slurp(report).find("ATE"), std::string::npos) << spelling;
+  }
+}
+
+TEST(CliGrammar, RunTakesAPlainFolderAsDivergenceDoes) {
+  const fs::path dir = slamadapt::test::scratch_dir("folder");
+  const fs::path folder = dir / "seq";
+  ASSERT_EQ(run_program({"record", "synthetic:handheld?width=64&frames=4", "-o", folder.string()},
+                        dir).exit_code, 0);
+  const Result r = run_program({"run", "--source", folder.string(), "--battery", "fixed:1",
+                                "--profiles", "none", "--quiet", "--set", "volume_resolution=32",
+                                "--set", "compute_size_ratio=2"}, dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("4 in"), std::string::npos) << r.out;
+  const Result missing = run_program({"run", "--source", (dir / "nothing").string()}, dir);
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.err.find("no such folder"), std::string::npos) << missing.err;
+}
+
+}  // namespace
