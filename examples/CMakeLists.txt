@@ -7,3 +7,6 @@ foreach(src ${example_sources})
   target_link_libraries(example_${name} PRIVATE slamadapt::runtime)
   slamadapt_target_defaults(example_${name})
 endforeach()
+# The capture-callback example hands OpenCV images to the runtime (runtime/sources/opencv_frame.hpp),
+# so it links OpenCV's core and imgproc itself, as a user's OpenCV-based driver code would.
+target_link_libraries(example_wrap_capture_callback PRIVATE opencv_core opencv_imgproc)

@@ -1,10 +1,11 @@
 // Wrapping an RGB-D stream from your own capture callback with the runtime (the drone-computer case).
 //
-// Your camera driver calls you with raw buffers (here: 8-bit grey and 16-bit depth in millimetres,
-// as many drivers deliver them). In the callback you fill a slamadapt Frame and push() it: push never
-// waits for SLAM, and it hands back an older frame's buffers, so refilling the same Frame object
-// allocates nothing once the runtime's pool has cycled. The runtime gates frames by divergence and
-// battery, runs SLAM on its own thread, and tells an observer what it decided.
+// Your camera driver calls you with OpenCV images (here: a BGR colour image and 16-bit depth in
+// millimetres, as RealSense and most OpenCV-based drivers deliver them). In the callback you turn
+// them into a slamadapt Frame with frame_from_mat and push() it: push never waits for SLAM, and it
+// hands back an older frame's buffers, so refilling the same Frame object allocates nothing once the
+// runtime's pool has cycled. The runtime gates frames by divergence and battery, runs SLAM on its
+// own thread, and tells an observer what it decided.
 //
 //   example_wrap_capture_callback [SOURCE] [SECONDS]
 // SOURCE defaults to synthetic:drone (any source string; it stands in for the camera here).
@@ -13,9 +14,10 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <functional>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -23,22 +25,22 @@
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/opencv_frame.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
+#include "slamadapt/slam/parse_number.hpp"
 
 namespace {
 
-/// Stand-in for a vendor SDK: calls `on_frame` from its own thread with raw buffers.
+/// Stand-in for a vendor SDK: calls `on_frame` from its own thread with OpenCV images.
 class FakeCameraDriver {
  public:
-  using Callback = std::function<void(double t_s, const std::uint8_t* grey, const std::uint16_t* depth_mm,
-                                      int width, int height)>;
+  using Callback = std::function<void(double t_s, const cv::Mat& bgr, const cv::Mat& depth_mm)>;
   FakeCameraDriver(const std::string& source, double seconds)
       : source_(slamadapt::runtime::open_source(
             source, [] {
               slamadapt::runtime::SourceOptions o;
               o.playback = slamadapt::runtime::PlaybackMode::kRealTime;  // frames come at 30 Hz
-              o.load_colour = false;
               return o;
             }())),
         seconds_(seconds) {}
@@ -46,16 +48,20 @@ class FakeCameraDriver {
 
   void run(const Callback& on_frame) {
     slamadapt::Frame f;
-    std::vector<std::uint16_t> depth_mm;
+    cv::Mat bgr, depth_mm;
     double t0 = -1.0;
     while (source_->next(f).status == slamadapt::runtime::PullStatus::kFrame) {
       if (t0 < 0) t0 = f.t_s;
       if (f.t_s - t0 > seconds_) break;
-      depth_mm.resize(f.depth_m.size());
-      for (std::size_t i = 0; i < depth_mm.size(); ++i) {
-        depth_mm[i] = static_cast<std::uint16_t>(f.depth_m.pixels[i] * 1000.0f + 0.5f);
+      if (f.colour.empty()) {
+        cv::cvtColor(cv::Mat(f.height(), f.width(), CV_8UC1, f.intensity.data()), bgr,
+                     cv::COLOR_GRAY2BGR);
+      } else {
+        cv::cvtColor(cv::Mat(f.height(), f.width(), CV_8UC3, f.colour.data()), bgr,
+                     cv::COLOR_RGB2BGR);
       }
-      on_frame(f.t_s, f.intensity.data(), depth_mm.data(), f.width(), f.height());
+      cv::Mat(f.height(), f.width(), CV_32FC1, f.depth_m.data()).convertTo(depth_mm, CV_16U, 1000.0);
+      on_frame(f.t_s, bgr, depth_mm);
     }
   }
 
@@ -69,8 +75,9 @@ class FakeCameraDriver {
 int main(int argc, char** argv) {
   namespace rt = slamadapt::runtime;
   const std::string source = argc > 1 ? argv[1] : "synthetic:drone";
-  const double seconds = argc > 2 ? std::atof(argv[2]) : 5.0;
   try {
+    const double seconds =
+        argc > 2 ? slamadapt::parse_number(argv[2], "SECONDS", slamadapt::NumberRule::positive()) : 5.0;
     FakeCameraDriver camera(source, seconds);
     const slamadapt::Intrinsics intrinsics = camera.info().intrinsics;
 
@@ -106,17 +113,15 @@ int main(int argc, char** argv) {
     runtime.add_observer(observer);
     runtime.start();
 
-    // 3. Your capture callback: fill one reused Frame, push it, return at once.
+    // 3. Your capture callback: fill one reused Frame from the OpenCV images, push it, return.
     slamadapt::Frame frame;
     std::int64_t index = 0;
-    camera.run([&](double t_s, const std::uint8_t* grey, const std::uint16_t* depth_mm, int w, int h) {
-      frame.t_s = t_s;
+    rt::MatFrameOptions mat_options;
+    mat_options.depth_scale = 1000.0;  // millimetres
+    mat_options.keep_colour = false;   // the runtime and the built-in SLAM use intensity and depth
+    camera.run([&](double t_s, const cv::Mat& bgr, const cv::Mat& depth_mm) {
+      rt::frame_from_mat(bgr, depth_mm, intrinsics, t_s, mat_options, frame);
       frame.index = index++;
-      frame.intrinsics = intrinsics;
-      frame.intensity.resize(w, h);  // no allocation once the buffers have cycled
-      frame.depth_m.resize(w, h);
-      std::copy(grey, grey + std::size_t(w) * std::size_t(h), frame.intensity.data());
-      for (std::size_t i = 0; i < frame.depth_m.size(); ++i) frame.depth_m.pixels[i] = depth_mm[i] * 1e-3f;
       frame.T_world_cam_gt.reset();  // a real camera has no ground truth
       (void)runtime.push(std::move(frame));
     });

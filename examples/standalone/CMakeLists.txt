@@ -10,5 +10,8 @@ foreach(src ${example_sources})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE slamadapt::runtime)
 endforeach()
+# wrap_capture_callback hands OpenCV images to the runtime (opencv_frame.hpp): it needs OpenCV.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+target_link_libraries(wrap_capture_callback PRIVATE opencv_core opencv_imgproc)
 add_executable(check_versions ${CMAKE_CURRENT_SOURCE_DIR}/check_versions.cpp)
 target_link_libraries(check_versions PRIVATE slamadapt::runtime)
