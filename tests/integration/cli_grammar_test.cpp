@@ -1,10 +1,13 @@
 // The command line's one grammar, end to end through the real binary: every number is read by the
 // strict parser and a bad one is refused naming the option; -o/--out (with --output as the old
 // spelling) everywhere; defaults in --help; an unknown sub-command named; a plain folder as a source.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -135,6 +138,27 @@ TEST(CliGrammar, RunTakesAPlainFolderAsDivergenceDoes) {
   const Result missing = run_program({"run", "--source", (dir / "nothing").string()}, dir);
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.err.find("no such folder"), std::string::npos) << missing.err;
+}
+
+TEST(CliGrammar, ABuildTreeFindsTheShippedProfilesFromAnyWorkingDirectory) {
+  const fs::path dir = slamadapt::test::scratch_dir("cwd");
+  const fs::path elsewhere = fs::temp_directory_path() / ("slamadapt-cwd-" + std::to_string(getpid()));
+  fs::create_directories(elsewhere);
+  // Started from a folder outside the checkout, with no SLAMADAPT_PROFILES_DIR, as a user would.
+  const std::string command = "cd '" + elsewhere.string() + "' && exec env -u SLAMADAPT_PROFILES_DIR '" +
+                              kProgram + "' run --max-frames 2 --battery fixed:1 --quiet --no-plot " +
+                              "--set volume_resolution=32 --set compute_size_ratio=4 -o out";
+  const int code = slamadapt::test::wait_exit(
+      slamadapt::test::spawn_program("/bin/sh", {"-c", command}, dir));
+  const std::string out = slurp(dir / "stdout.txt");
+  const std::string summary = slurp(elsewhere / "out" / "summary.json");
+  fs::remove_all(elsewhere);
+  ASSERT_EQ(code, 0) << slurp(dir / "stderr.txt");
+  EXPECT_EQ(out.find("single profile 'default'"), std::string::npos) << out;
+  // The build's own copy next to the program, as an installed tree has it (not the source tree).
+  const std::string build_copy =
+      std::string(SLAMADAPT_BINARY_DIR) + "/share/slamadapt/profiles/kinfu-synthetic-handheld.yaml";
+  EXPECT_EQ(nlohmann::json::parse(summary)["profiles_file"].get<std::string>(), build_copy);
 }
 
 }  // namespace

@@ -7,8 +7,9 @@
 //   runtime::Runtime rt(options, std::move(p), loaded.profiles);
 //
 // Shipped files are searched in: $SLAMADAPT_PROFILES_DIR, <prefix>/share/slamadapt/profiles next to
-// the running program, profiles/shipped of a source tree above the program's folder (a build
-// tree), and profiles/shipped below the working directory. In a folder, the file for the pipeline
+// the running program (an installed copy; a build tree holds the same copy, made by the build, so
+// build/<preset>/runtime/slamadapt finds them from any working directory), profiles/shipped of a
+// source tree above the program's folder, and profiles/shipped below the working directory. In a folder, the file for the pipeline
 // whose provenance matches the source best is taken (same dataset kind and target, then same
 // scheme); ties go to the first by name.
 #pragma once
