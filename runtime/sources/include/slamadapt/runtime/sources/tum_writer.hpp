@@ -4,8 +4,8 @@
 // Layout written: rgb/<t>.png (8-bit RGB; the grey image replicated when the frame has no colour),
 // depth/<t>.png (16-bit, metres x 5000 rounded, 0 = no measurement, values above 13.1 m clipped to
 // 0), rgb.txt, depth.txt (same stamps, "%.6f"), groundtruth.txt (`t tx ty tz qx qy qz qw`, only
-// frames with ground truth) and, when intrinsics are known, calibration.txt (`fx fy cx cy`, for
-// people; the TUM source does not read it).
+// frames with ground truth) and, when intrinsics are known, calibration.txt (`fx fy cx cy`; the TUM
+// source reads it with `tum:FOLDER?calibration=FOLDER/calibration.txt`).
 #pragma once
 
 #include <cstdint>
