@@ -51,6 +51,7 @@ struct ActiveArgs {
   double actuation_sigma_m = 0.002;
   double actuation_sigma_rad = 0.002;
   bool no_map_metrics = false;
+  bool flow_of_parts = false;
   int panel_step = -2;        // -2 = the middle step
   int volume_resolution = 0;  // 0 = pipeline default
   int size_ratio = 0;
@@ -111,6 +112,7 @@ void run(const ActiveArgs& a) {
   o.actuation_sigma_m = a.actuation_sigma_m;
   o.actuation_sigma_rad = a.actuation_sigma_rad;
   o.map_metrics = !a.no_map_metrics;
+  o.flow_of_parts = a.flow_of_parts;
   if (a.volume_resolution > 0)
     o.pipeline_params["volume_resolution"] = std::int64_t{a.volume_resolution};
   if (a.size_ratio > 0) o.pipeline_params["compute_size_ratio"] = std::int64_t{a.size_ratio};
@@ -266,7 +268,9 @@ void add_active_sim_command(CLI::App& app) {
       "active-sim", "closed-loop active SLAM in the synthetic world (Algorithm 1 vs random walk)");
   c->add_option("--scene", args->scene, "synthetic preset: handheld|drone|vacuum|alternating")
       ->capture_default_str();
-  c->add_option("--planner", args->planner, "active (Algorithm 1), random (random walk) or both (paired table)")
+  c->add_option("--planner",
+                args->planner,
+                "active (Algorithm 1), random (random walk) or both (paired table)")
       ->capture_default_str();
   c->add_option("--mode", args->mode, "free (49 motions) or fixed-translation (rotation only)")
       ->capture_default_str();
@@ -301,6 +305,9 @@ void add_active_sim_command(CLI::App& app) {
        "--actuation-sigma-rad", args->actuation_sigma_rad, "actuation noise (rad per axis)")
       ->capture_default_str();
   c->add_flag("--no-map-metrics", args->no_map_metrics, "skip RER/RCM");
+  c->add_flag("--flow-of-parts",
+              args->flow_of_parts,
+              "flow cost: rotation's + translation's flow (no cancellation)");
   c->add_option("--panel-step", args->panel_step, "step of the figure-7 panel (default middle)");
   c->add_option(
       "--volume-resolution", args->volume_resolution, "kinfu TSDF voxels per side (0 = default)");

@@ -96,10 +96,10 @@ TEST(WilcoxonSignedRank, RejectsMismatchedOrNonFiniteSamples) {
 }
 
 TEST(PairedComparison, TableRowHoldsMeansFailuresAndTheTest) {
-  PlannerRuns active{"active", {0.01, 0.02, 0.01}, {false, false, true}, {1, 1, 1}, {2, 2, 2},
-                     {5, 5, 5}};
-  PlannerRuns random{"random", {0.03, 0.02, 0.05}, {true, false, true}, {1, 1, 1}, {2, 2, 2},
-                     {0, 0, 0}};
+  PlannerRuns active{
+      "active", {0.01, 0.02, 0.01}, {false, false, true}, {1, 1, 1}, {2, 2, 2}, {5, 5, 5}};
+  PlannerRuns random{
+      "random", {0.03, 0.02, 0.05}, {true, false, true}, {1, 1, 1}, {2, 2, 2}, {0, 0, 0}};
   const PairedComparison c = compare_paired(active, random);
   EXPECT_EQ(c.runs, 3);
   EXPECT_NEAR(c.mean_a, 0.04 / 3, 1e-12);

@@ -25,9 +25,9 @@ struct MappedScene {
   Eigen::Isometry3d T_est = Eigen::Isometry3d::Identity();
 
   MappedScene() {
-    pipeline->start({{"volume_resolution", std::int64_t{128}},
-                     {"compute_size_ratio", std::int64_t{1}}},
-                    trajectory.T_world_cam(0.0));
+    pipeline->start(
+        {{"volume_resolution", std::int64_t{128}}, {"compute_size_ratio", std::int64_t{1}}},
+        trajectory.T_world_cam(0.0));
     RenderOptions ro;
     ro.colour = false;
     for (int i = 0; i < 8; ++i) {
@@ -118,6 +118,18 @@ TEST(CandidatePredictor, FlowGrowsWithTheStepAndAnOrbitCancelsIt) {
   const double same_way = flow_of({pol::Translation::kRight, pol::Rotation::kYawPlus}, hard);
   EXPECT_LT(orbit, flow_of(yaw, hard));
   EXPECT_GT(same_way, flow_of(yaw, hard));
+
+  // flow_of_parts: the rotation's and the translation's flows add up, an orbit cancels nothing.
+  CandidatePredictorOptions parts_options = small(PredictionMethod::kWarp);
+  parts_options.flow_of_parts = true;
+  CandidatePredictor parts(*m.pipeline, parts_options);
+  parts.begin(m.T_est, m.frame);
+  const pol::Motion left_yaw{pol::Translation::kLeft, pol::Rotation::kYawPlus};
+  const pol::Motion left{pol::Translation::kLeft, pol::Rotation::kNone};
+  const double parts_orbit =
+      parts.predict(m.T_est * pol::motion_transform(left_yaw, hard), false).flow_px;
+  EXPECT_NEAR(parts_orbit, flow_of(yaw, hard) + flow_of(left, hard), 0.05 * parts_orbit);
+  EXPECT_GT(parts_orbit, 1.2 * orbit);
 }
 
 TEST(CandidatePredictor, PredictsNothingBeforeBeginAndRejectsBadOptions) {

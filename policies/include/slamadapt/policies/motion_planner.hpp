@@ -134,7 +134,7 @@ enum class PlanCost : std::uint8_t {
   kHistogramKl,  ///< the paper's: delta_I and delta_D against rho M_I, rho M_D
   kFlow,         ///< the motion-aware one: expected flow against rho_flow M_F
 };
-[[nodiscard]] std::string_view to_string(PlanCost c);        ///< "kl", "flow"
+[[nodiscard]] std::string_view to_string(PlanCost c);  ///< "kl", "flow"
 [[nodiscard]] std::optional<PlanCost> parse_plan_cost(std::string_view s);
 
 struct PlannerOptions {

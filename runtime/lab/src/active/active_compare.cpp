@@ -42,8 +42,7 @@ double sign_test(int k, int n) {
 SignedRankResult wilcoxon_signed_rank(std::span<const double> a, std::span<const double> b) {
   if (a.size() != b.size())
     throw std::invalid_argument("wilcoxon_signed_rank: the samples differ in size (" +
-                                std::to_string(a.size()) + " vs " + std::to_string(b.size()) +
-                                ")");
+                                std::to_string(a.size()) + " vs " + std::to_string(b.size()) + ")");
   std::vector<double> d;
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (!std::isfinite(a[i]) || !std::isfinite(b[i]))

@@ -85,7 +85,9 @@ struct CandidatePredictor::Impl {
   // kWarp: the reference is raycast on every stride-th pixel (a (w/s) x (h/s) image with the
   // intrinsics scaled by 1/s), plus a margin of margin/s of those pixels on every side.
   int stride() const { return o.method == PredictionMethod::kWarp ? o.reference_stride : 1; }
-  int margin() const { return o.method == PredictionMethod::kWarp ? o.warp_margin_px / stride() : 0; }
+  int margin() const {
+    return o.method == PredictionMethod::kWarp ? o.warp_margin_px / stride() : 0;
+  }
   Intrinsics reference_intrinsics() const { return o.intrinsics.scaled(1.0 / stride()); }
   Intrinsics wide_intrinsics() const {
     Intrinsics k = reference_intrinsics();
@@ -205,10 +207,22 @@ struct CandidatePredictor::Impl {
       return p;
     }
     MotionHint hint;
-    hint.T_ref_cur = T_world_ref.inverse() * T_world_cand;
-    const Divergence f = flow_engine.divergence(flow_ref, flow_ref, hint);
-    p.flow_valid = f.ok() && f.computed.has(Measure::kFlow);
-    p.flow_px = p.flow_valid ? f.flow * stride() * o.camera_pixels_per_prediction_pixel : 0.0;
+    const Eigen::Isometry3d T_ref_cand = T_world_ref.inverse() * T_world_cand;
+    const auto flow_of = [&](const Eigen::Isometry3d& T) {
+      hint.T_ref_cur = T;
+      const Divergence f = flow_engine.divergence(flow_ref, flow_ref, hint);
+      p.flow_valid = f.ok() && f.computed.has(Measure::kFlow);
+      return p.flow_valid ? f.flow * stride() * o.camera_pixels_per_prediction_pixel : 0.0;
+    };
+    if (o.flow_of_parts) {
+      Eigen::Isometry3d rotation = T_ref_cand, translation = Eigen::Isometry3d::Identity();
+      rotation.translation().setZero();
+      translation.translation() = T_ref_cand.translation();
+      p.flow_px = flow_of(rotation);
+      if (p.flow_valid) p.flow_px += flow_of(translation);
+    } else {
+      p.flow_px = flow_of(T_ref_cand);
+    }
     const bool need_view = histogram || image != nullptr;
     if (o.method == PredictionMethod::kRaycastEach) {
       view_i.resize(o.width, o.height);

@@ -106,6 +106,7 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   cpo.intrinsics = Intrinsics{}.scaled(cpo.width / 640.0);
   cpo.camera_pixels_per_prediction_pixel = double(options.width) / cpo.width;
   cpo.reference = options.reference;
+  cpo.flow_of_parts = options.flow_of_parts;
   CandidatePredictor predictor(*pipeline, cpo);
   const bool histogram_cost = po.cost_measure == pol::PlanCost::kHistogramKl;
 

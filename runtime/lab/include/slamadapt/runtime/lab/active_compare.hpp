@@ -18,10 +18,10 @@
 namespace slamadapt::runtime {
 
 struct SignedRankResult {
-  int n = 0;               ///< pairs with a non-zero difference
-  int positive = 0;        ///< of those, a_i > b_i
-  double w_plus = 0.0;     ///< sum of ranks of the positive differences
-  double w_minus = 0.0;    ///< sum of ranks of the negative differences
+  int n = 0;             ///< pairs with a non-zero difference
+  int positive = 0;      ///< of those, a_i > b_i
+  double w_plus = 0.0;   ///< sum of ranks of the positive differences
+  double w_minus = 0.0;  ///< sum of ranks of the negative differences
   double p_two_sided = 1.0;
   double sign_test_p = 1.0;  ///< two-sided exact binomial p of `positive` out of n
 };
@@ -44,7 +44,7 @@ struct PlannerRuns {
 struct PairedComparison {
   int runs = 0;
   double mean_a = 0.0, std_a = 0.0, mean_b = 0.0, std_b = 0.0;  ///< ATE, m (sample std)
-  double ratio = 0.0;  ///< mean_a / mean_b
+  double ratio = 0.0;                                           ///< mean_a / mean_b
   int failed_a = 0, failed_b = 0;
   SignedRankResult test;  ///< on the ATE pairs (a - b)
 };

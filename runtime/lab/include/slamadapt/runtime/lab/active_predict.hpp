@@ -16,8 +16,8 @@
 // For each candidate: the valid fraction (pixels predicted), optionally the histogram divergence
 // delta_I, delta_D of the prediction against the reference (PredictionReference), and the expected
 // optical flow of the candidate motion over the current view: the divergence engine's flow measure
-// (Measure::kFlow) on the (sparse) reference prediction with the candidate motion as the hint, in camera
-// pixels. The flow needs no image of the candidate at all.
+// (Measure::kFlow) on the (sparse) reference prediction with the candidate motion as the hint, in
+// camera pixels. The flow needs no image of the candidate at all.
 //
 // Not thread-safe; one predictor per simulated camera. Buffers are sized on the first step.
 #pragma once
@@ -54,6 +54,9 @@ struct CandidatePredictorOptions {
   /// kWarp: the reference is raycast on every stride-th pixel in x and y (1..4), each of its
   /// points covering stride x stride pixels of the warped view: the one raycast costs 1/stride^2.
   int reference_stride = 2;
+  /// The flow as the sum of the rotation's and the translation's flows (no cancellation between
+  /// them, e.g. in an orbit) instead of the flow of the whole motion.
+  bool flow_of_parts = false;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
 };

@@ -75,6 +75,8 @@ struct ActiveSimOptions {
   /// raycast per candidate (the first implementation, kept for the comparison).
   PredictionMethod prediction_method = PredictionMethod::kWarp;
   PredictionReference reference = PredictionReference::kPredictedCurrent;
+  /// CandidatePredictorOptions::flow_of_parts.
+  bool flow_of_parts = false;
   /// kFixedTranslation: world step per frame, along the horizontal direction from the start
   /// position to the room centre.
   double fixed_translation_step_m = 0.01;
