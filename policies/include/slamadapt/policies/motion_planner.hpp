@@ -58,7 +58,7 @@ enum class Rotation : std::uint8_t {
   kNone,
   kRollPlus,  ///< +angle about the camera z axis (optical axis)
   kRollMinus,
-  kPitchPlus,  ///< +angle about the camera x axis (right): looks down (y is down)
+  kPitchPlus,  ///< +angle about the camera x axis (right): looks up (z turns towards -y, y is down)
   kPitchMinus,
   kYawPlus,  ///< +angle about the camera y axis (down): turns right
   kYawMinus,
