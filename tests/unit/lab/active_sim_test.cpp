@@ -179,6 +179,11 @@ TEST(ActiveSim, RejectsBadOptions) {
   o.prediction_downscale = 20;
   EXPECT_THROW((void)run_active_sim(o), std::invalid_argument);
   o = small_options();
+  o.prediction_downscale = 4;  // 40x30: too small for the warp's half-resolution reference
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.prediction_method = PredictionMethod::kRaycastEach;
+  EXPECT_NO_THROW(o.validate());
+  o = small_options();
   o.planner_options.lambda = -1.0;
   EXPECT_THROW((void)run_active_sim(o), std::invalid_argument);
 }

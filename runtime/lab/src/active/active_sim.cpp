@@ -55,6 +55,10 @@ void ActiveSimOptions::validate() const {
   if (prediction_downscale < 1 || width / prediction_downscale < 16 ||
       height / prediction_downscale < 16)
     bad("prediction_downscale", "must be >= 1 and leave predictions of at least 16x16");
+  if (prediction_method == PredictionMethod::kWarp &&
+      (width / prediction_downscale < 32 || height / prediction_downscale < 32))
+    bad("prediction_downscale",
+        "with the warp (its reference is every 2nd pixel) predictions must be at least 32x32");
   if (!(fixed_translation_step_m > 0.0)) bad("fixed_translation_step_m", "must be > 0");
   if (!(actuation_sigma_m >= 0.0) || !(actuation_sigma_rad >= 0.0))
     bad("actuation_sigma_m/rad", "must be >= 0");
