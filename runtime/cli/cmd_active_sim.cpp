@@ -54,6 +54,7 @@ struct ActiveArgs {
   double actuation_sigma_m = defaults.actuation_sigma_m;
   double actuation_sigma_rad = defaults.actuation_sigma_rad;
   bool no_map_metrics = false;
+  bool flow_of_parts = false;
   std::optional<int> panel_step;  ///< unset: the middle step
   std::optional<int> volume_resolution;  ///< unset: the pipeline's default
   std::optional<int> size_ratio;
@@ -112,6 +113,7 @@ void run(const ActiveArgs& a) {
   o.actuation_sigma_m = a.actuation_sigma_m;
   o.actuation_sigma_rad = a.actuation_sigma_rad;
   o.map_metrics = !a.no_map_metrics;
+  o.flow_of_parts = a.flow_of_parts;
   if (a.volume_resolution) {
     o.pipeline_params["volume_resolution"] = std::int64_t{*a.volume_resolution};
   }
@@ -301,6 +303,9 @@ void add_active_sim_command(CLI::App& app) {
   add_number(c, "--actuation-sigma-rad", args->actuation_sigma_rad, NumberRule::non_negative(),
              "actuation noise (rad per axis)");
   c->add_flag("--no-map-metrics", args->no_map_metrics, "skip RER/RCM");
+  c->add_flag("--flow-of-parts",
+              args->flow_of_parts,
+              "flow cost: rotation's + translation's flow (no cancellation)");
   add_number(c, "--panel-step", args->panel_step, NumberRule::integer_from(-1),
              "step of the figure-7 panel (-1: none)")
       ->default_str("the middle step");

@@ -58,7 +58,7 @@ enum class Rotation : std::uint8_t {
   kNone,
   kRollPlus,  ///< +angle about the camera z axis (optical axis)
   kRollMinus,
-  kPitchPlus,  ///< +angle about the camera x axis (right): looks down (y is down)
+  kPitchPlus,  ///< +angle about the camera x axis (right): looks up (z turns towards -y, y is down)
   kPitchMinus,
   kYawPlus,  ///< +angle about the camera y axis (down): turns right
   kYawMinus,
@@ -134,7 +134,7 @@ enum class PlanCost : std::uint8_t {
   kHistogramKl,  ///< the paper's: delta_I and delta_D against rho M_I, rho M_D
   kFlow,         ///< the motion-aware one: expected flow against rho_flow M_F
 };
-[[nodiscard]] std::string_view to_string(PlanCost c);        ///< "kl", "flow"
+[[nodiscard]] std::string_view to_string(PlanCost c);  ///< "kl", "flow"
 [[nodiscard]] std::optional<PlanCost> parse_plan_cost(std::string_view s);
 
 struct PlannerOptions {

@@ -55,6 +55,10 @@ void ActiveSimOptions::validate() const {
   if (prediction_downscale < 1 || width / prediction_downscale < 16 ||
       height / prediction_downscale < 16)
     bad("prediction_downscale", "must be >= 1 and leave predictions of at least 16x16");
+  if (prediction_method == PredictionMethod::kWarp &&
+      (width / prediction_downscale < 32 || height / prediction_downscale < 32))
+    bad("prediction_downscale",
+        "with the warp (its reference is every 2nd pixel) predictions must be at least 32x32");
   if (!(fixed_translation_step_m > 0.0)) bad("fixed_translation_step_m", "must be > 0");
   if (!(actuation_sigma_m >= 0.0) || !(actuation_sigma_rad >= 0.0))
     bad("actuation_sigma_m/rad", "must be >= 0");
@@ -106,6 +110,7 @@ ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   cpo.intrinsics = Intrinsics{}.scaled(cpo.width / 640.0);
   cpo.camera_pixels_per_prediction_pixel = double(options.width) / cpo.width;
   cpo.reference = options.reference;
+  cpo.flow_of_parts = options.flow_of_parts;
   CandidatePredictor predictor(*pipeline, cpo);
   const bool histogram_cost = po.cost_measure == pol::PlanCost::kHistogramKl;
 
