@@ -2,7 +2,8 @@
 // camera moving at a known body velocity; this process reads rt/<ns>/slamadapt/pose, .../odom and
 // rt/tf with the ROS 2 types (geometry_msgs, nav_msgs, tf2_msgs) and the QoS a ROS 2 subscriber
 // uses, and checks frame ids, stamps, poses, the odometry twist, and the type names announced in
-// discovery. Domain 150, namespace pose_test.
+// discovery. Domain 150, namespace pose_test. And end to end: `slamadapt run --domain N` with
+// --map-frame/--camera-frame publishes the SLAM poses of a real run (domain 159).
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
@@ -13,6 +14,8 @@
 #include <thread>
 
 #include "dds_test_util.hpp"
+#include "spawn_program.hpp"
+#include "test_data.hpp"
 #include "geometry_msgs.h"
 #include "nav_msgs.h"
 #include "slamadapt/runtime/dds/dds_bridge.hpp"
@@ -227,6 +230,67 @@ TEST(DdsPose, ReaderGetsPoseOdomAndTfWithRos2TypesAndPlausibleContents) {
       {"rt/pose_test/slamadapt/odom", "nav_msgs::msg::dds_::Odometry_"},
       {"rt/tf", "tf2_msgs::msg::dds_::TFMessage_"}};
   EXPECT_EQ(announced, expected);
+}
+
+TEST(DdsPose, ARunPublishesItsSlamPosesWithTheFramesItWasGiven) {
+  constexpr int kRunDomain = 159;
+  const auto dir = slamadapt::test::scratch_dir("run");
+  const std::string config = "file://" + slamadapt::test::dds_loopback_file();
+  const dds_entity_t domain = dds_create_domain(kRunDomain, config.c_str());
+  ASSERT_GT(domain, 0) << dds_strretcode(domain);
+  const dds_entity_t participant = dds_create_participant(kRunDomain, nullptr, nullptr);
+  ASSERT_GT(participant, 0);
+  const Reader pose = open_reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                  "rt/pose_run/slamadapt/pose", false, 5);
+  const Reader tf = open_reader(participant, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf", true, 100);
+  const pid_t run = slamadapt::test::spawn_program(
+      std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt",
+      {"run", "--source", "synthetic:handheld?frames=300&width=160&height=120", "--profiles",
+       "none", "--realtime", "--quiet", "--set", "volume_resolution=32", "--set",
+       "compute_size_ratio=4", "--domain", std::to_string(kRunDomain), "--ns", "pose_run",
+       "--map-frame", "odom0", "--camera-frame", "cam_run", "--dds-config",
+       slamadapt::test::dds_loopback_file()},
+      dir);
+  ASSERT_GT(run, 0);
+  int poses = 0, transforms = 0;
+  double first_x = 0.0, last_x = 0.0, first_y = 0.0, last_y = 0.0;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (std::chrono::steady_clock::now() < deadline && (poses < 20 || transforms < 20)) {
+    void* samples[8] = {};
+    dds_sample_info_t infos[8];
+    dds_return_t n = dds_take(pose.reader, samples, infos, 8, 8);
+    for (int k = 0; k < n; ++k) {
+      if (!infos[k].valid_data) continue;
+      const auto* m = static_cast<const geometry_msgs_msg_dds__PoseStamped_*>(samples[k]);
+      EXPECT_STREQ(m->header.frame_id, "odom0");
+      if (poses == 0) {
+        first_x = m->pose.position.x;
+        first_y = m->pose.position.y;
+      }
+      last_x = m->pose.position.x;
+      last_y = m->pose.position.y;
+      ++poses;
+    }
+    if (n > 0) dds_return_loan(pose.reader, samples, n);
+    n = dds_take(tf.reader, samples, infos, 8, 8);
+    for (int k = 0; k < n; ++k) {
+      if (!infos[k].valid_data) continue;
+      const auto* m = static_cast<const tf2_msgs_msg_dds__TFMessage_*>(samples[k]);
+      ASSERT_EQ(m->transforms._length, 1u);
+      EXPECT_STREQ(m->transforms._buffer[0].header.frame_id, "odom0");
+      EXPECT_STREQ(m->transforms._buffer[0].child_frame_id, "cam_run");
+      ++transforms;
+    }
+    if (n > 0) dds_return_loan(tf.reader, samples, n);
+    std::this_thread::sleep_for(20ms);
+  }
+  kill(run, SIGINT);
+  EXPECT_EQ(slamadapt::test::wait_exit(run), 0);
+  dds_delete(domain);
+  EXPECT_GE(poses, 20) << "poses of the run on rt/pose_run/slamadapt/pose";
+  EXPECT_GE(transforms, 20);
+  // The handheld camera moves: SLAM's poses on DDS move with it.
+  EXPECT_GT(std::hypot(last_x - first_x, last_y - first_y), 0.01);
 }
 
 }  // namespace
