@@ -95,6 +95,7 @@ void expect_frames_from_camera(int domain, const std::string& encoding) {
   o.depth_topic = "rt/cam/depth";
   o.idle_timeout_s = 3.0;
   o.max_difference_s = 0.001;
+  o.use_camera_info = false;  // intrinsics given (camera_info: dds_camera_info_test)
   const auto source = make_dds_source(o);
   slamadapt::test::ChildProcess camera("camera", {{"DDS_DOMAIN", std::to_string(domain)},
                                                   {"DDS_ENCODING", encoding}});
@@ -139,6 +140,7 @@ TEST(DdsSource, RepublishedKeptFramesReadBackThroughTheSource) {
   so.colour_topic = po.dds.topic(dds_topics::kKeptColour);
   so.depth_topic = po.dds.topic(dds_topics::kKeptDepth);
   so.idle_timeout_s = 0.2;
+  so.use_camera_info = false;
   const auto source = make_dds_source(so);
   Frame f;
   f.t_s = 12.25;

@@ -22,6 +22,7 @@ using CommandSample = slamadapt_msgs_msg_dds__Command_;
 using Ros2BatterySample = sensor_msgs_msg_dds__BatteryState_;
 using Px4BatterySample = px4_msgs_msg_dds__BatteryStatus_;
 using ImageSample = sensor_msgs_msg_dds__Image_;
+using CameraInfoSample = sensor_msgs_msg_dds__CameraInfo_;
 
 void to_sample(const RuntimeState& s, StateSample& out);
 void from_sample(const StateSample& in, RuntimeState& s);

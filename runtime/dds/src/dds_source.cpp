@@ -22,6 +22,9 @@ void DdsSourceOptions::validate() const {
   for (const auto* t : {&colour_topic, &depth_topic}) {
     if (t->empty()) throw std::invalid_argument("dds source: colour and depth topics must be set");
   }
+  if (use_camera_info && camera_info_topic.empty()) {
+    throw std::invalid_argument("dds source: camera_info topic must be set (or give fx, fy, cx, cy)");
+  }
   if (!(max_difference_s >= 0.0)) {
     throw std::invalid_argument("dds source: max_difference must be >= 0 seconds");
   }
@@ -56,13 +59,25 @@ class DdsFrameSource final : public FrameSource {
       : options_((options.validate(), options)), participant_(options_.dds) {
     info_.uri = "dds:" + std::to_string(options_.dds.domain_id);
     info_.description = "DDS images " + options_.colour_topic + " + " + options_.depth_topic +
-                        " on domain " + std::to_string(options_.dds.domain_id);
+                        " on domain " + std::to_string(options_.dds.domain_id) +
+                        (options_.use_camera_info ? ", intrinsics from " + options_.camera_info_topic
+                                                  : std::string(", intrinsics given"));
+    intrinsics_ = options_.intrinsics;
     info_.intrinsics = options_.intrinsics;
     info_.width = int(std::lround((options_.intrinsics.cx + 0.5) * 2.0));
     info_.height = int(std::lround((options_.intrinsics.cy + 0.5) * 2.0));
     waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
     open(colour_, options_.colour_topic, 1);
     open(depth_, options_.depth_topic, 2);
+    if (options_.use_camera_info) {
+      Qos q;
+      set_sensor_reader_qos(q, 1);
+      camera_info_topic_ = create_topic(participant_, &sensor_msgs_msg_dds__CameraInfo__desc,
+                                        options_.camera_info_topic);
+      camera_info_reader_ = make_entity(
+          dds_create_reader(participant_.get(), camera_info_topic_.get(), q.get(), nullptr),
+          "dds_create_reader(" + options_.camera_info_topic + ")");
+    }
   }
 
   const SourceInfo& info() const override { return info_; }
@@ -86,13 +101,14 @@ class DdsFrameSource final : public FrameSource {
       dds_waitset_wait(waitset_.get(), triggered, 2, DDS_MSECS(50));
       take(colour_, counters_.colour_images);
       take(depth_, counters_.depth_images);
+      take_camera_info();
     }
   }
 
   SourceCounters counters() const override {
     SourceCounters c;
     c.delivered = std::int64_t(counters_.frames);
-    c.skipped = std::int64_t(counters_.invalid_images);
+    c.skipped = std::int64_t(counters_.invalid_images + counters_.refused_no_camera_info);
     c.untaken = std::int64_t(counters_.unpaired_dropped);
     return c;
   }
@@ -149,6 +165,37 @@ class DdsFrameSource final : public FrameSource {
     }
   }
 
+  /// The latest valid CameraInfo's K (fx = k[0], cx = k[2], fy = k[4], cy = k[5]) and size.
+  void take_camera_info() {
+    if (!camera_info_reader_) return;
+    void* samples[2] = {};
+    dds_sample_info_t infos[2];
+    while (true) {
+      const dds_return_t n = dds_take(camera_info_reader_.get(), samples, infos, 2, 2);
+      if (n <= 0) return;
+      for (int i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto& ci = *static_cast<const CameraInfoSample*>(samples[i]);
+        ++counters_.camera_infos;
+        const double fx = ci.k[0], fy = ci.k[4], cx = ci.k[2], cy = ci.k[5];
+        if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy) &&
+              fx > 0.0 && fy > 0.0)) {
+          if (!bad_camera_info_said_) {  // once: a driver publishes it with every frame
+            bad_camera_info_said_ = true;
+            skip_reason_ = "sensor_msgs/CameraInfo on " + options_.camera_info_topic +
+                           ": K must have finite fx = k[0] > 0 and fy = k[4] > 0 (ignored)";
+          }
+          continue;
+        }
+        intrinsics_ = {fx, fy, cx, cy};
+        camera_info_width_ = ci.width;
+        camera_info_height_ = ci.height;
+        have_camera_info_ = true;
+      }
+      dds_return_loan(camera_info_reader_.get(), samples, n);
+    }
+  }
+
   /// Pairs the oldest colour image with a depth image within max_difference_s; drops images
   /// older than any possible partner.
   bool try_pair(Frame& frame) {
@@ -157,6 +204,14 @@ class DdsFrameSource final : public FrameSource {
     while (!cq.empty() && !dq.empty()) {
       const double dt = cq.front().t_s - dq.front().t_s;
       if (std::abs(dt) <= options_.max_difference_s) {
+        if (options_.use_camera_info && !have_camera_info_) {
+          recycle(colour_);
+          recycle(depth_);
+          ++counters_.refused_no_camera_info;
+          if (counters_.refused_no_camera_info > 1) continue;  // said once
+          return fail("no sensor_msgs/CameraInfo on " + options_.camera_info_topic +
+                      " yet: frames are refused until one arrives (or give fx, fy, cx, cy)");
+        }
         const bool ok = convert(cq.front(), dq.front(), frame);
         recycle(colour_);
         recycle(depth_);
@@ -217,7 +272,13 @@ class DdsFrameSource final : public FrameSource {
     }
     frame.t_s = c.t_s;
     frame.index = std::int64_t(counters_.frames);
-    frame.intrinsics = options_.intrinsics;
+    if (options_.use_camera_info && camera_info_width_ != 0 &&
+        (camera_info_width_ != c.width || camera_info_height_ != c.height)) {
+      return fail("CameraInfo on " + options_.camera_info_topic + " is for " +
+                  std::to_string(camera_info_width_) + "x" + std::to_string(camera_info_height_) +
+                  ", the images are " + std::to_string(w) + "x" + std::to_string(h));
+    }
+    frame.intrinsics = intrinsics_;
     frame.T_world_cam_gt.reset();
     frame.intensity.resize(w, h);
     const bool want_colour = options_.load_colour && channels == 3;
@@ -263,6 +324,11 @@ class DdsFrameSource final : public FrameSource {
   Participant participant_;
   Entity waitset_;
   Stream colour_, depth_;
+  Entity camera_info_topic_, camera_info_reader_;
+  Intrinsics intrinsics_;  ///< in effect: given, or the latest CameraInfo's
+  std::uint32_t camera_info_width_ = 0, camera_info_height_ = 0;
+  bool have_camera_info_ = false;
+  bool bad_camera_info_said_ = false;
   SourceInfo info_;
   DdsSourceCounters counters_;
   std::string skip_reason_;
@@ -315,12 +381,21 @@ std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::
   };
   take("ns", [&](const std::string& v) { o.dds.ns = v; });
   take("config", [&](const std::string& v) { o.dds.config_file = v; });
+  // colour_topic: through open_source, `colour=` is every scheme's load-colour flag (0/1).
   take("colour", [&](const std::string& v) { o.colour_topic = v; });
+  take("colour_topic", [&](const std::string& v) { o.colour_topic = v; });
+  take("color_topic", [&](const std::string& v) { o.colour_topic = v; });
   take("depth", [&](const std::string& v) { o.depth_topic = v; });
-  take("fx", [&](const std::string& v) { o.intrinsics.fx = parse_double(uri, "fx", v); });
-  take("fy", [&](const std::string& v) { o.intrinsics.fy = parse_double(uri, "fy", v); });
-  take("cx", [&](const std::string& v) { o.intrinsics.cx = parse_double(uri, "cx", v); });
-  take("cy", [&](const std::string& v) { o.intrinsics.cy = parse_double(uri, "cy", v); });
+  take("camera_info", [&](const std::string& v) { o.camera_info_topic = v; });
+  int given = 0;
+  take("fx", [&](const std::string& v) { o.intrinsics.fx = parse_double(uri, "fx", v); ++given; });
+  take("fy", [&](const std::string& v) { o.intrinsics.fy = parse_double(uri, "fy", v); ++given; });
+  take("cx", [&](const std::string& v) { o.intrinsics.cx = parse_double(uri, "cx", v); ++given; });
+  take("cy", [&](const std::string& v) { o.intrinsics.cy = parse_double(uri, "cy", v); ++given; });
+  if (given != 0 && given != 4) {
+    throw SourceError("source '" + uri + "': give all of fx, fy, cx, cy (or none: CameraInfo)");
+  }
+  o.use_camera_info = given == 0;
   take("max_difference", [&](const std::string& v) {
     o.max_difference_s = parse_double(uri, "max_difference", v);
   });
@@ -329,7 +404,7 @@ std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::
   });
   if (!params.empty()) {
     throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first +
-                      "' for dds (known: ns, config, colour, depth, fx, fy, cx, cy, "
+                      "' for dds (known: ns, config, colour_topic, depth, camera_info, fx, fy, cx, cy, "
                       "max_difference, idle_timeout)");
   }
   try {

@@ -6,12 +6,16 @@
 // Encodings: colour rgb8, bgr8 or mono8; depth 16UC1 (millimetres, 0 = no measurement) or 32FC1
 // (metres, 0 or NaN = no measurement); is_bigendian is honoured for 16UC1. A colour image and a
 // depth image form a frame when their header stamps differ by at most `max_difference_s`; images
-// that find no partner are dropped (counted). Intrinsics are not on the Image topic: give them
-// (URI keys fx, fy, cx, cy), for the image size the driver publishes.
+// that find no partner are dropped (counted). Intrinsics come from the driver's
+// sensor_msgs/CameraInfo (`camera_info_topic`, its K matrix; the latest one is used, and its size
+// must be the images'); until one has arrived, frames are refused (the first refusal is a
+// kSkipped with the reason, later ones are counted). Given intrinsics (URI keys fx, fy, cx, cy,
+// or use_camera_info = false) are used instead, without a CameraInfo topic.
 //
 // URI form (for open_source once registered as the `dds:` scheme):
-//   dds:DOMAIN?colour=rt/camera/color/image_raw&depth=rt/camera/aligned_depth_to_color/image_raw
-//              &config=FILE&fx=..&fy=..&cx=..&cy=..&max_difference=0.005&idle_timeout=5
+//   dds:DOMAIN?colour_topic=rt/camera/color/image_raw&depth=rt/camera/aligned_depth_to_color/image_raw
+//              &camera_info=rt/camera/color/camera_info&config=FILE&max_difference=0.005
+//              &idle_timeout=5     (or &fx=..&fy=..&cx=..&cy=.. instead of camera_info)
 #pragma once
 
 #include <cstdint>
@@ -31,6 +35,9 @@ struct DdsSourceOptions {
   /// Depth registered to colour (DESIGN.md's frame convention): the aligned topic of the
   /// RealSense ROS 2 driver (align_depth.enable), not its raw depth/image_rect_raw.
   std::string depth_topic = "rt/camera/aligned_depth_to_color/image_raw";
+  std::string camera_info_topic = "rt/camera/color/camera_info";
+  /// true: intrinsics from camera_info_topic (frames refused until one arrives); false: `intrinsics`.
+  bool use_camera_info = true;
   Intrinsics intrinsics;
   /// Largest |stamp_colour - stamp_depth| of a pair, seconds (>= 0).
   double max_difference_s = 0.005;
@@ -52,6 +59,8 @@ struct DdsSourceCounters {
   std::uint64_t frames = 0;             ///< pairs delivered
   std::uint64_t unpaired_dropped = 0;   ///< images that never found a partner
   std::uint64_t invalid_images = 0;     ///< bad encoding or size (reported by next() as kSkipped)
+  std::uint64_t camera_infos = 0;       ///< CameraInfo samples taken (valid or not)
+  std::uint64_t refused_no_camera_info = 0;  ///< pairs refused: no CameraInfo yet
 };
 
 /// Opens the source (participant, readers). Throws DdsError / std::invalid_argument.
