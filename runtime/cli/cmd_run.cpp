@@ -33,6 +33,7 @@
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/core/run_traces.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
@@ -267,7 +268,8 @@ void run(RunArgs a) {
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   profiles::LoadedProfiles loaded = profiles::load_profiles(
-      a.profiles, {pipeline->name(), pipeline->describe_params()}, a.source);
+      a.profiles, {pipeline->name(), pipeline->describe_params()},
+      source->info().uri.empty() ? a.source : source->info().uri);  // a plain folder is tum:
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
@@ -332,6 +334,7 @@ void run(RunArgs a) {
   std::signal(SIGINT, SIG_DFL);
   progress.done();
 
+  std::string tracking;  ///< the summary's tracking line (with --out)
   runtime::AccuracyResult accuracy;
   accuracy.why_not = "no --out folder (ground truth is evaluated from the written trajectories)";
   if (recorder) {
@@ -348,6 +351,10 @@ void run(RunArgs a) {
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
                             {"rows_written", recorder->rows_written()}};
+    // Tracking loss and the battery / budget traces, read back from frames.csv.
+    const runtime::RunTraces traces = runtime::summarise_rows(runtime::read_frame_rows(paths.frames_csv));
+    extra.update(nlohmann::json::parse(runtime::run_traces_json(traces)));
+    tracking = runtime::tracking_line(traces);
     runtime::write_summary_json(paths.summary_json, summary, accuracy, rt.profiles(), extra.dump());
     if (!a.no_plot) {
       runtime::PlotOptions po;
@@ -356,6 +363,12 @@ void run(RunArgs a) {
     }
   }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  if (tracking.empty()) {
+    tracking = "tracking: " + std::to_string(summary.counters.tracking_lost) + " of " +
+               std::to_string(summary.counters.processed) +
+               " processed frames lost (-o DIR says when)";
+  }
+  std::printf("  %s\n", tracking.c_str());
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
       summary.stop_reason == runtime::StopReason::kSlamFault) {
     throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +

@@ -359,6 +359,7 @@ std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
     j["accuracy_unavailable"] = a.why_not;
   }
   j["notices_dropped"] = s.notices_dropped;
+  j["format_version"] = kSummaryFormatVersion;
   if (!extra.empty()) {
     const nlohmann::json e = nlohmann::json::parse(extra);
     for (auto it = e.begin(); it != e.end(); ++it) j[it.key()] = it.value();

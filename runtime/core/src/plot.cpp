@@ -2,16 +2,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/core/run_traces.hpp"
 
 namespace slamadapt::runtime {
 
@@ -24,24 +22,6 @@ struct Point {
   bool slam_drop = false;
   int profile = 0;
 };
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-double to_number(const std::string& s) {
-  if (s.empty()) return NAN;
-  try {
-    return std::stod(s);
-  } catch (const std::exception&) {
-    return NAN;
-  }
-}
 
 /// A "nice" tick step (1, 2 or 5 times a power of ten) giving about `n` ticks over `range`.
 double nice_step(double range, int n) {
@@ -147,6 +127,36 @@ void draw_panel(cv::Mat& img, const Panel& p, const std::vector<Point>& pts, boo
   }
 }
 
+const cv::Scalar kOrange(0, 140, 255), kPurple(160, 60, 140);
+
+/// Battery state of charge and the budget's keep fraction (both in [0, 1]) against time, and a
+/// red tick per lost span along the top edge (the span's extent, at least 3 px wide).
+void draw_traces(cv::Mat& img, const Panel& p, const RunTraces& traces) {
+  cv::rectangle(img, p.area, kBlack, 1);
+  for (const double v : {0.0, 0.5, 1.0}) {
+    cv::line(img, {p.area.x, p.y(v)}, {p.area.x + p.area.width, p.y(v)}, kLight, 1);
+    cv::putText(img, label(v), {p.area.x - 60, p.y(v) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack,
+                1, cv::LINE_AA);
+  }
+  const auto polyline = [&](const Trace& trace, const cv::Scalar& colour) {
+    for (std::size_t i = 1; i < trace.t_s.size(); ++i) {
+      cv::line(img, {p.x(p.t0 + trace.t_s[i - 1]), p.y(trace.value[i - 1])},
+               {p.x(p.t0 + trace.t_s[i]), p.y(trace.value[i])}, colour, 2, cv::LINE_AA);
+    }
+  };
+  polyline(traces.battery_soc, kOrange);
+  polyline(traces.keep_fraction, kPurple);
+  for (const LossSpan& s : traces.loss_spans) {
+    const int xa = p.x(p.t0 + s.t_start_s), xb = std::max(p.x(p.t0 + s.t_end_s), xa + 3);
+    cv::rectangle(img, {xa, p.area.y + 1}, {xb, p.area.y + 9}, kRed, cv::FILLED);
+  }
+  std::string legend = "battery state of charge (orange)";
+  if (!traces.keep_fraction.t_s.empty()) legend += ", budget keep fraction (purple)";
+  legend += ", tracking lost (red)";
+  cv::putText(img, legend, {p.area.x + 8, p.area.y + 26}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kBlack, 1,
+              cv::LINE_AA);
+}
+
 double robust_max(std::vector<double> v, double floor_value) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
   if (v.empty()) return floor_value;
@@ -159,42 +169,22 @@ double robust_max(std::vector<double> v, double floor_value) {
 
 void write_divergence_plot(const std::string& frames_csv, const std::string& png_path,
                            const PlotOptions& options) {
-  std::ifstream in(frames_csv);
-  if (!in) throw std::runtime_error(frames_csv + ": cannot open for the plot");
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(frames_csv + ": empty (no header)");
-  const std::vector<std::string> header = split_csv(line);
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  for (const char* need : {"t_s", "delta_i", "delta_d", "tau_i", "tau_d", "decision", "reason",
-                           "profile"}) {
-    if (!col.count(need)) {
-      throw std::runtime_error(frames_csv + ":1: no column '" + std::string(need) + "'");
-    }
-  }
+  const std::vector<FrameRow> rows = read_frame_rows(frames_csv);
+  const RunTraces traces = summarise_rows(rows, std::size_t(options.width_px));
   std::vector<Point> pts;
   std::vector<std::string> profile_names;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const auto cells = split_csv(line);
-    if (cells.size() < header.size()) {
-      throw std::runtime_error(frames_csv + ":" + std::to_string(line_no) + ": " +
-                               std::to_string(cells.size()) + " fields, expected " +
-                               std::to_string(header.size()));
-    }
+  for (const FrameRow& r : rows) {
     Point q;
-    q.t = to_number(cells[col["t_s"]]);
-    q.delta_i = to_number(cells[col["delta_i"]]);
-    q.delta_d = to_number(cells[col["delta_d"]]);
-    q.tau_i = to_number(cells[col["tau_i"]]);
-    q.tau_d = to_number(cells[col["tau_d"]]);
-    q.kept = cells[col["decision"]] == "kept";
-    q.slam_drop = cells[col["reason"]] == "slam_queue_full";
-    const std::string& prof = cells[col["profile"]];
-    auto it = std::find(profile_names.begin(), profile_names.end(), prof);
+    q.t = r.t_s;
+    q.delta_i = r.delta_i;
+    q.delta_d = r.delta_d;
+    q.tau_i = r.tau_i;
+    q.tau_d = r.tau_d;
+    q.kept = r.processed();
+    q.slam_drop = r.reason == "slam_queue_full";
+    auto it = std::find(profile_names.begin(), profile_names.end(), r.profile);
     if (it == profile_names.end()) {
-      profile_names.push_back(prof);
+      profile_names.push_back(r.profile);
       it = profile_names.end() - 1;
     }
     q.profile = int(it - profile_names.begin());
@@ -204,7 +194,9 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
 
   cv::Mat img(options.height_px, options.width_px, CV_8UC3, cv::Scalar(255, 255, 255));
   const int left = 90, right = 30, top = 70, gap = 60, bottom = 60;
-  const int panel_h = (options.height_px - top - gap - bottom) / 2;
+  // Two divergence panels and, below them, a third of their height for battery, budget and loss.
+  const int panel_h = (options.height_px - top - 2 * gap - bottom) * 3 / 7;
+  const int trace_h = options.height_px - top - 2 * gap - bottom - 2 * panel_h;
   const double t0 = pts.empty() ? 0.0 : pts.front().t;
   const double t1 = pts.empty() ? 1.0 : std::max(pts.back().t, t0 + 1e-3);
   std::vector<double> vi, vd;
@@ -220,13 +212,17 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
                  robust_max(vd, 1e-3)};
   draw_panel(img, pi, pts, true, "intensity divergence delta_I (nats)", profile_names);
   draw_panel(img, pd, pts, false, "depth divergence delta_D (nats)", profile_names);
+  const Panel pt{{left, top + 2 * (panel_h + gap), options.width_px - left - right, trace_h}, t0, t1,
+                 1.0};
+  draw_traces(img, pt, traces);
   cv::putText(img, "time since the first frame (s)",
               {options.width_px / 2 - 120, options.height_px - 15}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
               kBlack, 1, cv::LINE_AA);
   std::string title = options.title.empty() ? "slamadapt run" : options.title;
-  std::size_t kept = 0;
-  for (const auto& q : pts) kept += q.kept;
-  title += "  (" + std::to_string(kept) + " of " + std::to_string(pts.size()) + " frames kept)";
+  title += "  (" + std::to_string(traces.frames) + " frames: " +
+           std::to_string(traces.kept_by_gate) + " kept by the gate, " +
+           std::to_string(traces.processed) + " processed, " + std::to_string(traces.lost) +
+           " lost)";
   cv::putText(img, title, {left, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.7, kBlack, 2, cv::LINE_AA);
 
   // Legend (top right): markers, then one swatch per profile.

@@ -112,6 +112,10 @@ struct AccuracyResult {
 /// groundtruth.txt. Never throws: a missing or too short trajectory gives available == false.
 [[nodiscard]] AccuracyResult evaluate_accuracy(const RunOutputPaths& paths);
 
+/// summary.json's `format_version`: 1 = the layout of docs/runtime.md (counters, profiles, time,
+/// energy, accuracy, and from `slamadapt run` the tracking and traces members).
+inline constexpr int kSummaryFormatVersion = 1;
+
 /// Writes summary.json. `extra` is a JSON object text merged at the top level ("" for none), e.g.
 /// the source and the command line. Throws std::runtime_error when the file cannot be written.
 void write_summary_json(const std::string& path, const RunSummary& summary,
