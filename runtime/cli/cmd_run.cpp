@@ -62,6 +62,7 @@ struct RunArgs {
   bool realtime = false;
   double speed = 1.0;
   std::string out;
+  std::string map_ply;  ///< --map: the fused map at the end ("" = none)
   std::int64_t max_frames = 0;  ///< 0: all
   std::string gate;  ///< empty: divergence, or budget with --keep-fraction / --max-slam-fps
   std::optional<double> keep_fraction;
@@ -362,7 +363,11 @@ void run(RunArgs a) {
       runtime::write_divergence_plot(paths.frames_csv, paths.plot_png, po);
     }
   }
+  if (!a.map_ply.empty()) {
+    rt.export_map(a.map_ply);  // the SLAM thread is joined: the map is final
+  }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  if (!a.map_ply.empty()) std::printf("  map: %s\n", a.map_ply.c_str());
   if (tracking.empty()) {
     tracking = "tracking: " + std::to_string(summary.counters.tracking_lost) + " of " +
                std::to_string(summary.counters.processed) +
@@ -410,6 +415,10 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("-o,--out,--output", args->out,
                   "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png "
                   "(--output: old spelling)")
+      ->default_str("none");
+  cmd->add_option("--map", args->map_ply,
+                  "Write the fused map at the end of the run as a PLY point cloud (the pipeline's "
+                  "export_map; kinfu: TSDF surface points with normals and grey)")
       ->default_str("none");
   add_number(cmd, "--max-frames", args->max_frames, NumberRule::integer_from(0),
              "Stop after this many source frames (0 = all)");

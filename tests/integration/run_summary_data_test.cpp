@@ -1,6 +1,6 @@
 // What `slamadapt run` reports on real frames: summary.json's format version, tracking loss and the
 // battery / budget traces, the printed tracking line, and the plain-folder source choosing the
-// profiles measured on the same kind of data as tum:FOLDER does.
+// profiles measured on the same kind of data as tum:FOLDER does; --map writes the fused map.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "slamadapt/slam/map_metrics.hpp"
 #include "spawn_program.hpp"
 #include "test_data.hpp"
 
@@ -31,7 +32,8 @@ TEST(RunSummary, ReportsTrackingBatteryAndBudgetTracesWithAFormatVersion) {
   const std::vector<std::string> args = {
       "run", "--source", slamadapt::test::data_path("tum_fr1_rpy").string(), "--max-frames", "20",
       "--keep-fraction", "0.5", "--battery", "sim:capacity_j=100", "--quiet", "--set",
-      "volume_resolution=32", "--set", "compute_size_ratio=8", "-o", out.string()};
+      "volume_resolution=64", "--set", "compute_size_ratio=4", "-o", out.string(), "--map",
+      (dir / "map.ply").string()};
   ASSERT_EQ(slamadapt::test::wait_exit(slamadapt::test::spawn_program(kProgram, args, dir)), 0)
       << slurp(dir / "stderr.txt");
   const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
@@ -52,6 +54,13 @@ TEST(RunSummary, ReportsTrackingBatteryAndBudgetTracesWithAFormatVersion) {
   EXPECT_EQ(j["traces"]["keep_fraction"]["value"][0], 0.5);
   EXPECT_NE(slurp(dir / "stdout.txt").find("  tracking: "), std::string::npos) << slurp(dir / "stdout.txt");
   EXPECT_TRUE(fs::exists(out / "plot.png"));
+  // --map: the fused map, readable by PCL's PLY reader, points inside the room around the camera.
+  const slamadapt::slam::PointCloud map = slamadapt::slam::read_ply_points((dir / "map.ply").string());
+  EXPECT_GT(map.size(), 1000u);
+  std::size_t near = 0;
+  for (const auto& p : map) near += p.allFinite() && p.norm() < 10.0f;
+  EXPECT_EQ(near, map.size());
+  EXPECT_NE(slurp(dir / "stdout.txt").find("  map: "), std::string::npos);
 }
 
 }  // namespace

@@ -243,6 +243,7 @@ class Runtime::Impl {
   const std::vector<profiles::Profile>& profiles() const { return profiles_.profiles; }
   const RuntimeOptions& options() const { return options_; }
   bool using_default_profile() const { return profiles_.default_profile; }
+  void export_map(const std::string& ply_path) const { slam_.export_map(ply_path); }
 
  private:
   static detail::ProfileTable make_profiles(std::vector<profiles::Profile>& profs,
@@ -306,5 +307,6 @@ RuntimeState Runtime::state() const { return impl_->state(); }
 const std::vector<profiles::Profile>& Runtime::profiles() const { return impl_->profiles(); }
 const RuntimeOptions& Runtime::options() const { return impl_->options(); }
 bool Runtime::using_default_profile() const { return impl_->using_default_profile(); }
+void Runtime::export_map(const std::string& ply_path) const { impl_->export_map(ply_path); }
 
 }  // namespace slamadapt::runtime

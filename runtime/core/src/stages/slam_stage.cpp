@@ -4,6 +4,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "slamadapt/policies/battery.hpp"
 
@@ -301,6 +302,13 @@ void SlamStage::watchdog_loop() {
     sink_.post_event(std::move(e));
     lock.lock();
   }
+}
+
+void SlamStage::export_map(const std::string& ply_path) const {
+  if (slam_thread_.joinable()) {
+    throw std::logic_error("export_map: the SLAM thread still runs (call it after stop())");
+  }
+  pipeline_->export_map(ply_path);
 }
 
 }  // namespace slamadapt::runtime::detail

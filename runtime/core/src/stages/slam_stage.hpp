@@ -50,6 +50,8 @@ class SlamStage {
   /// The SLAM stage asked the runtime to stop (a fault it cannot recover from). Any thread.
   [[nodiscard]] bool run_stopped() const { return run_stopped_.load(); }
   [[nodiscard]] const std::string& pipeline_name() const { return pipeline_name_; }
+  /// After stop(): the pipeline's map as PLY (throws std::logic_error while the thread runs).
+  void export_map(const std::string& ply_path) const;
 
   /// Energy charged for frames processed since the last call (gate thread). False when none.
   bool take_energy(double& energy_j, double& t_s);

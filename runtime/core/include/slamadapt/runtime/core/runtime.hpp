@@ -245,6 +245,10 @@ class Runtime {
   [[nodiscard]] const RuntimeOptions& options() const;
   /// True when no profile was given and the pipeline's defaults are used.
   [[nodiscard]] bool using_default_profile() const;
+  /// After stop() (the SLAM thread is joined): writes the pipeline's fused map as a PLY file
+  /// (slam::Pipeline::export_map). Throws std::logic_error while running, std::runtime_error when
+  /// the file cannot be written.
+  void export_map(const std::string& ply_path) const;
 
   class Impl;
 
