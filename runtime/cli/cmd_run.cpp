@@ -34,6 +34,7 @@
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/core/run_traces.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
@@ -62,6 +63,7 @@ struct RunArgs {
   bool realtime = false;
   double speed = 1.0;
   std::string out;
+  std::string map_ply;  ///< --map: the fused map at the end ("" = none)
   std::int64_t max_frames = 0;  ///< 0: all
   std::string gate;  ///< empty: divergence, or budget with --keep-fraction / --max-slam-fps
   std::optional<double> keep_fraction;
@@ -269,7 +271,8 @@ void run(RunArgs a) {
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   profiles::LoadedProfiles loaded = profiles::load_profiles(
-      a.profiles, {pipeline->name(), pipeline->describe_params()}, a.source);
+      a.profiles, {pipeline->name(), pipeline->describe_params()},
+      source->info().uri.empty() ? a.source : source->info().uri);  // a plain folder is tum:
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
@@ -351,6 +354,7 @@ void run(RunArgs a) {
   std::signal(SIGINT, SIG_DFL);
   progress.done();
 
+  std::string tracking;  ///< the summary's tracking line (with --out)
   runtime::AccuracyResult accuracy;
   accuracy.why_not = "no --out folder (ground truth is evaluated from the written trajectories)";
   if (recorder) {
@@ -367,6 +371,10 @@ void run(RunArgs a) {
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
                             {"rows_written", recorder->rows_written()}};
+    // Tracking loss and the battery / budget traces, read back from frames.csv.
+    const runtime::RunTraces traces = runtime::summarise_rows(runtime::read_frame_rows(paths.frames_csv));
+    extra.update(nlohmann::json::parse(runtime::run_traces_json(traces)));
+    tracking = runtime::tracking_line(traces);
     runtime::write_summary_json(paths.summary_json, summary, accuracy, rt.profiles(), extra.dump());
     if (!a.no_plot) {
       runtime::PlotOptions po;
@@ -374,7 +382,17 @@ void run(RunArgs a) {
       runtime::write_divergence_plot(paths.frames_csv, paths.plot_png, po);
     }
   }
+  if (!a.map_ply.empty()) {
+    rt.export_map(a.map_ply);  // the SLAM thread is joined: the map is final
+  }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  if (!a.map_ply.empty()) std::printf("  map: %s\n", a.map_ply.c_str());
+  if (tracking.empty()) {
+    tracking = "tracking: " + std::to_string(summary.counters.tracking_lost) + " of " +
+               std::to_string(summary.counters.processed) +
+               " processed frames lost (-o DIR says when)";
+  }
+  std::printf("  %s\n", tracking.c_str());
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
       summary.stop_reason == runtime::StopReason::kSlamFault) {
     throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +
@@ -417,6 +435,10 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("-o,--out,--output", args->out,
                   "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png "
                   "(--output: old spelling)")
+      ->default_str("none");
+  cmd->add_option("--map", args->map_ply,
+                  "Write the fused map at the end of the run as a PLY point cloud (the pipeline's "
+                  "export_map; kinfu: TSDF surface points with normals and grey)")
       ->default_str("none");
   add_number(cmd, "--max-frames", args->max_frames, NumberRule::integer_from(0),
              "Stop after this many source frames (0 = all)");
