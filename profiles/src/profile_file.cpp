@@ -75,6 +75,20 @@ LoadResult load_profile_file(const std::string& path, const PipelineInfo* pipeli
     result.diagnostics.push_back(d);
     return result;
   }
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size > std::streamoff(kMaxProfileFileBytes)) {
+    LoadResult result;
+    Diagnostic d;
+    d.file = path;
+    d.message = std::to_string(size) + " bytes: a profile file may have at most " +
+                std::to_string(kMaxProfileFileBytes) + " bytes and " +
+                std::to_string(kMaxProfiles) + " profiles (a Pareto front, not a table of DSE " +
+                "samples)";
+    result.diagnostics.push_back(d);
+    return result;
+  }
   std::ostringstream content;
   content << in.rdbuf();
   return parse_profile_text(content.str(), path, pipeline);

@@ -307,6 +307,13 @@ class Parser {
       return;
     }
     if (node.size() == 0) error(node, "profiles", "must hold at least one profile");
+    if (node.size() > kMaxProfiles) {
+      error(node, "profiles",
+            std::to_string(node.size()) + " profiles: at most " + std::to_string(kMaxProfiles) +
+                " are supported (a Pareto front, not a table of DSE samples; keep its front: "
+                "slamadapt dse writes one)");
+      return;
+    }
     std::size_t k = 0;
     std::map<std::string, std::size_t> names;
     for (const YAML::Node& item : node) {
@@ -506,44 +513,50 @@ class Parser {
   // MS bound components (maximised: a larger bound is more robust), and strictly worse in one, can
   // never be the best choice. That is a warning: the file still loads.
   void check_front(const ProfileFile& f, const std::vector<YAML::Node>& profile_nodes) {
+    // Each profile's vector (objectives, then the negated bounds) once, so the pairwise pass below
+    // compares plain numbers: O(n^2 k) without allocation (4096 profiles in well under a second).
     const std::size_t n = f.profiles.size();
-    auto vector_of = [&](const Profile& p, std::vector<double>& v) {
-      v.clear();
-      for (const auto& name : f.objectives) {
-        const auto value = metric_value(p.metrics, name);
-        if (!value) return false;
-        v.push_back(*value);
+    const std::size_t dims = f.objectives.size() + 2;
+    std::vector<double> vectors(n * dims);
+    std::vector<bool> complete(n, true);
+    for (std::size_t p = 0; p < n; ++p) {
+      double* v = &vectors[p * dims];
+      for (std::size_t o = 0; o < f.objectives.size(); ++o) {
+        const auto value = metric_value(f.profiles[p].metrics, f.objectives[o]);
+        if (!value) {
+          complete[p] = false;
+          break;
+        }
+        v[o] = *value;
       }
-      v.push_back(-p.ms_bound.intensity);
-      v.push_back(-p.ms_bound.depth);
-      return true;
-    };
-    std::vector<double> a;
-    std::vector<double> b;
+      v[dims - 2] = -f.profiles[p].ms_bound.intensity;
+      v[dims - 1] = -f.profiles[p].ms_bound.depth;
+    }
     for (std::size_t j = 0; j < n; ++j) {
-      if (!vector_of(f.profiles[j], b)) continue;
+      if (!complete[j]) continue;
+      const double* b = &vectors[j * dims];
       for (std::size_t i = 0; i < n; ++i) {
-        if (i == j || !vector_of(f.profiles[i], a)) continue;
+        if (i == j || !complete[i]) continue;
+        const double* a = &vectors[i * dims];
         bool no_worse = true;
         bool better = false;
-        for (std::size_t k = 0; k < a.size(); ++k) {
-          no_worse = no_worse && a[k] <= b[k];
+        for (std::size_t k = 0; k < dims && no_worse; ++k) {
+          no_worse = a[k] <= b[k];
           better = better || a[k] < b[k];
         }
+        if (!no_worse || (!better && i > j)) continue;
         const std::string key = "profiles[" + std::to_string(j) + "]";
-        if (no_worse && better) {
+        if (better) {
           warning(profile_nodes[j], key,
                   "profile '" + f.profiles[j].name + "' is dominated by '" + f.profiles[i].name +
                       "' (no better in any objective or MS bound component): the front is not "
                       "Pareto-consistent");
-          break;
-        }
-        if (no_worse && !better && i < j) {
+        } else {
           warning(profile_nodes[j], key,
                   "profile '" + f.profiles[j].name + "' has the same objectives and MS bound as '" +
                       f.profiles[i].name + "'");
-          break;
         }
+        break;
       }
     }
   }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 
@@ -123,6 +124,18 @@ std::string source_uri(const std::string& s) {
   return s;
 }
 
+using OutputStream = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+/// Flushes and closes the CSV (the -o file, or stdout when `file` is empty), naming it when a
+/// write or the close failed.
+void finish_output(OutputStream& file, const std::string& path) {
+  if (file) {
+    runtime::finish_stream(file.release(), path, true);
+  } else {
+    runtime::finish_stream(stdout, "stdout", false);
+  }
+}
+
 void run(DivergenceArgs& a) {
   if (a.skip < 1)
     throw std::invalid_argument("--skip must be >= 1 (got " + std::to_string(a.skip) + ")");
@@ -146,7 +159,7 @@ void run(DivergenceArgs& a) {
   const DivergenceEngine engine(a.options);
 
   std::FILE* out = stdout;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(nullptr, &std::fclose);
+  OutputStream file(nullptr, &std::fclose);
   if (!a.output.empty()) {
     file.reset(std::fopen(a.output.c_str(), "w"));
     if (!file) throw std::runtime_error(a.output + ": cannot open for writing");
@@ -175,6 +188,7 @@ void run(DivergenceArgs& a) {
     const Divergence d = engine.divergence(sc, sr);
     check(d.status, a.pair[2] + " against " + a.pair[0]);
     print_row(out, current.t_s, d, variants);
+    finish_output(file, a.output);
     return;
   }
 
@@ -210,6 +224,7 @@ void run(DivergenceArgs& a) {
     }
     ++index;
   }
+  finish_output(file, a.output);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/trajectory.hpp"
 
@@ -43,6 +44,18 @@ void print_stats(std::ostream& out, const char* label, const slam::ErrorStats& s
                 "  %-14s rmse %.6f  mean %.6f  median %.6f  std %.6f  min %.6f  max %.6f %s\n",
                 label, s.rmse, s.mean, s.median, s.std, s.min, s.max, unit);
   out << line;
+}
+
+/// The report to stdout or to `path`, every write and the close checked.
+void write_report(const std::string& path, const std::string& text) {
+  if (path.empty()) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    runtime::finish_stream(stdout, "stdout", false);
+    return;
+  }
+  runtime::OutputFile file(path);
+  file.append(text);
+  if (!file.close()) throw std::runtime_error("--output: " + file.error());
 }
 
 void run_eval(const EvalArgs& args) {
@@ -91,14 +104,7 @@ void run_eval(const EvalArgs& args) {
     print_stats(out, "translation", rpe.translation_m, "m");
     print_stats(out, "rotation", rpe.rotation_deg, "deg");
   }
-  if (args.output.empty()) {
-    std::cout << out.str();
-  } else {
-    std::ofstream file(args.output);
-    if (!file || !(file << out.str())) {
-      throw std::runtime_error("--output: cannot write '" + args.output + "'");
-    }
-  }
+  write_report(args.output, out.str());
 }
 
 }  // namespace

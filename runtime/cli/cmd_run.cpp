@@ -6,8 +6,9 @@
 //   slamadapt run --source tum:/data/fr1_rpy --realtime --out run1
 //   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of docs/results-fr1_rpy.md
 //
-// SIGINT (Ctrl-C) ends the run cleanly: the source stops, queued frames are drained, every output is
-// written. A second Ctrl-C kills the program.
+// SIGINT (Ctrl-C), SIGTERM and SIGHUP end the run cleanly: the source stops, queued frames are
+// drained, every output is written, and the exit code is as for a run that ended by itself. A second
+// signal kills the program. A file that cannot be written is named and the exit code is 1.
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,6 +32,7 @@
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
@@ -45,9 +47,37 @@ using runtime::RuntimeOptions;
 
 std::atomic<bool> g_interrupted{false};
 
-extern "C" void on_sigint(int) {
+/// The signals that stop a run cleanly: Ctrl-C, `kill` (systemd, docker stop), a closed terminal.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+extern "C" void on_stop_signal(int signal_number) {
   g_interrupted.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+  std::signal(signal_number, SIG_DFL);  // a second one ends the program at once
+}
+
+void handle_stop_signals(bool enable) {
+  for (const int s : kStopSignals) std::signal(s, enable ? on_stop_signal : SIG_DFL);
+}
+
+/// Writes summary.json (atomically) and plot.png after the run (the recorder finished); the
+/// recorder's file errors and these are returned, one message per file that failed.
+std::vector<std::string> write_final_outputs(const runtime::RunRecorder& recorder,
+                                             const std::string& summary_text,
+                                             const runtime::PlotOptions* plot) {
+  std::vector<std::string> errors = recorder.write_errors();
+  try {
+    runtime::write_file_atomically(recorder.paths().summary_json, summary_text);
+  } catch (const std::exception& e) {
+    errors.emplace_back(e.what());
+  }
+  if (plot != nullptr) {
+    try {
+      runtime::write_divergence_plot(recorder.paths().frames_csv, recorder.paths().plot_png, *plot);
+    } catch (const std::exception& e) {
+      errors.emplace_back(e.what());
+    }
+  }
+  return errors;
 }
 
 struct RunArgs {
@@ -74,6 +104,7 @@ struct RunArgs {
   std::string initial_profile;
   std::string intensity_measure;
   double watchdog_s = 0.0;
+  double max_stamp_step_s = 0.0;  ///< 0: the defaults of RuntimeOptions and SourceOptions
   std::string on_fault = "restart";
   int input_queue = 0, slam_queue = 0;
   std::vector<std::string> set;
@@ -161,6 +192,7 @@ RuntimeOptions make_options(const RunArgs& a) {
     o.divergence.measures.add(*m);
   }
   if (a.watchdog_s > 0) o.slam_watchdog_timeout_s = a.watchdog_s;
+  if (a.max_stamp_step_s != 0.0) o.max_stamp_step_s = a.max_stamp_step_s;
   if (a.on_fault == "restart") {
     o.on_slam_fault = runtime::FaultPolicy::kRestartPipeline;
   } else if (a.on_fault == "stop") {
@@ -281,6 +313,7 @@ void run(RunArgs a) {
   runtime::SourceOptions so;
   so.playback = a.realtime ? runtime::PlaybackMode::kRealTime : runtime::PlaybackMode::kAsFastAsConsumed;
   so.speed = a.speed;
+  if (a.max_stamp_step_s > 0.0) so.max_realtime_gap_s = a.max_stamp_step_s;
   so.load_colour = false;  // the runtime and the built-in SLAM use intensity and depth only
   if (a.max_frames > 0) so.max_frames = a.max_frames;
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
@@ -349,17 +382,22 @@ void run(RunArgs a) {
   rt.add_observer(progress_observer);
 
   g_interrupted = false;
-  std::signal(SIGINT, on_sigint);
+  handle_stop_signals(true);
   const runtime::RunSummary summary = rt.run_source(*source, &g_interrupted);
-  std::signal(SIGINT, SIG_DFL);
+  handle_stop_signals(false);
   progress.done();
 
   runtime::AccuracyResult accuracy;
   accuracy.why_not = "no --out folder (ground truth is evaluated from the written trajectories)";
+  std::vector<std::string> write_errors;
   if (recorder) {
     recorder->finish();
-    const auto& paths = recorder->paths();
-    accuracy = runtime::evaluate_accuracy(paths);
+    // Trajectories that failed to write are not read back (/dev/full reads as endless zeros).
+    if (recorder->write_errors().empty()) {
+      accuracy = runtime::evaluate_accuracy(recorder->paths());
+    } else {
+      accuracy.why_not = "the run's files could not be written";
+    }
     nlohmann::json extra = {{"source", a.source},
                             {"pipeline", a.pipeline},
                             {"profiles_file", loaded.from},
@@ -369,15 +407,17 @@ void run(RunArgs a) {
                             {"switching", !a.no_switching},
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
+                            {"source_gaps_skipped", source->counters().gaps_skipped},
                             {"rows_written", recorder->rows_written()}};
-    runtime::write_summary_json(paths.summary_json, summary, accuracy, rt.profiles(), extra.dump());
-    if (!a.no_plot) {
-      runtime::PlotOptions po;
-      po.title = a.source;
-      runtime::write_divergence_plot(paths.frames_csv, paths.plot_png, po);
-    }
+    runtime::PlotOptions po;
+    po.title = a.source;
+    write_errors = write_final_outputs(
+        *recorder,
+        runtime::summary_json_text(summary, accuracy, rt.profiles(), extra.dump()) + "\n",
+        a.no_plot ? nullptr : &po);
   }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  runtime::throw_write_errors(write_errors);
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
       summary.stop_reason == runtime::StopReason::kSlamFault) {
     throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +
@@ -438,6 +478,9 @@ void add_run_command(CLI::App& app) {
                   "Intensity measure of the divergence gate and the switcher: intensity_kl (default), exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units");
   cmd->add_option("--watchdog", args->watchdog_s, "SLAM stall timeout, s (default 5)");
   cmd->add_option("--on-fault", args->on_fault, "restart (default) | stop");
+  cmd->add_option("--max-stamp-step", args->max_stamp_step_s,
+                  "A stamp step longer than this is a jump, s (default 10): reported in events, "
+                  "not waited for under --realtime, not charged to the battery");
   cmd->add_option("--input-queue", args->input_queue, "Input queue capacity (default 4)");
   cmd->add_option("--slam-queue", args->slam_queue, "SLAM queue capacity (default 2)");
   cmd->add_option("--set", args->set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");

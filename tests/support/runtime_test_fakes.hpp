@@ -1,5 +1,5 @@
 // Test doubles for the runtime's tests: a scripted SLAM pipeline (the edge where faults are
-// injected: throw, stall, slowness), a quiet pipeline that only returns poses, and a generator of
+// injected: throw, stall, NaN pose, slowness), a quiet pipeline that only returns poses, and a generator of
 // small RGB-D frames whose intensity divergence is controlled exactly.
 #pragma once
 
@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -34,6 +35,7 @@ struct PipelineScript {
   std::int64_t throw_on_index = -1;  ///< process() throws on this frame index
   std::int64_t stall_on_index = -1;  ///< process() sleeps stall_ms on this frame index
   int stall_ms = 0;
+  std::int64_t nan_pose_on_index = -1;  ///< process() returns a NaN pose on this frame index
   int sleep_ms = 0;                  ///< every process() call takes at least this long
   bool throw_on_start_after_first = false;
 };
@@ -78,6 +80,9 @@ class ScriptedPipeline final : public slam::Pipeline {
     if (script_.sleep_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(script_.sleep_ms));
     slam::TrackResult r;
     r.T_world_cam = frame.T_world_cam_gt ? *frame.T_world_cam_gt : pose_;
+    if (frame.index == script_.nan_pose_on_index) {
+      r.T_world_cam.translation().x() = std::numeric_limits<double>::quiet_NaN();
+    }
     r.integrated = true;
     return r;
   }

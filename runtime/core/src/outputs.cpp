@@ -1,6 +1,7 @@
 // RunRecorder (streams a run's files), accuracy evaluation and the summary JSON.
 #include "slamadapt/runtime/core/outputs.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,26 +17,22 @@ namespace slamadapt::runtime {
 namespace {
 
 /// A number for CSV: empty for NaN (a reader then sees "missing", not a fake zero).
-void put_number(std::ostream& out, double v) {
+void put_number(std::string& out, double v) {
   if (std::isnan(v)) return;
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  out << buf;
+  append_format(out, "%.6g", v);
 }
 
-void put_pose_line(std::ostream& out, double t_s, const Eigen::Isometry3d& T) {
+void put_pose_line(OutputFile& out, double t_s, const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.rotation());
   const Eigen::Vector3d t = T.translation();
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", t_s, t.x(), t.y(),
-                t.z(), q.x(), q.y(), q.z(), q.w());
-  out << buf;
+  append_format(out.buffer(), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", t_s, t.x(), t.y(), t.z(),
+                q.x(), q.y(), q.z(), q.w());
 }
 
-std::ofstream open_out(const std::string& path) {
-  std::ofstream f(path, std::ios::out | std::ios::trunc);
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
-  return f;
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 nlohmann::json number_or_null(double v) {
@@ -68,13 +65,16 @@ RunRecorder::RunRecorder(RunOutputPaths paths) : paths_(std::move(paths)) {
   std::error_code ec;
   std::filesystem::create_directories(paths_.dir, ec);
   if (ec) throw std::runtime_error(paths_.dir + ": cannot create the output folder: " + ec.message());
-  trajectory_ = open_out(paths_.trajectory);
-  groundtruth_ = open_out(paths_.groundtruth);
-  frames_ = open_out(paths_.frames_csv);
-  events_ = open_out(paths_.events_jsonl);
-  trajectory_ << "# slamadapt run: estimated T_world_cam of processed frames (TUM format)\n";
-  groundtruth_ << "# slamadapt run: ground truth of the processed frames (TUM format)\n";
-  frames_ << kFramesCsvHeader << '\n';
+  trajectory_ = std::make_unique<OutputFile>(paths_.trajectory);
+  groundtruth_ = std::make_unique<OutputFile>(paths_.groundtruth);
+  frames_ = std::make_unique<OutputFile>(paths_.frames_csv);
+  events_ = std::make_unique<OutputFile>(paths_.events_jsonl);
+  trajectory_->append("# slamadapt run: estimated T_world_cam of processed frames (TUM format)\n");
+  groundtruth_->append("# slamadapt run: ground truth of the processed frames (TUM format)\n");
+  frames_->append(kFramesCsvHeader);
+  frames_->append("\n");
+  for (OutputFile* f : {trajectory_.get(), groundtruth_.get(), frames_.get()}) (void)f->flush();
+  last_flush_ns_ = steady_now_ns();
 }
 
 RunRecorder::~RunRecorder() { finish(); }
@@ -106,10 +106,10 @@ void RunRecorder::on_pose(const FramePose& p) {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   if (p.status != PoseStatus::kFailed) {
-    put_pose_line(trajectory_, p.t_s, p.T_world_cam);
+    put_pose_line(*trajectory_, p.t_s, p.T_world_cam);
     ++poses_;
     if (p.has_ground_truth) {
-      put_pose_line(groundtruth_, p.t_s, p.T_world_cam_gt);
+      put_pose_line(*groundtruth_, p.t_s, p.T_world_cam_gt);
       ++gt_;
     }
   }
@@ -166,13 +166,17 @@ void RunRecorder::on_event(const AdaptationEvent& e) {
   }
   std::lock_guard lock(mutex_);
   if (finished_) return;
-  events_ << j.dump() << '\n';
-  events_.flush();  // events are rare; a crash should still leave them on disk
+  events_->append(j.dump());
+  events_->append("\n");
+  (void)events_->flush();  // events are rare; a crash should still leave them on disk
 }
 
 void RunRecorder::on_state(const RuntimeState& s) {
   std::lock_guard lock(mutex_);
   last_state_ = s;
+  // States come at least every RuntimeOptions::state_period_s even when no frame does (a source
+  // waiting in a gap): what is buffered still reaches the disk.
+  if (!finished_) flush_files_if_due();
 }
 
 void RunRecorder::flush_complete_rows() {
@@ -182,52 +186,61 @@ void RunRecorder::flush_complete_rows() {
     write_row(pending_.front());
     pending_.pop_front();
   }
+  flush_files_if_due();
+}
+
+void RunRecorder::flush_files_if_due() {
+  const std::int64_t now = steady_now_ns();
+  if (double(now - last_flush_ns_) < kRecorderFlushPeriodS * 1e9) return;
+  last_flush_ns_ = now;
+  // The trajectories first: a row of frames.csv never names a pose that is not on disk yet.
+  for (OutputFile* f : {trajectory_.get(), groundtruth_.get(), frames_.get()}) (void)f->flush();
 }
 
 void RunRecorder::write_row(const Row& r) {
   const FrameDecision& d = r.decision;
-  std::ostream& o = frames_;
-  o << d.sequence << ',' << d.index << ',';
-  char t[32];
-  std::snprintf(t, sizeof t, "%.6f", d.t_s);
-  o << t << ',';
+  std::string& o = frames_->buffer();
+  if (!frames_->ok()) return;
+  append_format(o, "%llu,%lld,%.6f,", static_cast<unsigned long long>(d.sequence),
+                static_cast<long long>(d.index), d.t_s);
   put_number(o, d.delta_I);
-  o << ',';
+  o += ',';
   put_number(o, d.delta_D);
-  o << ',';
+  o += ',';
   put_number(o, d.delta_I_consecutive);
-  o << ',';
+  o += ',';
   put_number(o, d.delta_D_consecutive);
-  o << ',';
+  o += ',';
   put_number(o, d.tau_I);
-  o << ',';
+  o += ',';
   put_number(o, d.tau_D);
-  o << ',';
+  o += ',';
   put_number(o, d.battery_soc);
-  o << ',' << (d.kept ? "kept" : "dropped") << ',' << to_string(d.reason) << ','
-    << to_string(r.gate_reason) << ',' << d.active_profile.view() << ',';
+  o.append(",").append(d.kept ? "kept" : "dropped").append(",").append(to_string(d.reason));
+  o.append(",").append(to_string(r.gate_reason)).append(",").append(d.active_profile.view());
+  o += ',';
   put_number(o, d.decision_latency_ms);
-  o << ',';
+  o += ',';
   put_number(o, d.gate_work_ms);
-  o << ',';
-  if (r.has_pose) o << to_string(r.pose_status);
-  o << ',';
+  o += ',';
+  if (r.has_pose) o.append(to_string(r.pose_status));
+  o += ',';
   put_number(o, r.slam_ms);
-  o << ',';
+  o += ',';
   put_number(o, r.pose_latency_ms);
-  o << ',';
+  o += ',';
   put_number(o, r.energy_j);
-  o << ',';
+  o += ',';
   put_number(o, d.gate_measure);
-  o << ',';
+  o += ',';
   put_number(o, d.gate_tau);
-  o << ',';
+  o += ',';
   put_number(o, d.keep_fraction);
-  o << ',';
+  o += ',';
   put_number(o, r.inlier_fraction);
-  o << ',';
+  o += ',';
   put_number(o, r.residual_m);
-  o << '\n';
+  o += '\n';
   ++rows_;
 }
 
@@ -239,10 +252,18 @@ void RunRecorder::finish() {
     pending_.pop_front();
   }
   finished_ = true;
-  trajectory_.close();
-  groundtruth_.close();
-  frames_.close();
-  events_.close();
+  for (OutputFile* f : {trajectory_.get(), groundtruth_.get(), frames_.get(), events_.get()}) {
+    (void)f->close();
+  }
+}
+
+std::vector<std::string> RunRecorder::write_errors() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> errors;
+  for (const OutputFile* f : {trajectory_.get(), groundtruth_.get(), frames_.get(), events_.get()}) {
+    if (!f->ok()) errors.push_back(f->error());
+  }
+  return errors;
 }
 
 std::uint64_t RunRecorder::rows_written() const {
@@ -368,9 +389,9 @@ std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
 
 void write_summary_json(const std::string& path, const RunSummary& s, const AccuracyResult& a,
                         const std::vector<profiles::Profile>& profiles, const std::string& extra) {
-  std::ofstream out = open_out(path);
-  out << summary_json_text(s, a, profiles, extra) << '\n';
-  if (!out) throw std::runtime_error(path + ": write failed");
+  std::string text = summary_json_text(s, a, profiles, extra);
+  text += '\n';
+  write_file_atomically(path, text);
 }
 
 }  // namespace slamadapt::runtime

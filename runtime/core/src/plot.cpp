@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 
 namespace slamadapt::runtime {
 
@@ -255,7 +256,9 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
     lx += 28;
     legend_text("profile " + profile_names[i]);
   }
-  if (!cv::imwrite(png_path, img)) throw std::runtime_error(png_path + ": cannot write the plot");
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", img, png)) throw std::runtime_error(png_path + ": cannot encode the plot");
+  write_file_atomically(png_path, {reinterpret_cast<const char*>(png.data()), png.size()});
 }
 
 }  // namespace slamadapt::runtime

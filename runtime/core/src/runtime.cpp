@@ -3,12 +3,16 @@
 // data flow and the full policies.
 #include "slamadapt/runtime/core/runtime.hpp"
 
+#include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/sources/source.hpp"
 #include "stages/event_sink.hpp"
 #include "stages/frame_pool.hpp"
 #include "stages/gate_stage.hpp"
@@ -24,6 +28,42 @@ class FullBattery final : public BatteryReader {
  public:
   BatteryReading read(double /*t_s*/) override { return {1.0, BatteryStatus::kOk, ""}; }
   std::string describe() const override { return "none (treated as full)"; }
+};
+
+/// While it lives, a thread that calls source.interrupt() once `*interrupt` becomes true (polled
+/// every 20 ms; a signal handler may only set the flag). Nothing when `interrupt` is null.
+class InterruptWatcher {
+ public:
+  InterruptWatcher(FrameSource& source, const std::atomic<bool>* interrupt) {
+    if (interrupt == nullptr) return;
+    thread_ = std::thread([this, &source, interrupt] {
+      std::unique_lock lock(mutex_);
+      while (!done_) {
+        if (interrupt->load()) {
+          source.interrupt();
+          return;
+        }
+        done_changed_.wait_for(lock, std::chrono::milliseconds(20));
+      }
+    });
+  }
+  InterruptWatcher(const InterruptWatcher&) = delete;
+  InterruptWatcher& operator=(const InterruptWatcher&) = delete;
+  ~InterruptWatcher() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    done_changed_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable done_changed_;
+  bool done_ = false;
+  std::thread thread_;
 };
 
 const RuntimeOptions& validated(const RuntimeOptions& o) {
@@ -52,6 +92,8 @@ void RuntimeOptions::validate() const {
        "input_queue_capacity: must be in [1, 1024]");
   rule(slam_queue_capacity >= 1 && slam_queue_capacity <= 1024,
        "slam_queue_capacity: must be in [1, 1024]");
+  rule(max_stamp_step_s > 0.0 && !std::isnan(max_stamp_step_s),
+       "max_stamp_step_s: must be > 0");
   rule(slam_watchdog_timeout_s > 0.0 && std::isfinite(slam_watchdog_timeout_s),
        "slam_watchdog_timeout_s: must be > 0 and finite");
   rule(max_pipeline_restarts >= 0, "max_pipeline_restarts: must be >= 0");
@@ -196,10 +238,15 @@ class Runtime::Impl {
 
   RunSummary run_source(FrameSource& source, const std::atomic<bool>* interrupt) {
     if (!started_) start();
+    // A source can block in next() for long (real-time playback of a gap, a camera that went
+    // quiet): the watcher passes the interrupt on to it, so the first Ctrl-C ends the run.
+    InterruptWatcher watcher(source, interrupt);
     Frame frame;
     StopReason reason = StopReason::kRequested;
     std::string detail = "interrupted";
     double last_pushed_t = kNotComputed;
+    std::int64_t pushed = 0, skipped = 0;
+    std::string first_skip;
     try {
       for (;;) {
         if (interrupt != nullptr && interrupt->load()) break;
@@ -208,14 +255,22 @@ class Runtime::Impl {
           break;
         }
         const PullResult r = source.next(frame);
+        if (interrupt != nullptr && interrupt->load()) break;
         if (r.status == PullStatus::kFrame) {
           last_pushed_t = frame.t_s;
+          ++pushed;
           (void)push(std::move(frame));
         } else if (r.status == PullStatus::kSkipped) {
           sink_.counters().source_skipped.fetch_add(1);
+          if (skipped++ == 0) first_skip = r.reason;
         } else if (r.status == PullStatus::kEnd) {
           reason = StopReason::kSourceEnded;
           detail = source.info().uri;
+          if (pushed == 0 && skipped > 0) {  // not one usable frame: that is a failure
+            reason = StopReason::kSourceFailed;
+            detail = "no usable frame: all " + std::to_string(skipped) +
+                     " frames of the source were skipped; the first: " + first_skip;
+          }
           break;
         } else {
           reason = StopReason::kSourceFailed;

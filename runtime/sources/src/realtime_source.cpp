@@ -2,8 +2,11 @@
 #include "slamadapt/runtime/sources/realtime_source.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -18,13 +21,14 @@ struct RealTimeSource::State {
   std::unique_ptr<FrameSource> inner;
   SourceInfo info;
   double speed = 1.0;
+  double max_gap_s = 10.0;
 
   mutable std::mutex mutex;
   std::condition_variable changed;
   std::vector<Slot> ring;  // capacity slots; [head, head + size) are queued, oldest first
   std::size_t head = 0;
   std::size_t size = 0;
-  bool stop = false;       // set by the destructor
+  bool stop = false;       // set by the destructor or interrupt()
   bool finished = false;   // the producer pushed kEnd / kFailed and exited
   SourceCounters counters;
   std::thread producer;
@@ -50,6 +54,7 @@ struct RealTimeSource::State {
     bool started = false;
     Clock::time_point t0_wall;
     double t0_stream = 0.0;
+    double t_last_stream = 0.0;
     for (;;) {
       {
         std::lock_guard lock(mutex);
@@ -57,14 +62,21 @@ struct RealTimeSource::State {
       }
       slot.result = inner->next(slot.frame);
       const PullStatus status = slot.result.status;
-      if (status == PullStatus::kFrame) {
-        if (!started) {
-          started = true;
+      if (status == PullStatus::kFrame && std::isfinite(slot.frame.t_s)) {
+        const double t = slot.frame.t_s;
+        const double step = t - t_last_stream;
+        if (!started || std::fabs(step) > max_gap_s) {
+          if (started) {
+            std::lock_guard lock(mutex);
+            ++counters.gaps_skipped;
+          }
+          started = true;  // the schedule (re)starts from this frame
           t0_wall = Clock::now();
-          t0_stream = slot.frame.t_s;
+          t0_stream = t;
         }
+        t_last_stream = t;
         const auto due = t0_wall + std::chrono::duration_cast<Clock::duration>(
-                                       std::chrono::duration<double>((slot.frame.t_s - t0_stream) / speed));
+                                       std::chrono::duration<double>((t - t0_stream) / speed));
         std::unique_lock lock(mutex);
         if (changed.wait_until(lock, due, [&] { return stop; })) return;
       }
@@ -86,6 +98,11 @@ RealTimeSource::RealTimeSource(std::unique_ptr<FrameSource> inner, const SourceO
   state_->info.description += ", real-time playback";
   if (options.speed != 1.0) state_->info.description += " x" + std::to_string(options.speed);
   state_->speed = options.speed;
+  if (!(options.max_realtime_gap_s > 0.0)) {
+    throw std::invalid_argument("SourceOptions::max_realtime_gap_s must be > 0, got " +
+                                std::to_string(options.max_realtime_gap_s));
+  }
+  state_->max_gap_s = options.max_realtime_gap_s;
   state_->ring.resize(options.queue_capacity);
   state_->producer = std::thread([s = state_.get()] { s->run(); });
 }
@@ -104,7 +121,8 @@ const SourceInfo& RealTimeSource::info() const { return state_->info; }
 PullResult RealTimeSource::next(Frame& frame) {
   State& s = *state_;
   std::unique_lock lock(s.mutex);
-  s.changed.wait(lock, [&] { return s.size > 0; });
+  s.changed.wait(lock, [&] { return s.size > 0 || s.stop; });
+  if (s.size == 0) return {PullStatus::kEnd, "interrupted"};
   State::Slot& slot = s.ring[s.head];
   PullResult result = slot.result;
   if (result.status == PullStatus::kEnd || result.status == PullStatus::kFailed) {
@@ -116,6 +134,14 @@ PullResult RealTimeSource::next(Frame& frame) {
   if (result.status == PullStatus::kFrame) ++s.counters.delivered;
   if (result.status == PullStatus::kSkipped) ++s.counters.skipped;
   return result;
+}
+
+void RealTimeSource::interrupt() {
+  {
+    std::lock_guard lock(state_->mutex);
+    state_->stop = true;
+  }
+  state_->changed.notify_all();
 }
 
 SourceCounters RealTimeSource::counters() const {

@@ -10,6 +10,7 @@
 
 #include "slamadapt/runtime/sources/tum.hpp"
 #include "source_factories.hpp"
+#include "tum_format.hpp"
 
 namespace slamadapt::runtime::detail {
 namespace {
@@ -118,11 +119,7 @@ class TumSource final : public FrameSource {
   }
 
  private:
-  static std::string stamp(double t) {
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%.6f", t);
-    return buf;
-  }
+  static std::string stamp(double t) { return detail::tum_stamp(t); }
 
   bool decode(const std::filesystem::path& path, cv::Mat& out, std::string& reason) {
     if (!read_file(path, file_buffer_)) {

@@ -6,6 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tum_format.hpp"
+
 namespace slamadapt::runtime {
 
 struct TumWriter::Impl {
@@ -61,8 +63,7 @@ void TumWriter::write(const Frame& frame) {
   if (frame.depth_m.width != frame.width() || frame.depth_m.height != frame.height()) {
     throw SourceError(s.folder.string() + ": frame depth and intensity sizes differ");
   }
-  char stamp[64];
-  std::snprintf(stamp, sizeof(stamp), "%.6f", frame.t_s);
+  const std::string stamp = detail::tum_stamp(frame.t_s);
   const int w = frame.width(), h = frame.height();
   if (!frame.colour.empty()) {
     const cv::Mat rgb(h, w, CV_8UC3, const_cast<Rgb8*>(frame.colour.data()));
@@ -80,8 +81,8 @@ void TumWriter::write(const Frame& frame) {
       dst[x] = v > 65535.0 ? 0 : std::uint16_t(v);
     }
   }
-  const std::string rgb_name = std::string("rgb/") + stamp + ".png";
-  const std::string depth_name = std::string("depth/") + stamp + ".png";
+  const std::string rgb_name = "rgb/" + stamp + ".png";
+  const std::string depth_name = "depth/" + stamp + ".png";
   if (!cv::imwrite((s.folder / rgb_name).string(), s.bgr)) {
     throw SourceError((s.folder / rgb_name).string() + ": cannot write image");
   }
@@ -93,10 +94,9 @@ void TumWriter::write(const Frame& frame) {
   if (frame.T_world_cam_gt) {
     const Eigen::Vector3d t = frame.T_world_cam_gt->translation();
     const Eigen::Quaterniond q(frame.T_world_cam_gt->linear());
-    char line[256];
-    std::snprintf(line, sizeof(line), "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", stamp, t.x(), t.y(), t.z(),
-                  q.x(), q.y(), q.z(), q.w());
-    s.gt_list << line;
+    s.gt_list << stamp
+              << detail::format_text(" %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t.x(), t.y(), t.z(),
+                                     q.x(), q.y(), q.z(), q.w());
   }
   if (!s.rgb_list || !s.depth_list || !s.gt_list) throw SourceError(s.folder.string() + ": write error in a list file");
   s.last_t = frame.t_s;

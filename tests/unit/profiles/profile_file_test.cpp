@@ -270,6 +270,38 @@ TEST(ProfileFile, GarbageIsReportedNotThrown) {
   EXPECT_GT(syntax.diagnostics[0].line, 0);
 }
 
+TEST(ProfileFile, MoreProfilesThanTheLimitIsOneClearErrorBeforeAnyIsParsed) {
+  std::string text = kValid;
+  // Profiles past the limit that would each be an error of their own if they were parsed.
+  for (std::size_t i = 0; i + 1 < kMaxProfiles; ++i) text += "  - {name: bad" + std::to_string(i) + "}\n";
+  const LoadResult r = parse_profile_text(text, "big.yaml");
+  ASSERT_FALSE(r.ok());
+  ASSERT_EQ(r.error_count(), 1u) << r.report().substr(0, 400);
+  const Diagnostic& d = r.diagnostics.front();
+  EXPECT_EQ(d.key, "profiles");
+  EXPECT_EQ(d.line, 11);
+  EXPECT_NE(d.message.find(std::to_string(kMaxProfiles + 1) + " profiles: at most " +
+                           std::to_string(kMaxProfiles)),
+            std::string::npos)
+      << d.message;
+}
+
+TEST(ProfileFile, AFileBeyondTheSizeLimitIsRefusedBeforeItIsParsed) {
+  const auto path = test::scratch_dir("big") / "big.yaml";
+  {
+    std::ofstream out(path);
+    out << kValid;
+    const std::string comment = "# " + std::string(1000, 'x') + "\n";
+    while (std::size_t(out.tellp()) <= kMaxProfileFileBytes) out << comment;
+  }
+  const LoadResult r = load_profile_file(path.string());
+  ASSERT_FALSE(r.ok());
+  ASSERT_EQ(r.error_count(), 1u);
+  EXPECT_EQ(r.diagnostics.front().file, path.string());
+  EXPECT_NE(r.diagnostics.front().message.find("a profile file may have at most"), std::string::npos)
+      << r.diagnostics.front().message;
+}
+
 TEST(ProfileFile, DiagnosticReadsLikeACompilerMessage) {
   Diagnostic d;
   d.file = "p.yaml";

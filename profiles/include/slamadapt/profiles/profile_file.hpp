@@ -31,6 +31,17 @@ namespace slamadapt::profiles {
 
 inline constexpr std::string_view kProfileFormat = "slamadapt-profiles/1";
 
+/// The most profiles a file (and a Runtime) takes. A Pareto front is tens of points, so a longer
+/// list is a mistake (a DSE results table, not its front); set-up grows with the count (YAML
+/// parsing, validation, the n x n switch-cost matrix and the pairwise front check: 1,024 full kinfu
+/// profiles, 0.9 MB, add about 1 s; docs/BENCHMARKS.md). Beyond it, loading fails with an error
+/// naming the count before any profile is parsed.
+inline constexpr std::size_t kMaxProfiles = 1024;
+/// The largest profile file load_profile_file reads (bytes): a bigger file is refused at once,
+/// before the YAML parser spends seconds on it (yaml-cpp reads about 1 MB/s here). 1,024 profiles
+/// with every kinfu parameter take 0.9 MB.
+inline constexpr std::size_t kMaxProfileFileBytes = 2 * 1024 * 1024;
+
 using MsBound = policies::MsBound;        ///< `ms_bound:`, in the units of the file's measure
 using Metrics = policies::ProfileMetrics;  ///< `metrics:` (ate_m and time_per_frame_ms required)
 

@@ -55,6 +55,7 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
       commands_(64),
       engine_(engine_options(options)),
       gate_(options.gate),
+      stamps_(options.max_stamp_step_s),
       gate_work_hist_(std::make_unique<LatencyHistogram>()),
       decision_hist_(std::make_unique<LatencyHistogram>()) {
   std::optional<std::size_t> initial;
@@ -192,7 +193,7 @@ void GateStage::publish_state(bool force, bool running) {
 
 void GateStage::finish(bool running) {
   absorb_energy();
-  if (std::isfinite(last_t_s_)) last_soc_ = battery_.read(last_t_s_).state_of_charge;
+  if (std::isfinite(last_t_s_)) last_soc_ = battery_.read(stamps_.battery_time(last_t_s_)).state_of_charge;
   publish_state(true, running);
 }
 
@@ -316,14 +317,14 @@ void GateStage::absorb_energy() {
   double energy_j = 0.0;
   double t_s = 0.0;
   if (slam_.take_energy(energy_j, t_s)) {
-    battery_.on_frame_processed(t_s, energy_j);
+    battery_.on_frame_processed(stamps_.battery_time(t_s), energy_j);
     frame_energy_total_ += energy_j;
   }
 }
 
 void GateStage::read_battery(double t_s) {
   absorb_energy();
-  const BatteryReading r = battery_.read(t_s);
+  const BatteryReading r = battery_.read(stamps_.battery_time(t_s));
   last_soc_ = r.state_of_charge;
   const bool fallback = r.status == BatteryStatus::kFallback;
   if (fallback == battery_fallback_) return;
@@ -442,6 +443,7 @@ void GateStage::update_switcher(const Frame& frame, const policies::Divergence& 
 void GateStage::gate_frame(const InputEntry& entry) {
   const std::int64_t t0 = steady_ns();
   const Frame& frame = pool_[entry.slot];
+  if (!screen_stamp(entry, frame)) return;
   if (!have_first_t_) {
     first_t_s_ = frame.t_s;
     have_first_t_ = true;

@@ -18,6 +18,7 @@
 #include "latency_histogram.hpp"
 #include "profile_table.hpp"
 #include "slam_stage.hpp"
+#include "stamp_check.hpp"
 #include "slamadapt/policies/frame_gate.hpp"
 #include "slamadapt/policies/profile_switcher.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
@@ -67,6 +68,9 @@ class GateStage {
  private:
   void gate_loop();
   void gate_frame(const InputEntry& entry);
+  /// Checks the frame's stamp (gate_stage_stamps.cpp): false when the frame was dropped for it
+  /// (its decision posted, its slot released); reports jumps.
+  [[nodiscard]] bool screen_stamp(const InputEntry& entry, const Frame& frame);
   void report_input_drops();
   void take_commands();
   [[nodiscard]] CommandResult check_command(const Command& c) const;
@@ -102,6 +106,8 @@ class GateStage {
   policies::FrameGate gate_;
   std::unique_ptr<policies::ProfileSwitcher> switcher_;
   std::array<FrameSignature, 3> signatures_;
+  StampCheck stamps_;
+  std::uint64_t bad_stamps_ = 0;
   int ref_ = -1;   // signature of the last kept frame (the reference)
   int prev_ = -1;  // signature of the previous gated frame (consecutive divergence)
   double first_t_s_ = 0.0;

@@ -240,6 +240,10 @@ void SlamStage::process_one(const SlamEntry& entry) {
     ++energy_pending_frames_;
   }
 
+  if (error.empty() && !stalled && !result.T_world_cam.matrix().allFinite()) {
+    // A NaN pose would poison the trajectory, the motion model and the restart pose: a fault.
+    error = "Pipeline::process returned a pose that is not finite (NaN or inf); result discarded";
+  }
   if (!error.empty() || stalled) {
     p.status = PoseStatus::kFailed;
     p.T_world_cam = last_good_pose_;

@@ -97,6 +97,8 @@ enum class DecisionReason : std::uint8_t {
   kMotion,             ///< the gate's motion measure reached the budget's tau
   kTrackingGuard,      ///< SLAM's tracking degraded: the tracking guard keeps the next frames
   kBudgetThrottle,     ///< no measure for this frame: kept by the throttle at the budget
+  // dropped (appended)
+  kBadStamp,           ///< the stamp is not finite, implausible (> 1e10 s) or not increasing
 };
 
 /// True for the reasons that pass a frame to SLAM.
@@ -127,6 +129,7 @@ enum class DecisionReason : std::uint8_t {
     case DecisionReason::kMotion: return "motion";
     case DecisionReason::kTrackingGuard: return "tracking_guard";
     case DecisionReason::kBudgetThrottle: return "budget_throttle";
+    case DecisionReason::kBadStamp: return "bad_stamp";
   }
   return "unknown";
 }
@@ -291,6 +294,8 @@ enum class EventKind : std::uint8_t {
   kSourceFailed,      ///< the source failed for good; the run ends
   kStopped,           ///< the runtime stopped (detail: why); always the last event
   kNoEligibleProfile, ///< no profile meets the application's targets: all are treated as eligible
+  kBadStamp,          ///< frames with unusable stamps were dropped (the first, then every 1000th)
+  kStampJump,         ///< the stream's clock jumped by more than RuntimeOptions::max_stamp_step_s
 };
 
 [[nodiscard]] constexpr std::string_view to_string(EventKind k) {
@@ -308,6 +313,8 @@ enum class EventKind : std::uint8_t {
     case EventKind::kSourceFailed: return "source_failed";
     case EventKind::kStopped: return "stopped";
     case EventKind::kNoEligibleProfile: return "no_eligible_profile";
+    case EventKind::kBadStamp: return "bad_stamp";
+    case EventKind::kStampJump: return "stamp_jump";
   }
   return "unknown";
 }

@@ -11,17 +11,22 @@
 // the rows of kept frames whose pose has not arrived yet (at most the frames in flight), so memory
 // stays flat over a long run. finish() flushes and closes; the plot is drawn afterwards from
 // frames.csv, so nothing per frame is kept in memory for it either.
+//
+// Files are written in whole lines and flushed at least every kRecorderFlushPeriodS (events at
+// once), so a killed run (SIGKILL, power) loses at most that much and every file still parses.
+// Every write and close is checked (OutputFile): write_errors() names each file that failed.
 #pragma once
 
 #include <cstdint>
 #include <deque>
-#include <fstream>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "slamadapt/runtime/core/events.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 
 namespace slamadapt::runtime {
@@ -32,6 +37,9 @@ inline constexpr const char* kFramesCsvHeader =
     "battery_soc,decision,reason,gate_reason,profile,decision_latency_ms,gate_work_ms,"
     "pose_status,slam_ms,pose_latency_ms,energy_j,gate_measure,gate_tau,keep_fraction,"
     "inlier_fraction,residual_m";
+
+/// The longest a complete row, pose or event waits in memory before it is written out, seconds.
+inline constexpr double kRecorderFlushPeriodS = 0.25;
 
 struct RunOutputPaths {
   std::string dir;
@@ -59,6 +67,9 @@ class RunRecorder final : public RuntimeObserver {
 
   /// Writes the rows still held back and closes the files. Call after Runtime::stop().
   void finish();
+  /// One message per file that failed to write or close ("<path>: write failed: ..."); empty when
+  /// every file is complete. Complete only after finish().
+  [[nodiscard]] std::vector<std::string> write_errors() const;
 
   [[nodiscard]] const RunOutputPaths& paths() const { return paths_; }
   [[nodiscard]] std::uint64_t rows_written() const;
@@ -84,10 +95,12 @@ class RunRecorder final : public RuntimeObserver {
   };
   void flush_complete_rows();
   void write_row(const Row& row);
+  void flush_files_if_due();
 
   RunOutputPaths paths_;
   mutable std::mutex mutex_;
-  std::ofstream trajectory_, groundtruth_, frames_, events_;
+  std::unique_ptr<OutputFile> trajectory_, groundtruth_, frames_, events_;
+  std::int64_t last_flush_ns_ = 0;
   std::deque<Row> pending_;
   std::uint64_t rows_ = 0, poses_ = 0, gt_ = 0;
   std::size_t peak_pending_ = 0;

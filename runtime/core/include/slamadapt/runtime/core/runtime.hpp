@@ -96,6 +96,13 @@ struct RuntimeOptions {
   /// Start the pipeline at the first frame's ground-truth pose when it has one (else identity).
   bool start_at_ground_truth = true;
 
+  /// Frame stamps. A frame whose stamp is not finite, beyond 1e10 s or not after the last accepted
+  /// one is dropped (DecisionReason::kBadStamp, counted as invalid, reported by a kBadStamp event).
+  /// A step longer than this (seconds, > 0) is a jump: the frame is gated as usual, a kStampJump
+  /// event reports it, and the battery's clock does not run over the gap (a paused recording or a
+  /// clock jump is no time spent on the battery).
+  double max_stamp_step_s = 10.0;
+
   /// A process() call running longer than this is reported as stalled (seconds, > 0).
   double slam_watchdog_timeout_s = 5.0;
   FaultPolicy on_slam_fault = FaultPolicy::kRestartPipeline;

@@ -46,6 +46,9 @@ struct SourceCounters {
   /// Real-time playback only: frames produced on schedule that the consumer never took (they
   /// were overwritten in the bounded queue, drop-oldest).
   std::int64_t untaken = 0;
+  /// Real-time playback only: stamp gaps longer than SourceOptions::max_realtime_gap_s that were
+  /// not waited for.
+  std::int64_t gaps_skipped = 0;
 };
 
 enum class PullStatus {
@@ -68,6 +71,10 @@ class FrameSource {
   [[nodiscard]] virtual PullResult next(Frame& frame) = 0;
   /// Counters so far. Sources that do not count return zeros.
   [[nodiscard]] virtual SourceCounters counters() const { return {}; }
+  /// Asks a next() that is blocked (or the next call) to return kEnd soon, from any thread:
+  /// how a Ctrl-C reaches a source that waits (real-time playback of a long gap). Sources whose
+  /// next() never waits long need not override it.
+  virtual void interrupt() {}
 };
 
 }  // namespace slamadapt::runtime

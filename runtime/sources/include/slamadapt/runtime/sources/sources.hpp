@@ -66,6 +66,10 @@ struct SourceOptions {
   PlaybackMode playback = PlaybackMode::kAsFastAsConsumed;
   /// Real time only: playback speed factor (2 = twice the recorded rate). Must be > 0.
   double speed = 1.0;
+  /// Real time only: a stamp step longer than this (seconds of stream time, > 0) is not waited
+  /// for: the frame is delivered at once, the schedule restarts from it, and the gap is counted
+  /// (SourceCounters::gaps_skipped). A stamp that is not finite is never waited for either.
+  double max_realtime_gap_s = 10.0;
   /// Real time only: capacity of the bounded queue between producer and consumer (>= 1). A live
   /// camera driver typically buffers 1-4 frames.
   std::size_t queue_capacity = 2;
