@@ -13,6 +13,7 @@
 
 #include "slamadapt/profiles/profile_file.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/slam/factory.hpp"
 
 namespace {
@@ -29,7 +30,8 @@ profiles::ProfileFile make_front(std::size_t n) {
   f.objectives = {"ate_m", "energy_j_per_frame"};
   for (std::size_t i = 0; i < n; ++i) {
     profiles::Profile p;
-    p.name = "p" + std::to_string(i);
+    p.name = "p";
+    p.name.append(std::to_string(i));  // not "p" + ...: GCC 12 -Wrestrict false positive
     p.params["icp_iterations_l0"] = std::int64_t(1 + i % 20);
     p.params["compute_size_ratio"] = std::int64_t(1 + (i / 20) % 8);
     p.params["volume_resolution"] = std::int64_t(32 + 32 * ((i / 160) % 8));
@@ -57,8 +59,9 @@ BENCHMARK(BM_ParseProfiles)->Arg(100)->Arg(1024)->Unit(benchmark::kMillisecond);
 
 void BM_RuntimeSetUp(benchmark::State& state) {
   const auto front = make_front(std::size_t(state.range(0)));
+  const runtime::RuntimeOptions options;
   for (auto _ : state) {
-    runtime::Runtime rt({}, slam::make_pipeline("kinfu"), front.profiles);
+    runtime::Runtime rt(options, slam::make_pipeline("kinfu"), front.profiles);
     benchmark::DoNotOptimize(rt.profiles().size());
   }
 }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "recording_observer.hpp"
 #include "runtime_test_fakes.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
@@ -23,29 +24,9 @@ using test::PipelineLog;
 using test::PipelineScript;
 using test::ScriptedPipeline;
 
-struct Seen final : RuntimeObserver {
-  std::mutex mutex;
-  std::vector<FrameDecision> decisions;
-  std::vector<AdaptationEvent> events;
-  void on_decision(const FrameDecision& d) override {
-    std::lock_guard l(mutex);
-    decisions.push_back(d);
-  }
-  void on_event(const AdaptationEvent& e) override {
-    std::lock_guard l(mutex);
-    events.push_back(e);
-  }
-  int count(EventKind k) {
-    std::lock_guard l(mutex);
-    int n = 0;
-    for (const auto& e : events) n += e.kind == k;
-    return n;
-  }
-};
-
 struct StampRun {
   RunSummary summary;
-  std::shared_ptr<Seen> seen = std::make_shared<Seen>();
+  std::shared_ptr<test::RecordingObserver> seen = std::make_shared<test::RecordingObserver>();
 };
 
 StampRun run_stamps(const std::vector<double>& stamps, std::unique_ptr<BatteryReader> battery = {}) {

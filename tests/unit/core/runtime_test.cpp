@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "recording_observer.hpp"
 #include "runtime_test_fakes.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 
@@ -21,36 +22,7 @@ using test::PipelineLog;
 using test::PipelineScript;
 using test::ScriptedPipeline;
 
-/// Records everything observers get (the notifier thread writes, the test reads after stop()).
-struct Recorder final : RuntimeObserver {
-  std::mutex mutex;
-  std::vector<FrameDecision> decisions;
-  std::vector<FramePose> poses;
-  std::vector<AdaptationEvent> events;
-  std::vector<RuntimeState> states;
-  void on_decision(const FrameDecision& d) override {
-    std::lock_guard l(mutex);
-    decisions.push_back(d);
-  }
-  void on_pose(const FramePose& p) override {
-    std::lock_guard l(mutex);
-    poses.push_back(p);
-  }
-  void on_event(const AdaptationEvent& e) override {
-    std::lock_guard l(mutex);
-    events.push_back(e);
-  }
-  void on_state(const RuntimeState& s) override {
-    std::lock_guard l(mutex);
-    states.push_back(s);
-  }
-  int count(EventKind k) {
-    std::lock_guard l(mutex);
-    int n = 0;
-    for (const auto& e : events) n += e.kind == k;
-    return n;
-  }
-};
+using Recorder = test::RecordingObserver;
 
 RuntimeOptions offline_options() {
   RuntimeOptions o;

@@ -213,20 +213,24 @@ void GateStage::gate_loop() {
 void GateStage::report_input_drops() {
   DropNote note;
   while (input_drops_.try_pop(note) == PopStatus::kValue) {
-    Notice n;
-    n.kind = Notice::Kind::kDecision;
-    FrameDecision& d = n.decision;
-    d.t_s = note.t_s;
-    d.index = note.index;
-    d.sequence = note.sequence;
-    d.kept = false;
-    d.reason = DecisionReason::kInputQueueFull;
-    d.active_profile = profiles_.names[active_.load()];
-    d.battery_soc = last_soc_;
-    d.decision_latency_ms = ms_between(note.arrival_ns, steady_ns());
-    d.wall_ns = wall_ns();
-    sink_.post_notice(std::move(n));
+    post_drop(note, DecisionReason::kInputQueueFull);
   }
+}
+
+void GateStage::post_drop(const DropNote& note, DecisionReason reason) {
+  Notice n;
+  n.kind = Notice::Kind::kDecision;
+  FrameDecision& d = n.decision;
+  d.t_s = note.t_s;
+  d.index = note.index;
+  d.sequence = note.sequence;
+  d.kept = false;
+  d.reason = reason;
+  d.active_profile = profiles_.names[active_.load()];
+  d.battery_soc = last_soc_;
+  d.decision_latency_ms = ms_between(note.arrival_ns, steady_ns());
+  d.wall_ns = wall_ns();
+  sink_.post_notice(std::move(n));
 }
 
 void GateStage::take_commands() {

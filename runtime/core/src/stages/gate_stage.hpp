@@ -72,6 +72,8 @@ class GateStage {
   /// (its decision posted, its slot released); reports jumps.
   [[nodiscard]] bool screen_stamp(const InputEntry& entry, const Frame& frame);
   void report_input_drops();
+  /// Posts the decision of a frame dropped before the gate looked at it.
+  void post_drop(const DropNote& note, DecisionReason reason);
   void take_commands();
   [[nodiscard]] CommandResult check_command(const Command& c) const;
   void answer_command(const Command& c, const CommandResult& r, double t_s);

@@ -36,19 +36,8 @@ bool GateStage::screen_stamp(const InputEntry& entry, const Frame& frame) {
                   static_cast<unsigned long long>(bad_stamps_));
     sink_.post_event(std::move(e));
   }
-  Notice n;
-  n.kind = Notice::Kind::kDecision;
-  FrameDecision& d = n.decision;
-  d.t_s = frame.t_s;
-  d.index = frame.index;
-  d.sequence = entry.sequence;
-  d.kept = false;
-  d.reason = DecisionReason::kBadStamp;
-  d.active_profile = profiles_.names[active_.load()];
-  d.battery_soc = last_soc_;
-  d.decision_latency_ms = ms_between(entry.arrival_ns, steady_ns());
-  d.wall_ns = wall_ns();
-  sink_.post_notice(std::move(n));
+  post_drop(DropNote{entry.sequence, frame.t_s, frame.index, entry.arrival_ns},
+            DecisionReason::kBadStamp);
   pool_.release(entry.slot);
   return false;
 }
