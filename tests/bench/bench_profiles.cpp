@@ -33,7 +33,7 @@ profiles::ProfileFile make_front(std::size_t n) {
     p.name = "p";
     p.name.append(std::to_string(i));  // not "p" + ...: GCC 12 -Wrestrict false positive
     p.params["icp_iterations_l0"] = std::int64_t(1 + i % 20);
-    p.params["compute_size_ratio"] = std::int64_t(1 + (i / 20) % 8);
+    p.params["compute_size_ratio"] = std::int64_t{1} << ((i / 20) % 4);  // 1, 2, 4, 8
     p.params["volume_resolution"] = std::int64_t(32 + 32 * ((i / 160) % 8));
     p.ms_bound = {1.0 + double(i) * 1e-3, 0.2 + double(i) * 1e-4};
     p.metrics.ate_m = 0.5 / (1.0 + double(i));
