@@ -39,10 +39,10 @@ nlohmann::json stats_json(const slam::ErrorStats& s) {
 
 void print_stats(std::ostream& out, const char* label, const slam::ErrorStats& s,
                  const char* unit) {
-  char line[256];
-  std::snprintf(line, sizeof(line),
-                "  %-14s rmse %.6f  mean %.6f  median %.6f  std %.6f  min %.6f  max %.6f %s\n",
-                label, s.rmse, s.mean, s.median, s.std, s.min, s.max, unit);
+  std::string line;  // any length: errors of 1e300 m have 300 digits
+  runtime::append_format(line,
+                         "  %-14s rmse %.6f  mean %.6f  median %.6f  std %.6f  min %.6f  max %.6f %s\n",
+                         label, s.rmse, s.mean, s.median, s.std, s.min, s.max, unit);
   out << line;
 }
 
