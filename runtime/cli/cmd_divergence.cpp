@@ -19,6 +19,7 @@
 
 #include "commands.hpp"
 #include "number_option.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 
@@ -119,6 +120,18 @@ void print_row(std::FILE* out,
   std::fprintf(out, "\n");
 }
 
+using OutputStream = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+/// Flushes and closes the CSV (the -o file, or stdout when `file` is empty), naming it when a
+/// write or the close failed.
+void finish_output(OutputStream& file, const std::string& path) {
+  if (file) {
+    runtime::finish_stream(file.release(), path, true);
+  } else {
+    runtime::finish_stream(stdout, "stdout", false);
+  }
+}
+
 void run(DivergenceArgs& a) {
   if (a.pair.empty() == a.source.empty()) {
     throw std::invalid_argument(
@@ -139,7 +152,7 @@ void run(DivergenceArgs& a) {
   const DivergenceEngine engine(a.options);
 
   std::FILE* out = stdout;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(nullptr, &std::fclose);
+  OutputStream file(nullptr, &std::fclose);
   if (!a.output.empty()) {
     file.reset(std::fopen(a.output.c_str(), "w"));
     if (!file) throw std::runtime_error(a.output + ": cannot open for writing");
@@ -168,6 +181,7 @@ void run(DivergenceArgs& a) {
     const Divergence d = engine.divergence(sc, sr);
     check(d.status, a.pair[2] + " against " + a.pair[0]);
     print_row(out, current.t_s, d, variants);
+    finish_output(file, a.output);
     return;
   }
 
@@ -203,6 +217,7 @@ void run(DivergenceArgs& a) {
     }
     ++index;
   }
+  finish_output(file, a.output);
 }
 
 }  // namespace
