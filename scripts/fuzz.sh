@@ -7,6 +7,8 @@
 # Usage: scripts/fuzz.sh [SECONDS] [NAMES...]      names as in tests/fuzz/NAME_fuzz.cpp, default all
 #   SLAMADAPT_FUZZ_JOBS=N  fuzzers run at once (default 1; they run under nice 19)
 #   SLAMADAPT_FUZZ_NO_BUILD=1  run the fuzzers already in build/fuzz (e.g. while it builds others)
+#   SLAMADAPT_FUZZ_TIMEOUT=S   an input running longer is saved as a hang (default 60; wall time,
+#                              so a loaded machine needs a margin: ASan makes a parser ~50x slower)
 #   CMAKE_CXX_COMPILER_LAUNCHER=ccache CMAKE_C_COMPILER_LAUNCHER=ccache   to cache the build
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,19 +36,26 @@ for name in "${names[@]}"; do
   [ -x "$build/tests/fuzz_$name" ] || { echo "fuzz.sh: $build/tests/fuzz_$name is not built" >&2; exit 2; }
 done
 
+# What libFuzzer saves as a failure (it also saves slow-unit-* files: slow, not failing).
+count_crashers() {
+  find "$1" -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' -o -name 'oom-*' \) | wc -l
+}
+
 run_one() {
   local name=$1 corpus=$build/corpus/$1 crashes=$build/crashes/$1 log=$build/logs/$1.log
   mkdir -p "$corpus" "$crashes" "$(dirname "$log")"
-  # -timeout: an input that takes over 10 s is a hang; stdin closed so nothing waits on a terminal.
+  # stdin closed so that nothing waits on a terminal. libFuzzer stops at the first crasher.
+  local t0=$SECONDS
   ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1} \
-    nice -n 19 "$build/tests/fuzz_$name" -max_total_time="$seconds" -timeout=10 -print_final_stats=1 \
+    nice -n 19 "$build/tests/fuzz_$name" -max_total_time="$seconds" \
+      -timeout="${SLAMADAPT_FUZZ_TIMEOUT:-60}" -print_final_stats=1 \
       -artifact_prefix="$crashes/" "$corpus" "tests/fuzz/corpus/$name" </dev/null >"$log" 2>&1 || true
   local runs found units
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  found=$(find "$crashes" -type f | wc -l)
+  found=$(count_crashers "$crashes")
   units=$(find "$corpus" -type f | wc -l)
   printf '%-14s %6s s  %10s executions  %3s crashes  corpus %5s  (log %s)\n' \
-    "$name" "$seconds" "${runs:-?}" "$found" "$units" "$log"
+    "$name" "$((SECONDS - t0))" "${runs:-?}" "$found" "$units" "$log"
 }
 
 pids=()
@@ -56,7 +65,7 @@ for name in "${names[@]}"; do
   while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
 done
 wait
-crashed=$(find "$build/crashes" -type f 2>/dev/null | wc -l)
+crashed=$(count_crashers "$build/crashes")
 if [ "$crashed" -ne 0 ]; then
   echo "fuzz.sh: $crashed crashing input(s) in $build/crashes/ (reproduce: $build/tests/fuzz_NAME FILE)" >&2
   exit 1
