@@ -2,8 +2,12 @@
 # One entry point for a fresh Debian 12 machine: installs the missing Debian packages, builds, then
 #   run   -> runs the main job: `slamadapt run` on the built-in synthetic scene   (Release build)
 #   test  -> runs the whole test suite with warnings as errors                      (Release build)
-#   asan  -> runs the unit tests under AddressSanitizer + UndefinedBehaviorSanitizer
-# Usage: scripts/build.sh run|test|asan      (as root, or as a user who can sudo apt-get)
+#   asan  -> runs the tests under AddressSanitizer + UndefinedBehaviorSanitizer: labels unit, fuzz,
+#            integration, and the data tests of bad input and the CLI (CTest presets asan, asan-data)
+#   tsan  -> runs the tests of code with threads (sources, core, dds, integration) under
+#            ThreadSanitizer, with tests/support/tsan.supp for uninstrumented Cyclone DDS
+#   fuzz  -> scripts/fuzz.sh: clang + libFuzzer, each fuzzer for SLAMADAPT_FUZZ_SECONDS (60)
+# Usage: scripts/build.sh run|test|asan|tsan|fuzz   (as root, or as a user who can sudo apt-get)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-run}
@@ -24,12 +28,22 @@ case "$mode" in
     ;;
   asan)
     cmake --preset asan >/dev/null
-    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --preset asan -j "$jobs"
+    cmake --build build/asan -j "$jobs"
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    ctest --preset asan -j "$jobs"
+    ctest --preset asan-data -j "$jobs"
+    ;;
+  tsan)
+    cmake --preset tsan >/dev/null
+    cmake --build build/tsan -j "$jobs"
+    TSAN_OPTIONS="suppressions=$PWD/tests/support/tsan.supp:halt_on_error=1:second_deadlock_stack=1" \
+      ctest --preset tsan -j "$jobs"
+    ;;
+  fuzz)
+    scripts/fuzz.sh "${SLAMADAPT_FUZZ_SECONDS:-60}"
     ;;
   *)
-    echo "usage: scripts/build.sh run|test|asan" >&2
+    echo "usage: scripts/build.sh run|test|asan|tsan|fuzz" >&2
     exit 2
     ;;
 esac

@@ -62,8 +62,17 @@ function(slamadapt_add_gtests folder label)
   endforeach()
 endfunction()
 
+# A ThreadSanitizer tree holds only the tests of code with threads: the runtime's stages (core),
+# real-time playback (sources), the DDS bridge (dds) and the integration tests that run them
+# together. The other libraries are single-threaded; their tests run under ASan + UBSan.
+if(SLAMADAPT_SANITIZERS STREQUAL "thread")
+  set(slamadapt_test_modules sources core dds)
+else()
+  set(slamadapt_test_modules policies profiles slam sources divergence core dds lab)
+endif()
+
 if(SLAMADAPT_BUILD_TESTS)
-  foreach(module policies profiles slam sources divergence core dds lab)
+  foreach(module ${slamadapt_test_modules})
     slamadapt_add_gtests(unit/${module} unit ${slamadapt_unit_links_${module}})
   endforeach()
   slamadapt_add_gtests(integration integration slamadapt::runtime slamadapt::idl_types
@@ -82,6 +91,9 @@ if(SLAMADAPT_BUILD_TESTS)
   set(slamadapt_fuzz_links_dds_sample slamadapt::dds slamadapt::idl_types CycloneDDS::ddsc)
   set(slamadapt_fuzz_includes_dds_sample ${PROJECT_SOURCE_DIR}/runtime/dds/src)
   file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
+  if(SLAMADAPT_SANITIZERS STREQUAL "thread")
+    set(fuzz_sources)  # parsers are single-threaded
+  endif()
   foreach(src ${fuzz_sources})
     get_filename_component(stem ${src} NAME_WE)
     string(REGEX REPLACE "_fuzz$" "" name ${stem})
