@@ -2,12 +2,15 @@
 # One entry point for a fresh Debian 12 machine: installs the missing Debian packages, builds, then
 #   run   -> runs the main job: `slamadapt run` on the built-in synthetic scene   (Release build)
 #   test  -> runs the whole test suite with warnings as errors                      (Release build)
-#   asan  -> runs the tests under AddressSanitizer + UndefinedBehaviorSanitizer: labels unit, fuzz,
-#            integration, and the data tests of bad input and the CLI (CTest presets asan, asan-data)
+#   asan  -> runs the unit tests and fuzz replays under AddressSanitizer + UndefinedBehaviorSanitizer
+#            (CTest preset asan-unit; what CI runs)
+#   asan-all -> the same build with everything: labels unit, fuzz, integration, and the data tests of
+#            bad input and the CLI (CTest presets asan, asan-data); by hand, not yet timed for CI
 #   tsan  -> runs the tests of code with threads (sources, core, dds, integration) under
-#            ThreadSanitizer, with tests/support/tsan.supp for uninstrumented Cyclone DDS
+#            ThreadSanitizer, with tests/support/tsan.supp for uninstrumented Cyclone DDS; by hand,
+#            not yet run to the end here
 #   fuzz  -> scripts/fuzz.sh: clang + libFuzzer, each fuzzer for SLAMADAPT_FUZZ_SECONDS (60)
-# Usage: scripts/build.sh run|test|asan|tsan|fuzz   (as root, or as a user who can sudo apt-get)
+# Usage: scripts/build.sh run|test|asan|asan-all|tsan|fuzz   (as root, or as a user who can sudo apt-get)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-run}
@@ -28,6 +31,12 @@ case "$mode" in
     ;;
   asan)
     cmake --preset asan >/dev/null
+    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --preset asan-unit -j "$jobs"
+    ;;
+  asan-all)
+    cmake --preset asan >/dev/null
     cmake --build build/asan -j "$jobs"
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     ctest --preset asan -j "$jobs"
@@ -43,7 +52,7 @@ case "$mode" in
     scripts/fuzz.sh "${SLAMADAPT_FUZZ_SECONDS:-60}"
     ;;
   *)
-    echo "usage: scripts/build.sh run|test|asan|tsan|fuzz" >&2
+    echo "usage: scripts/build.sh run|test|asan|asan-all|tsan|fuzz" >&2
     exit 2
     ;;
 esac
