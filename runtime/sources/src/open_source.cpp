@@ -68,7 +68,8 @@ std::int64_t integer(const std::string& uri, const std::string& key, const std::
 }
 
 // Applies the keys every scheme understands to `options`; leaves the others in `params`.
-void apply_common(const std::string& uri, detail::QueryParams& params, SourceOptions& options) {
+// Returns true when a calibration key (fx, fy, cx, cy, depth_scale, calibration) was given.
+bool apply_common(const std::string& uri, detail::QueryParams& params, SourceOptions& options) {
   std::map<std::string, double> pinhole_keys;
   std::string calibration_file;
   bool depth_scale_given = false;
@@ -126,6 +127,7 @@ void apply_common(const std::string& uri, detail::QueryParams& params, SourceOpt
     options.pinhole = Intrinsics{pinhole_keys["fx"], pinhole_keys["fy"], pinhole_keys["cx"],
                                  pinhole_keys["cy"]};
   }
+  return !calibration_file.empty() || !pinhole_keys.empty() || depth_scale_given;
 }
 
 }  // namespace
@@ -250,7 +252,12 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
     }
   }
   SourceOptions options = options_in;
-  apply_common(uri, params, options);
+  const bool calibration_given = apply_common(uri, params, options);
+  if (calibration_given && scheme != "tum" && scheme != "icl") {
+    throw SourceError("source '" + uri + "': the calibration keys (fx, fy, cx, cy, depth_scale, "
+                      "calibration) are for dataset folders (tum:, icl:); " + scheme +
+                      ": sources bring their own intrinsics and depth units");
+  }
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {

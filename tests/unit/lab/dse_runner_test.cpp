@@ -148,7 +148,7 @@ TEST(DseCli, BadInputIsRejectedBeforeAnyWork) {
       {"--space " + space("r.yaml", "format: slamadapt-space/1\nparams:\n  mu: {min: 0.3, max: 0.1}\n") +
            common + " --budget 2",
        "empty range"},
-      {"--space " + good + common + " --budget 0", "--budget must be > 0"},
+      {"--space " + good + common + " --budget 0", "--budget '0': expected an integer >= 1"},
       {"--space " + good + " --source tum:/nonexistent/dataset --out " + (dir / "o").string() +
            " --budget 2",
        "/nonexistent/dataset"},

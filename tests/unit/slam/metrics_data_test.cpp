@@ -32,14 +32,18 @@ constexpr ReferenceFigures kReference[] = {
     {"fr2_desk.orbslam.txt", "fr2_desk.groundtruth.txt", 2223, 0.008144, 0.007514, 2060, 0.003381},
 };
 
-class TumReference : public ::testing::TestWithParam<ReferenceFigures> {};
+class TumReference : public ::testing::TestWithParam<ReferenceFigures> {
+ protected:
+  static Trajectory read(const char* name) {
+    return read_tum_trajectory((test::data_path("trajectories") / name).string());
+  }
+};
 
 TEST_P(TumReference, AteAndRpeMatchTumTools) {
   SLAMADAPT_REQUIRE_DATA("trajectories");
   const ReferenceFigures& ref = GetParam();
-  const auto dir = test::data_path("trajectories");
-  const Trajectory gt = read_tum_trajectory((dir / ref.ground_truth).string());
-  const Trajectory est = read_tum_trajectory((dir / ref.estimate).string());
+  const Trajectory gt = read(ref.ground_truth);
+  const Trajectory est = read(ref.estimate);
 
   const AteResult ate = compute_ate(gt, est);
   EXPECT_EQ(ate.translation_m.count, ref.ate_pairs);
@@ -82,9 +86,8 @@ std::vector<double> svd_aligned_errors(const Trajectory& gt, const Trajectory& e
 TEST_P(TumReference, AlignmentMatchesTheClosedFormSvdTo1e9) {
   SLAMADAPT_REQUIRE_DATA("trajectories");
   const ReferenceFigures& ref = GetParam();
-  const auto dir = test::data_path("trajectories");
-  const Trajectory gt = read_tum_trajectory((dir / ref.ground_truth).string());
-  const Trajectory est = read_tum_trajectory((dir / ref.estimate).string());
+  const Trajectory gt = read(ref.ground_truth);
+  const Trajectory est = read(ref.estimate);
   const AteResult ate = compute_ate(gt, est);
   const std::vector<double> oracle = svd_aligned_errors(gt, est, ate.associations);
   ASSERT_EQ(ate.errors_m.size(), oracle.size());

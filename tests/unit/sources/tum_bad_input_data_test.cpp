@@ -226,6 +226,9 @@ TEST(TumBadInput, EveryNumberOfASourceStringIsStrict) {
   EXPECT_TRUE(contains(open_error("synthetic:drone?frames=-3"), "key 'frames' '-3': expected an integer in [0,"));
   EXPECT_TRUE(contains(open_error("synthetic:drone?rate=30Hz"), "key 'rate' (Hz) '30Hz': expected a number in (0, 10000]"));
   EXPECT_TRUE(contains(open_error("synthetic:drone?width=2"), "key 'width' '2': expected an integer in [8, 4096]"));
+  EXPECT_TRUE(contains(open_error("synthetic:drone?fx=585&fy=585&cx=1&cy=1"),
+                       "calibration keys (fx, fy, cx, cy, depth_scale, calibration) are for dataset folders"));
+  EXPECT_TRUE(contains(open_error("openni2:?depth_scale=1000"), "openni2: sources bring their own intrinsics"));
 }
 
 TEST(TumBadInput, CalibrationFilesAreReadStrictly) {
