@@ -63,9 +63,15 @@ class ConcatSource final : public FrameSource {
       const SourceCounters pc = p.source->counters();
       c.skipped += pc.skipped;
       c.untaken += pc.untaken;
+      c.gaps_skipped += pc.gaps_skipped;
     }
     c.delivered = delivered_;
     return c;
+  }
+
+  /// Ends a wait of the part being played (every part: the caller may race with a part change).
+  void interrupt() override {
+    for (Part& p : parts_) p.source->interrupt();
   }
 
   PullResult next(Frame& frame) override {
