@@ -2,31 +2,13 @@
 // continuous, indices continuous, pacing and max_frames of the whole stream, bad lists refused.
 #include <gtest/gtest.h>
 
-#include <vector>
-
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "source_pull.hpp"
 
 namespace slamadapt::runtime {
 namespace {
 
-struct Pulled {
-  std::vector<double> t;
-  std::vector<std::int64_t> index;
-};
-
-Pulled pull_all(FrameSource& source) {
-  Pulled p;
-  Frame frame;
-  for (;;) {
-    const PullResult r = source.next(frame);
-    if (r.status == PullStatus::kEnd) break;
-    EXPECT_EQ(r.status, PullStatus::kFrame) << r.reason;
-    if (r.status != PullStatus::kFrame) break;
-    p.t.push_back(frame.t_s);
-    p.index.push_back(frame.index);
-  }
-  return p;
-}
+using test::pull_all;
 
 constexpr const char* kTwoParts =
     "concat:synthetic:handheld?frames=5&width=64,synthetic:drone?frames=4&width=64";
@@ -40,7 +22,7 @@ TEST(ConcatSource, PlaysThePartsBackToBackWithContinuousTimeAndIndices) {
   EXPECT_TRUE(info.has_ground_truth);
   EXPECT_NE(info.description.find("concat of 2 sources"), std::string::npos) << info.description;
 
-  const Pulled p = pull_all(*source);
+  const test::Pulled p = pull_all(*source);
   ASSERT_EQ(p.t.size(), 9u);
   for (std::size_t i = 0; i < p.t.size(); ++i) EXPECT_EQ(p.index[i], std::int64_t(i));
   // Both synthetic parts start at t = 0: the second is shifted to one period (1/30 s) after the
@@ -54,7 +36,7 @@ TEST(ConcatSource, APartThatWouldGoBackInTimeIsShiftedByOnePeriodOfThePreviousPa
   // of part 1 after part 1's last frame (3 s) and keeps its own spacing (3.5 s).
   const auto source =
       open_source("concat:synthetic:vacuum?frames=3&width=32&rate=1,synthetic:vacuum?frames=2&width=32&rate=2");
-  const Pulled p = pull_all(*source);
+  const test::Pulled p = pull_all(*source);
   ASSERT_EQ(p.t.size(), 5u);
   EXPECT_DOUBLE_EQ(p.t[2], 2.0);
   EXPECT_DOUBLE_EQ(p.t[3], 3.0);
@@ -75,7 +57,7 @@ TEST(ConcatSource, RealTimePlaybackPacesTheWholeStream) {
   o.speed = 20.0;  // 9 frames at 30 Hz in ~15 ms
   o.queue_capacity = 16;
   const auto source = open_source(kTwoParts, o);
-  const Pulled p = pull_all(*source);
+  const test::Pulled p = pull_all(*source);
   EXPECT_EQ(p.t.size() + std::size_t(source->counters().untaken), 9u);
 }
 

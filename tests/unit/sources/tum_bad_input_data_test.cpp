@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "source_pull.hpp"
 #include "test_data.hpp"
 
 namespace slamadapt::runtime {
@@ -53,24 +54,8 @@ struct Fixture {
   [[nodiscard]] std::string uri() const { return "tum:" + dir.string(); }
 };
 
-struct Pulled {
-  int frames = 0;
-  std::vector<std::string> skip_reasons;
-};
-
-Pulled pull_all(FrameSource& source) {
-  Pulled p;
-  Frame frame;
-  for (;;) {
-    const PullResult r = source.next(frame);
-    if (r.status == PullStatus::kEnd) break;
-    EXPECT_NE(r.status, PullStatus::kFailed) << r.reason;
-    if (r.status == PullStatus::kFailed) break;
-    if (r.status == PullStatus::kSkipped) p.skip_reasons.push_back(r.reason);
-    if (r.status == PullStatus::kFrame) ++p.frames;
-  }
-  return p;
-}
+using test::pull_all;
+using test::Pulled;
 
 std::string open_error(const std::string& uri, const SourceOptions& options = {}) {
   try {
