@@ -39,7 +39,7 @@ std::string join_fractions(const std::vector<double>& values) {
 }
 
 struct GateEvalArgs {
-  const runtime::GateEvalOptions defaults;
+  runtime::GateEvalOptions defaults;  // not const: clang 14 then cannot default-construct the struct
   std::string source;
   std::string keep = join_fractions(defaults.keep_fractions);
   std::string gates = join(defaults.gates);
