@@ -300,6 +300,7 @@ RuntimeOptions gate_eval_runtime_options() {
   RuntimeOptions o;
   o.gate.backlog_weight = 0.0;
   o.gate.budget.backlog_weight = 0.0;
+  o.slam_watchdog_timeout_s = kGateEvalWatchdogS;
   return o;
 }
 

@@ -345,6 +345,18 @@ TEST(IndexRangeSource, DeliversTheRangeWithTheSourcesIndicesAndTimestamps) {
   EXPECT_THROW((void)make_index_range_source(open_source(uri), -1, 5), std::invalid_argument);
 }
 
+TEST(GateEval, RunsWithoutTheBacklogTermsAndWithAnOfflineWatchdog) {
+  // Offline runs judge accuracy: the backlog terms would halve every budget, and the live 5 s SLAM
+  // watchdog stopped every-frame runs as "stalled" on a loaded machine.
+  const RuntimeOptions o = gate_eval_runtime_options();
+  EXPECT_EQ(o.gate.backlog_weight, 0.0);
+  EXPECT_EQ(o.gate.budget.backlog_weight, 0.0);
+  EXPECT_EQ(o.slam_watchdog_timeout_s, kGateEvalWatchdogS);
+  const RuntimeOptions live;
+  EXPECT_GT(o.slam_watchdog_timeout_s, live.slam_watchdog_timeout_s);
+  EXPECT_NO_THROW(o.validate());
+}
+
 TEST(GateEval, DescribesRowsAndFractionsForProgressLines) {
   EXPECT_EQ(format_keep_fraction(0.5), "1/2");
   EXPECT_EQ(format_keep_fraction(1.0 / 3), "1/3");

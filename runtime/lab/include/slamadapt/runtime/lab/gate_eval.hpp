@@ -102,7 +102,11 @@ using GateEvalProgress = std::function<void(std::size_t run, std::size_t runs, c
 /// The runtime options gate-eval starts from: RuntimeOptions{} with the backlog terms of the gate
 /// and of the keep budget at 0. Offline playback (block_when_full) runs the gate ahead of SLAM, so
 /// the SLAM queue is full most of the time; with the product's live defaults that backlog would
-/// halve every budget, and the gate would be judged at a budget it was never given.
+/// halve every budget, and the gate would be judged at a budget it was never given. The SLAM
+/// watchdog is 600 s instead of 5 s (kGateEvalWatchdogS): an offline study judges accuracy, and on a
+/// loaded machine a frame can take longer than 5 s of wall time (seen: every-frame and throttle runs
+/// stopped as "stalled" under load 15 on 2 cores); a real hang still ends the run.
+inline constexpr double kGateEvalWatchdogS = 600.0;
 [[nodiscard]] RuntimeOptions gate_eval_runtime_options();
 
 struct GateEvalOptions {
