@@ -15,6 +15,7 @@
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "recording_observer.hpp"
 
 namespace slamadapt::runtime {
 namespace {
@@ -48,19 +49,7 @@ class LosesNamedFrames final : public slam::Pipeline {
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
 };
 
-struct Seen final : RuntimeObserver {
-  std::mutex mutex;
-  std::vector<AdaptationEvent> events;
-  std::vector<RuntimeState> states;
-  void on_event(const AdaptationEvent& e) override {
-    std::lock_guard l(mutex);
-    events.push_back(e);
-  }
-  void on_state(const RuntimeState& s) override {
-    std::lock_guard l(mutex);
-    states.push_back(s);
-  }
-};
+using Seen = test::RecordingObserver;
 
 TEST(RuntimeTracking, LossAndRecoveryAreEventsAndQualityIsInTheState) {
   RuntimeOptions o;
