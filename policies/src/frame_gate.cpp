@@ -142,6 +142,7 @@ void FrameGate::decide_budget(const GateInput& input, bool first, GateDecision& 
   d.keep = b.keep;
   d.budget_tau = b.tau;
   d.budget_keep_fraction = b.keep_fraction;
+  d.budget_level = b.level;
   switch (b.reason) {
     case BudgetReason::kFirstFrame: d.reason = GateReason::kFirstFrame; break;
     case BudgetReason::kForced: d.reason = GateReason::kTrackingGuard; break;

@@ -36,8 +36,8 @@ const char* to_string(BudgetReason reason) {
 
 void KeepBudgetOptions::validate() const {
   std::ostringstream out;
-  auto field = [&](const char* name, double value, const char* rule) {
-    out << "KeepBudgetOptions." << name << " = " << value << ": " << rule << "\n";
+  auto field = [&](const char* name, double value, const char* what) {
+    out << "KeepBudgetOptions." << name << " = " << value << ": " << what << "\n";
   };
   if (!in_open_closed_unit(keep_fraction))
     field("keep_fraction", keep_fraction, "must be in (0, 1]");
@@ -71,6 +71,16 @@ void KeepBudgetOptions::validate() const {
           "must be NaN (from the first measure) or in [tau_min, tau_max]");
   }
   if (max_gap_frames < 1) field("max_gap_frames", max_gap_frames, "must be >= 1");
+  if (path_window_frames < 1) field("path_window_frames", path_window_frames, "must be >= 1");
+  if (!(std::isfinite(path_trim_gain) && path_trim_gain >= 0.0 && path_trim_gain <= 1.0)) {
+    field("path_trim_gain", path_trim_gain, "must be in [0, 1]");
+  }
+  if (!(std::isfinite(max_step_weight) && max_step_weight > 0.0)) {
+    field("max_step_weight", max_step_weight, "must be finite and > 0");
+  }
+  if (rule != BudgetRule::kThreshold && rule != BudgetRule::kPath) {
+    field("rule", double(int(rule)), "must be kThreshold or kPath");
+  }
   if (!(std::isfinite(max_gap_periods) && max_gap_periods >= 1.0)) {
     field("max_gap_periods", max_gap_periods, "must be finite and >= 1");
   }
@@ -121,13 +131,16 @@ void KeepBudget::reset() noexcept {
   gap_max_measure_ = 0.0;
   throttle_valid_ = false;
   throttle_credit_ = 0.0;
+  path_ = 0.0;
 }
 
 void KeepBudget::restart() noexcept {
   reset();
-  tau_known_ = !std::isnan(options_.tau_initial);
-  log_tau_ = tau_known_ ? std::log(options_.tau_initial) : 0.0;
+  tau_known_ = options_.rule == BudgetRule::kThreshold && !std::isnan(options_.tau_initial);
+  log_tau_ = tau_known_ ? std::log(options_.tau_initial) : 0.0;  // kPath: ln lambda = 0
   frames_ = kept_ = charged_ = charged_kept_ = 0;
+  mean_step_ = 0.0;
+  steps_ = 0;
 }
 
 double KeepBudget::tau() const noexcept {
@@ -143,6 +156,7 @@ BudgetDecision KeepBudget::decide(const BudgetInput& input) noexcept {
       o.max_gap_frames, static_cast<std::int64_t>(std::ceil(o.max_gap_periods / f - 1e-9)));
   d.max_gap_frames = std::max<std::int64_t>(d.max_gap_frames, 1);
   ++frames_;
+  if (o.rule == BudgetRule::kPath) return decide_path(input, d);
 
   const double m = input.measure;
   const bool measured = !std::isnan(m) && m >= 0.0;
@@ -172,6 +186,7 @@ BudgetDecision KeepBudget::decide(const BudgetInput& input) noexcept {
       d.charged = o.charge_forced;
     } else if (usable) {
       gap_max_measure_ = std::max(gap_max_measure_, m);
+      d.level = m;
       if (m >= d.tau) {
         d.keep = true;
         d.reason = BudgetReason::kThreshold;
@@ -222,6 +237,71 @@ BudgetDecision KeepBudget::decide(const BudgetInput& input) noexcept {
     gap_frames_ = 0;
     gap_max_measure_ = 0.0;
     if (d.reason != BudgetReason::kThrottle) throttle_credit_ = 0.0;
+  } else {
+    ++gap_frames_;
+  }
+  return d;
+}
+
+BudgetDecision KeepBudget::decide_path(const BudgetInput& input, BudgetDecision d) noexcept {
+  const KeepBudgetOptions& o = options_;
+  const double period = 1.0 / d.keep_fraction;  // K_eff
+  const double scale = std::isnan(input.tau_scale) ? 1.0 : std::clamp(input.tau_scale, 0.0, 1.0);
+  d.tau = period * std::exp(log_tau_) * scale;
+  const double m = input.measure;
+  const bool measured = !std::isnan(m) && m >= 0.0;
+  double w = 1.0;  // an unmeasured step: the throttle's weight
+  if (measured && std::isfinite(m)) {
+    ++steps_;
+    const double rate = 1.0 / static_cast<double>(std::min<std::int64_t>(steps_, o.path_window_frames));
+    // The mean learns from the step as weighed (capped), so that rare spikes do not inflate it.
+    const double capped = (steps_ > 1 && mean_step_ > 0.0) ? std::min(m, o.max_step_weight * mean_step_) : m;
+    mean_step_ += rate * (capped - mean_step_);
+    w = mean_step_ > 0.0 ? std::min(m / mean_step_, o.max_step_weight) : 1.0;
+  } else if (measured) {
+    w = o.max_step_weight;  // +inf: as large as a step can weigh
+  }
+
+  if (!has_kept_) {
+    d.keep = true;
+    d.reason = BudgetReason::kFirstFrame;
+    d.gap_frames = 0;
+    path_ = 0.0;
+  } else {
+    d.gap_frames = gap_frames_ + 1;
+    path_ += w;
+    d.level = path_;
+    d.charged = true;
+    if (input.force_keep) {
+      d.keep = true;
+      d.reason = BudgetReason::kForced;
+      d.charged = o.charge_forced;
+      path_ = o.charge_forced ? std::max(path_ - period, -period) : 0.0;
+    } else if (path_ >= d.tau - 1e-9) {
+      d.keep = true;
+      d.reason = measured ? BudgetReason::kThreshold : BudgetReason::kThrottle;
+      path_ = std::min(path_ - d.tau, period);
+    } else if (d.gap_frames >= d.max_gap_frames) {
+      d.keep = true;
+      d.reason = BudgetReason::kMaxGap;
+      path_ = 0.0;
+    } else {
+      d.keep = false;
+      d.reason = measured ? BudgetReason::kBelowThreshold : BudgetReason::kUnmeasured;
+    }
+  }
+  if (d.charged) {
+    ++charged_;
+    if (d.keep) ++charged_kept_;
+    // The slow trim of the period (ln lambda, kept in log_tau_): whatever the weights' bias, the
+    // kept fraction comes back to F_eff, kept - sum F_eff = (ln lambda_end - ln lambda_start) / g.
+    log_tau_ = std::clamp(log_tau_ + o.path_trim_gain * ((d.keep ? 1.0 : 0.0) - d.keep_fraction),
+                          -std::log(4.0), std::log(4.0));
+  }
+  if (d.keep) {
+    ++kept_;
+    has_kept_ = true;
+    gap_frames_ = 0;
   } else {
     ++gap_frames_;
   }

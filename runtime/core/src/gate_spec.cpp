@@ -18,12 +18,23 @@ int parse_int(std::string_view spec, std::string_view text, const char* what) {
 
 void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
   std::string_view spec = spec_in;
-  constexpr std::string_view kGuard = "@guard";
-  const bool guard = spec.size() > kGuard.size() && spec.ends_with(kGuard);
-  if (guard) spec.remove_suffix(kGuard.size());
-  if (guard && !spec.starts_with("budget")) {
+  // Suffixes of budget gates, in any order: @guard, @path.
+  bool guard = false, path = false;
+  for (;;) {
+    const auto at = spec.rfind('@');
+    if (at == std::string_view::npos || at == 0) break;
+    const std::string_view suffix = spec.substr(at + 1);
+    bool& flag = suffix == "guard" ? guard : path;
+    if ((suffix != "guard" && suffix != "path") || flag) {
+      throw std::invalid_argument("gate '" + std::string(spec_in) + "': unknown or repeated suffix '@" +
+                                  std::string(suffix) + "' (expected @guard and/or @path)");
+    }
+    flag = true;
+    spec = spec.substr(0, at);
+  }
+  if ((guard || path) && !spec.starts_with("budget")) {
     throw std::invalid_argument("gate '" + std::string(spec_in) +
-                                "': @guard applies to budget gates only");
+                                "': @guard and @path apply to budget gates only");
   }
   const auto colon = spec.find(':');
   const std::string_view kind = spec.substr(0, colon);
@@ -61,6 +72,7 @@ void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
       }
     }
     o.gate.tracking_guard = guard;
+    o.gate.budget.rule = path ? policies::BudgetRule::kPath : policies::BudgetRule::kThreshold;
   } else {
     throw std::invalid_argument("gate '" + std::string(spec) +
                                 "': expected divergence, every, fixed:K[:P] or budget[:M1+M2...]");
@@ -84,6 +96,7 @@ std::string gate_spec(const RuntimeOptions& o) {
         if (i != 0) s.push_back('+');
         s.append(to_string(o.budget_measures[i]));
       }
+      if (o.gate.budget.rule == policies::BudgetRule::kPath) s.append("@path");
       if (o.gate.tracking_guard) s.append("@guard");
       return s;
     }

@@ -119,7 +119,47 @@ TEST_P(BudgetGate, HoldsTheKeepFractionOnARealStream) {
 // tests/unit/divergence/.)
 INSTANTIATE_TEST_SUITE_P(Measures, BudgetGate,
                          ::testing::Values("budget:photometric", "budget:flow",
-                                           "budget:photometric+flow", "budget:intensity_kl"));
+                                           "budget:photometric+flow", "budget:intensity_kl",
+                                           "budget:photometric@path", "budget:flow@path"));
+
+// @path adds up the frame-to-frame measure since the last keep, so the frames follow the motion
+// travelled. On the alternating scene (4 s slow, then 2 s with the path at 5x the speed, repeating;
+// the rotation keeps its pace, so the measures grow 1.4-2.7x, not 5x) the fast stretches must get
+// a clearly larger share of the kept frames than the slow ones, and a larger one than the threshold
+// rule gives them on the same measure, at the same budget.
+struct FastSlowShare {
+  double fast = 0, slow = 0, all = 0;
+};
+FastSlowShare fast_slow_share(const std::string& spec) {
+  constexpr std::int64_t kCycle = 180, kSlow = 120, kCycles = 3;  // 30 Hz: 4 s slow + 2 s fast
+  auto decisions = std::make_shared<Decisions>();
+  Runtime rt(budget_options(spec, 1.0 / 3), std::make_unique<test::QuietPipeline>(), {});
+  rt.add_observer(decisions);
+  auto source = open_source("synthetic:alternating?frames=" + std::to_string(kCycle * kCycles) +
+                            "&width=160&height=120");
+  const RunSummary s = rt.run_source(*source);
+  EXPECT_EQ(s.counters.frames_in, std::uint64_t(kCycle * kCycles));
+  std::lock_guard l(decisions->mutex);
+  double slow = 0, slow_kept = 0, fast = 0, fast_kept = 0;
+  for (const auto& d : decisions->all) {
+    if (d.index < kCycle) continue;  // the first cycle: warm-up
+    const bool is_fast = d.index % kCycle >= kSlow;
+    (is_fast ? fast : slow) += 1;
+    (is_fast ? fast_kept : slow_kept) += d.kept;
+  }
+  return {fast_kept / fast, slow_kept / slow,
+          double(s.counters.kept_by_gate) / double(kCycle * kCycles)};
+}
+
+TEST(BudgetGate, PathSpendsTheBudgetWhereTheCameraMoves) {
+  const FastSlowShare path = fast_slow_share("budget:geometric@path");
+  const FastSlowShare threshold = fast_slow_share("budget:geometric");
+  EXPECT_NEAR(path.all, 1.0 / 3, 0.05);
+  EXPECT_GT(path.fast, 1.5 * path.slow) << "fast " << path.fast << ", slow " << path.slow;
+  EXPECT_GT(path.fast / path.slow, threshold.fast / threshold.slow)
+      << "path " << path.fast << " / " << path.slow << ", threshold " << threshold.fast << " / "
+      << threshold.slow;
+}
 
 TEST(BudgetGate, KeepsFramesAfterTrackingIsLost) {
   auto decisions = std::make_shared<Decisions>();
@@ -162,10 +202,18 @@ TEST(GateSpec, ParsesEveryModeAndRefusesBadSpecs) {
   apply_gate_spec("budget:align@guard", o);
   EXPECT_TRUE(o.gate.tracking_guard);
   EXPECT_EQ(gate_spec(o), "budget:align@guard");
+  EXPECT_EQ(o.gate.budget.rule, policies::BudgetRule::kThreshold);
+  apply_gate_spec("budget:photometric@guard@path", o);
+  EXPECT_TRUE(o.gate.tracking_guard);
+  EXPECT_EQ(o.gate.budget.rule, policies::BudgetRule::kPath);
+  EXPECT_EQ(gate_spec(o), "budget:photometric@path@guard");
+  apply_gate_spec("budget@path", o);
+  EXPECT_FALSE(o.gate.tracking_guard);
+  EXPECT_EQ(o.gate.budget.rule, policies::BudgetRule::kPath);
   apply_gate_spec("every", o);
   EXPECT_EQ(gate_spec(o), "every");
-  for (const char* bad :
-       {"fixed:0", "fixed:3:3", "fixed:2x", "budget:nope", "sometimes", "", "every@guard"}) {
+  for (const char* bad : {"fixed:0", "fixed:3:3", "fixed:2x", "budget:nope", "sometimes", "",
+                          "every@guard", "fixed:2@path", "budget@path@path", "budget@fast"}) {
     EXPECT_THROW(apply_gate_spec(bad, o), std::invalid_argument) << bad;
   }
 }

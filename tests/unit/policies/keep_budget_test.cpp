@@ -633,6 +633,113 @@ TEST(KeepBudget, ReasonNamesAreStable) {
   EXPECT_STREQ(to_string(BudgetReason::kUnmeasured), "unmeasured");
 }
 
+// ---- BudgetRule::kPath: the measure is each frame's step; the weighed steps add up to 1 / F ----
+
+KeepBudgetOptions path_options(double keep_fraction) {
+  KeepBudgetOptions o;
+  o.rule = BudgetRule::kPath;
+  o.keep_fraction = keep_fraction;
+  o.backlog_weight = 0.0;
+  return o;
+}
+
+BudgetDecision step(KeepBudget& budget, double measure) {
+  BudgetInput in;
+  in.measure = measure;
+  in.state_of_charge = 1.0;
+  return budget.decide(in);
+}
+
+TEST(KeepBudgetPath, ConstantStepsAreTheThrottle) {
+  for (const int k : {2, 3, 4, 8}) {
+    KeepBudget budget(path_options(1.0 / k));
+    std::vector<int> kept;
+    for (int i = 0; i < 400; ++i) {
+      if (step(budget, 0.7).keep) kept.push_back(i);
+    }
+    ASSERT_GT(kept.size(), 10u);
+    for (std::size_t j = 1; j < kept.size(); ++j) {
+      EXPECT_EQ(kept[j] - kept[j - 1], k) << "K = " << k << " at keep " << j;
+    }
+  }
+}
+
+TEST(KeepBudgetPath, HoldsTheKeepFractionOnRandomSteps) {
+  for (const double f : {0.5, 1.0 / 3, 0.25, 0.125}) {
+    KeepBudget budget(path_options(f));
+    MeasureStream steps(Model::kIid, 21);
+    int kept = 0;
+    constexpr int kN = 3000;
+    for (int i = 0; i < kN; ++i) kept += step(budget, steps.next(1.0)).keep;
+    EXPECT_NEAR(double(kept) / kN, f, 0.01) << "F = " << f;
+  }
+}
+
+TEST(KeepBudgetPath, AFastStretchGetsFramesInProportionToItsSteps) {
+  // 200 slow frames (step 1), 40 fast ones (step 3), repeated: within the mean's window the fast
+  // frames get about 3x the share of the slow ones, and the budget holds over the whole.
+  KeepBudget budget(path_options(0.25));
+  double slow = 0, slow_kept = 0, fast = 0, fast_kept = 0;
+  for (int i = 0; i < 2400; ++i) {
+    const bool is_fast = i % 240 >= 200;
+    const bool keep = step(budget, is_fast ? 3.0 : 1.0).keep;
+    if (i < 480) continue;
+    (is_fast ? fast : slow) += 1;
+    (is_fast ? fast_kept : slow_kept) += keep;
+  }
+  EXPECT_NEAR((fast_kept + slow_kept) / (fast + slow), 0.25, 0.01);
+  EXPECT_NEAR((fast_kept / fast) / (slow_kept / slow), 3.0, 0.35)
+      << "fast " << fast_kept << "/" << fast << ", slow " << slow_kept << "/" << slow;
+}
+
+TEST(KeepBudgetPath, ASingleSpikeSpendsAtMostOnePeriodMore) {
+  KeepBudget budget(path_options(0.25));
+  for (int i = 0; i < 400; ++i) (void)step(budget, 1.0);
+  int kept = 0;
+  (void)step(budget, 1e6);  // an exposure step: weighs max_step_weight = 4, one period
+  for (int i = 0; i < 8; ++i) kept += step(budget, 1.0).keep;
+  EXPECT_LE(kept, 3);  // the spike's carry is at most one period: <= 1 extra keep over the 2 due
+}
+
+TEST(KeepBudgetPath, UnmeasuredStepsWeighOneAndForcedKeepsAreCharged) {
+  KeepBudget budget(path_options(1.0 / 3));
+  int kept = 0;
+  for (int i = 0; i < 300; ++i) kept += step(budget, kNaN).keep;
+  EXPECT_NEAR(kept, 100, 2);  // the throttle at F
+
+  KeepBudget forced(path_options(1.0 / 3));
+  kept = 0;
+  for (int i = 0; i < 600; ++i) {
+    BudgetInput in;
+    in.measure = 1.0;
+    in.force_keep = i % 10 == 0;
+    kept += forced.decide(in).keep;
+  }
+  EXPECT_NEAR(kept, 200, 8);  // forced keeps count against the budget by default
+}
+
+TEST(KeepBudgetPath, ReportsThePathAndThePeriod) {
+  KeepBudget budget(path_options(0.5));
+  (void)step(budget, 1.0);                  // first frame
+  const BudgetDecision d = step(budget, 1.0);  // weight 1: P = 1 of 2
+  EXPECT_FALSE(d.keep);
+  EXPECT_DOUBLE_EQ(d.level, 1.0);
+  EXPECT_DOUBLE_EQ(d.tau, 2.0);
+  EXPECT_TRUE(std::isnan(budget.tau()));
+  KeepBudgetOptions bad = path_options(0.5);
+  bad.path_window_frames = 0;
+  bad.max_step_weight = kNaN;
+  bad.path_trim_gain = 2.0;
+  try {
+    bad.validate();
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    for (const char* field : {"path_window_frames", "max_step_weight", "path_trim_gain"}) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(KeepBudget, DecideDoesNotAllocate) {
   KeepBudget budget(KeepBudgetOptions{});
   MeasureStream stream(Model::kAccumulating, 12);

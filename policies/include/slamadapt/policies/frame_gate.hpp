@@ -147,7 +147,9 @@ struct GateDecision {
   /// kBudget: the tau the measure was compared with (NaN before it is known) and the keep
   /// fraction the budget held for this frame.
   double budget_tau = std::numeric_limits<double>::quiet_NaN();
-  double budget_keep_fraction = std::numeric_limits<double>::quiet_NaN();             ///< time since the last kept frame (0 for a first frame)
+  double budget_keep_fraction = std::numeric_limits<double>::quiet_NaN();
+  /// kBudget: what was compared with budget_tau (BudgetDecision::level: the measure, or the path).
+  double budget_level = std::numeric_limits<double>::quiet_NaN();             ///< time since the last kept frame (0 for a first frame)
 };
 
 /// Thresholds for state of charge b, backlog q and active bound, by the law above. Pure function;

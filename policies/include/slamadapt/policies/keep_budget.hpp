@@ -68,6 +68,28 @@
 //   - tau_cap NaN or negative: 0 (keep every measured frame; the gate's rule for a bad bound); a
 //     cap below tau_min holds tau itself at tau_min. tau_scale NaN: 1, clamped to [0, 1].
 //
+// The path rule (rule = BudgetRule::kPath, spec suffix @path). The caller gives each frame's
+// measure against the frame before it (a step of the motion travelled), not against the last kept
+// frame. Each step is weighed against the typical step, w = min(m / mean_m, max_step_weight), with
+// mean_m the running mean of the measured steps (the plain mean of the first path_window_frames,
+// then an exponential one over that many frames); an unmeasured step weighs 1. The weights add up
+// to a path P, and a frame is kept when
+//
+//   P >= lambda K_eff * tau_scale,   K_eff = 1 / F_eff     (then P <- min(P - lambda K_eff, K_eff))
+//
+// where lambda, in [1/4, 4], is a slow integral trim of the period: per charged frame
+// ln lambda += path_trim_gain (k - F_eff), so that the kept fraction returns to F_eff whatever bias
+// the weights have (a measure whose scale drifts, the cap on w); kept - sum F_eff =
+// (ln lambda_end - ln lambda_start) / path_trim_gain while lambda is inside its clamp.
+// so on a steady stream every K-th frame is kept (the throttle is the case w = 1), and otherwise the
+// frames go where the steps are large: a stretch twice as fast gets twice the frames, and a calm
+// one gives its share to the next fast one, within the mean's window. The carry (P - K_eff, at
+// most one period) keeps the budget identity: kept = floor(sum of w / K_eff) when F is constant.
+// Forced frames are charged the same way (P <- max(P - K_eff, -K_eff)); the max gap keeps and
+// resets P to 0. tau in BudgetDecision is lambda K_eff * tau_scale and `level` is P (path units: typical
+// steps); tau_cap does not apply (an MS bound is a divergence against the last kept frame, not a
+// path). Measured against the threshold rule in docs/results-gate.md.
+//
 // Pure logic: no I/O, no threads; decide() neither allocates nor throws. One instance per stream,
 // used by one thread.
 #pragma once
@@ -77,9 +99,24 @@
 
 namespace slamadapt::policies {
 
+/// How the measure decides (see the top of this file).
+enum class BudgetRule {
+  kThreshold,  ///< m (against the last kept frame) >= tau, tau moved by the quantile controller
+  kPath,       ///< the weighed steps (each frame against the one before it) add up to 1 / F
+};
+
 struct KeepBudgetOptions {
   /// F: the fraction of frames to keep, in (0, 1]. 1/2 keeps every other frame on a steady stream.
   double keep_fraction = 0.5;
+  BudgetRule rule = BudgetRule::kThreshold;
+  /// kPath: frames over which the typical step is averaged (>= 1); 300 = 10 s at 30 Hz, so that
+  /// the frames follow the motion over seconds, not only its latest change.
+  int path_window_frames = 300;
+  /// kPath: the largest weight one step can have (> 0), so that a single spike (an exposure step)
+  /// cannot spend several periods of budget at once; the mean learns from the capped steps too.
+  double max_step_weight = 4.0;
+  /// kPath: gain g of the period's slow trim ln lambda (in [0, 1]; 0: off), see the top of the file.
+  double path_trim_gain = 0.02;
 
   /// b at or above which the battery does not scale the budget, in (0, 1].
   double battery_knee = 0.3;
@@ -177,6 +214,9 @@ struct BudgetDecision {
   std::int64_t gap_frames = 0;
   std::int64_t max_gap_frames = 0;  ///< the max gap in force for this frame
   bool charged = false;             ///< the controller learned from this frame
+  /// What was compared with tau: the measure (kThreshold) or the path P after this frame's step
+  /// (kPath); NaN when nothing was compared.
+  double level = std::numeric_limits<double>::quiet_NaN();
 };
 
 class KeepBudget {
@@ -200,7 +240,7 @@ class KeepBudget {
   /// Back to the state after construction: tau unknown again, warm-up gain again.
   void restart() noexcept;
 
-  /// Current tau of the controller (before cap and scale); NaN while not known.
+  /// Current tau of the controller (before cap and scale); NaN while not known. kPath: NaN.
   [[nodiscard]] double tau() const noexcept;
   [[nodiscard]] double keep_fraction() const noexcept { return options_.keep_fraction; }
   [[nodiscard]] const KeepBudgetOptions& options() const noexcept { return options_; }
@@ -224,6 +264,12 @@ class KeepBudget {
   std::int64_t kept_ = 0;
   std::int64_t charged_ = 0;
   std::int64_t charged_kept_ = 0;
+  // kPath
+  double path_ = 0.0;             ///< P: weighed steps since the last keep, with the carry
+  double mean_step_ = 0.0;        ///< running mean of the measured steps
+  std::int64_t steps_ = 0;        ///< measured steps so far (for the plain mean at the start)
+
+  BudgetDecision decide_path(const BudgetInput& input, BudgetDecision d) noexcept;
 };
 
 }  // namespace slamadapt::policies

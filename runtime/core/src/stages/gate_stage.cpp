@@ -500,12 +500,13 @@ void GateStage::gate_frame(const InputEntry& entry) {
     policies::Divergence div{kNotComputed, kNotComputed};
     double measure = kNotComputed;
     Divergence dv;
+    const bool path = budget_mode_ && options_.gate.budget.rule == policies::BudgetRule::kPath;
     if (ref_ >= 0) {
       const FrameSignature& ref = signatures_[ref_];
       dv = budget_mode_ ? engine_.divergence(sig, ref, predicted_motion(ref.t_s(), frame.t_s))
                         : engine_.divergence(sig, ref);
       if (dv.ok()) {
-        if (budget_mode_) measure = budget_measure(dv);
+        if (budget_mode_ && !path) measure = budget_measure(dv);
         div.intensity = dv.value(options_.intensity_measure).value_or(kNotComputed);
         div.depth = dv.depth_valid ? dv.depth : kNotComputed;
       } else {
@@ -515,10 +516,17 @@ void GateStage::gate_frame(const InputEntry& entry) {
       }
     }
     if (prev_ >= 0) {
-      const Divergence dc = engine_.divergence(sig, signatures_[prev_]);
+      const FrameSignature& prev = signatures_[prev_];
+      const Divergence dc = path ? engine_.divergence(sig, prev, predicted_motion(prev.t_s(), frame.t_s))
+                                 : engine_.divergence(sig, prev);
       if (dc.ok()) {
         d.delta_I_consecutive = dc.value(options_.intensity_measure).value_or(kNotComputed);
         d.delta_D_consecutive = dc.depth_valid ? dc.depth : kNotComputed;
+        if (path) {
+          // The step from the frame before; the budget adds the steps up (BudgetRule::kPath).
+          learn_measure_scales(dc);
+          measure = budget_measure(dc);
+        }
       }
     }
     d.delta_I = div.intensity;
@@ -538,7 +546,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
     last_tau_ = gd.thresholds;
     d.tau_I = gd.thresholds.intensity;
     d.tau_D = gd.thresholds.depth;
-    d.gate_measure = measure;
+    d.gate_measure = path ? gd.budget_level : measure;
     d.gate_tau = gd.budget_tau;
     d.keep_fraction = gd.budget_keep_fraction;
     keep = gd.keep;
@@ -547,7 +555,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
     if (keep) {
       const bool had_reference = ref_ >= 0;
       ref_ = cur;  // the kept frame's signature is the new reference; never recomputed
-      if (budget_mode_ && dv.ok()) learn_measure_scales(dv);
+      if (budget_mode_ && !path && dv.ok()) learn_measure_scales(dv);
       if (options_.switching && had_reference) update_switcher(frame, div);
     } else if (d.reason == DecisionReason::kFixedRate) {
       counters.dropped_fixed.fetch_add(1);

@@ -8,7 +8,9 @@
 //   budget[:M1+M2...]   a keep budget held by a controller on a motion measure against the last
 //                       kept frame (measures by name, e.g. budget:photometric+flow; without a list:
 //                       RuntimeOptions' default); the fraction is GateOptions::budget.keep_fraction;
-//                       a suffix @guard turns the tracking guard (SLAM's closed loop) on
+//                       a suffix @guard turns the tracking guard (SLAM's closed loop) on; a suffix
+//                       @path sums the measure frame to frame since the last kept frame instead
+//                       (policies::BudgetRule::kPath); both may be given, in either order
 //
 // Bad specs throw std::invalid_argument naming the spec and what was expected.
 #pragma once

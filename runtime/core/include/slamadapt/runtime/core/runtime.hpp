@@ -83,7 +83,9 @@ struct RuntimeOptions {
   /// measure. With several, each is divided by its running typical change between consecutive
   /// frames and the largest ratio is the measure (docs/runtime.md); they are added to
   /// divergence.measures. `flow` uses the motion SLAM predicts (constant velocity from its last
-  /// two tracked poses). Default chosen by measurement on tum_fr1_rpy (docs/results-gate.md).
+  /// two tracked poses). Default chosen by measurement on tum_fr1_rpy (docs/results-gate.md). With
+  /// gate.budget.rule = BudgetRule::kPath (spec suffix @path) the measures are taken frame to frame
+  /// instead (each frame against the one before it), and the budget adds them up as a path.
   std::vector<Measure> budget_measures{Measure::kPhotometric};
 
   /// Automatic profile switching. Off: the initial profile stays unless a command forces another.
