@@ -488,8 +488,9 @@ void add_run_command(CLI::App& app) {
              "Stop after this many source frames (0 = all)");
   cmd->add_option("--gate", args->gate,
                   "divergence | every | fixed:K[:P] (keep 1 in K from frame P) | "
-                  "budget[:M1+M2][@guard] (hold --keep-fraction with motion measures; default "
-                  "measure photometric; @guard: SLAM's tracking quality forces keeps)")
+                  "budget[:M1+M2][@path][@guard] (hold --keep-fraction with motion measures; "
+                  "budget alone = budget:align@path; @path: measures frame to frame, added up; "
+                  "@guard: SLAM's tracking quality forces keeps)")
       ->default_str("divergence, or budget with --keep-fraction / --max-slam-fps");
   add_number(cmd, "--keep-fraction", args->keep_fraction, NumberRule{0.0, 1.0, true},
              "Budget gate: keep this fraction of the frames (implies --gate budget)")

@@ -72,7 +72,15 @@ void apply_gate_spec(std::string_view spec_in, RuntimeOptions& o) {
       }
     }
     o.gate.tracking_guard = guard;
-    o.gate.budget.rule = path ? policies::BudgetRule::kPath : policies::BudgetRule::kThreshold;
+    // "budget" alone is the default gate (measures and rule); a measure list takes the threshold
+    // rule unless @path is given, so that a spec keeps the meaning it had in published tables.
+    if (rest.empty()) {
+      const RuntimeOptions defaults;
+      o.budget_measures = defaults.budget_measures;
+      o.gate.budget.rule = path ? policies::BudgetRule::kPath : defaults.gate.budget.rule;
+    } else {
+      o.gate.budget.rule = path ? policies::BudgetRule::kPath : policies::BudgetRule::kThreshold;
+    }
   } else {
     throw std::invalid_argument("gate '" + std::string(spec) +
                                 "': expected divergence, every, fixed:K[:P] or budget[:M1+M2...]");

@@ -83,6 +83,12 @@ std::string_view to_string(StopReason r) {
   return "unknown";
 }
 
+policies::GateOptions default_gate_options() {
+  policies::GateOptions o;
+  o.budget.rule = policies::BudgetRule::kPath;
+  return o;
+}
+
 void RuntimeOptions::validate() const {
   std::ostringstream problems;
   auto rule = [&](bool ok, const char* what) {

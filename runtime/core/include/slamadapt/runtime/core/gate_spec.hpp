@@ -10,7 +10,10 @@
 //                       RuntimeOptions' default); the fraction is GateOptions::budget.keep_fraction;
 //                       a suffix @guard turns the tracking guard (SLAM's closed loop) on; a suffix
 //                       @path sums the measure frame to frame since the last kept frame instead
-//                       (policies::BudgetRule::kPath); both may be given, in either order
+//                       (policies::BudgetRule::kPath); both may be given, in either order.
+//                       "budget" alone is the default gate, RuntimeOptions' default measures and
+//                       rule (today budget:align@path); with a measure list and no @path the rule
+//                       is the threshold one (so budget:photometric means what it meant in tables)
 //
 // Bad specs throw std::invalid_argument naming the spec and what was expected.
 #pragma once

@@ -64,6 +64,10 @@ enum class FaultPolicy {
   kStop,             ///< end the run (outputs and summary are still written)
 };
 
+/// policies::GateOptions{} with the budget's rule the product's default, BudgetRule::kPath (chosen
+/// with budget_measures' default by measurement on tum_fr1_rpy, docs/results-gate.md).
+[[nodiscard]] policies::GateOptions default_gate_options();
+
 struct RuntimeOptions {
   /// Frames waiting between push() and the gate (>= 1). Small: a live stream should be gated fresh.
   std::size_t input_queue_capacity = 4;
@@ -74,7 +78,7 @@ struct RuntimeOptions {
   bool block_when_full = false;
 
   /// The gate, including its mode: the divergence rule (the product), every frame, or 1 in K.
-  policies::GateOptions gate;
+  policies::GateOptions gate = default_gate_options();
   DivergenceOptions divergence;
   /// Which intensity measure is delta_I for the gate and the switcher (must be in
   /// divergence.measures). The profiles' M_I must be in the same measure. Default: the paper's KL.
@@ -83,10 +87,12 @@ struct RuntimeOptions {
   /// measure. With several, each is divided by its running typical change between consecutive
   /// frames and the largest ratio is the measure (docs/runtime.md); they are added to
   /// divergence.measures. `flow` uses the motion SLAM predicts (constant velocity from its last
-  /// two tracked poses). Default chosen by measurement on tum_fr1_rpy (docs/results-gate.md). With
-  /// gate.budget.rule = BudgetRule::kPath (spec suffix @path) the measures are taken frame to frame
-  /// instead (each frame against the one before it), and the budget adds them up as a path.
-  std::vector<Measure> budget_measures{Measure::kPhotometric};
+  /// two tracked poses). With gate.budget.rule = BudgetRule::kPath (spec suffix @path; the
+  /// default) the measures are taken frame to frame instead (each frame against the one before
+  /// it), and the budget adds them up as a path. Default `align` on the path rule, chosen by
+  /// measurement on tum_fr1_rpy (docs/results-gate.md); below 320x240 align has too few pixels and
+  /// is never measured, and the path rule is then the throttle at the budget.
+  std::vector<Measure> budget_measures{Measure::kAlign};
 
   /// Automatic profile switching. Off: the initial profile stays unless a command forces another.
   bool switching = true;

@@ -118,7 +118,7 @@ struct GateEvalOptions {
   /// and is refused as a repeat); may be empty.
   std::vector<double> nearby_factors{0.85, 1.15};
   /// Budget gate specs (check_budget_gate_spec); may be empty (every frame and throttle only).
-  std::vector<std::string> gates{"budget:photometric", "budget:intensity_kl"};
+  std::vector<std::string> gates{"budget:align@path", "budget:photometric", "budget:intensity_kl"};
   /// 1: the whole stream. N > 1: also each of N equal consecutive index ranges as a stream with
   /// its own every-frame and throttle rows (needs a source that knows its length, and >= 3 frames
   /// per segment).
