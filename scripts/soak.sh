@@ -1,21 +1,31 @@
 #!/usr/bin/env bash
-# Soak test: `slamadapt run` for a given time on a long synthetic stream played in real time at
-# SPEED x its 30 Hz (default 3: 90 frames/s, three times what the built-in SLAM is configured to
-# take), with DDS on (loopback-only Cyclone config, explicit domain), --out writing every file.
-# Every PERIOD seconds it records the process's resident set size, open file descriptors, threads,
-# and the decision / pose latency percentiles of the frames of the last period (from frames.csv)
-# into a CSV. At the end: the first and last rows, the RSS and fd growth, and the run's summary.
+# Soak test: `slamadapt run` for a given time on a looping source played in real time at three
+# times the rate the SLAM pipeline sustains, with DDS on (loopback-only Cyclone config, explicit
+# domain), --out writing every file.
 #
-#   scripts/soak.sh [--duration S] [--period S] [--speed X] [--out DIR] [--binary PATH]
-#                   [--dds-domain N]          defaults: 3600 s, 10 s, 3, soak-out, build/ci, 169
-#   nice -n 19 scripts/soak.sh --duration 3600
+# The source is `loop:synthetic:handheld?frames=90` (90 rendered frames cached once, then played
+# forward and back: a frame costs a copy, so the source keeps its rate on a loaded machine, which
+# the renderer did not). The SLAM rate is measured first (`--speed auto`, the default): 300 frames
+# of the same source with the same settings, as fast as SLAM takes them; the speed is then
+# RATE_FACTOR (3) x that rate / the source's 30 Hz. Every PERIOD seconds it records the process's
+# resident set size, open file descriptors, threads, and the decision / pose latency percentiles
+# of the frames of the last period (from frames.csv) into a CSV. At the end: the first and last
+# rows, the RSS and fd growth, and the run's summary.
 #
-# Output: DIR/soak.csv (columns below), DIR/run/ (the run's own files), DIR/stdout.txt, stderr.txt.
+#   scripts/soak.sh [--duration S] [--period S] [--speed X|auto] [--rate-factor F] [--source SRC]
+#                   [--out DIR] [--binary PATH] [--dds-domain N]
+#        defaults:  3600 s, 10 s, auto, 3, loop:synthetic:handheld?frames=90, soak-out, build/ci, 169
+#   nice -n 10 scripts/soak.sh --duration 3600
+#
+# Output: DIR/soak.csv (columns below), DIR/calibration.txt, DIR/run/ (the run's own files),
+# DIR/stdout.txt, stderr.txt.
 set -euo pipefail
 
 duration=3600
 period=10
-speed=3
+speed=auto
+rate_factor=3
+source='loop:synthetic:handheld?frames=90'
 out=soak-out
 here="$(cd "$(dirname "$0")/.." && pwd)"
 binary="$here/build/ci/runtime/slamadapt"
@@ -26,10 +36,12 @@ while [[ $# -gt 0 ]]; do
     --duration) duration="$2"; shift 2 ;;
     --period) period="$2"; shift 2 ;;
     --speed) speed="$2"; shift 2 ;;
+    --rate-factor) rate_factor="$2"; shift 2 ;;
+    --source) source="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --binary) binary="$2"; shift 2 ;;
     --dds-domain) domain="$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -38,20 +50,33 @@ done
 mkdir -p "$out"
 rm -rf "$out/run"
 csv="$out/soak.csv"
-# Enough frames for the whole duration at the playback rate, and a margin.
-frames=$(awk -v d="$duration" -v s="$speed" 'BEGIN { printf "%d", (d + 60) * 30 * s }')
+slam_args=(--gate every --set volume_resolution=64 --set compute_size_ratio=4)
 
+if [[ "$speed" == auto ]]; then
+  # The SLAM rate on this machine now: the same source and settings, as fast as SLAM takes them.
+  rm -rf "$out/calibration"
+  "$binary" run --source "$source" --max-frames 300 "${slam_args[@]}" --quiet --no-plot \
+    --out "$out/calibration" >/dev/null 2>"$out/calibration.stderr.txt"
+  speed=$(python3 -c "
+import json; s = json.load(open('$out/calibration/summary.json'))
+ms = s['time']['slam_ms_per_frame']['mean']
+print('%.2f' % ($rate_factor * 1000.0 / ms / 30.0))")
+  python3 -c "
+import json; s = json.load(open('$out/calibration/summary.json'))
+ms = s['time']['slam_ms_per_frame']['mean']
+print('calibration: 300 frames as fast as consumed, SLAM %.1f ms/frame = %.1f frames/s; speed %s x 30 Hz = %.0f frames/s (%s x the SLAM rate)' % (ms, 1000 / ms, '$speed', 30 * $speed, '$rate_factor'))" | tee "$out/calibration.txt"
+fi
 
-"$binary" run --source "synthetic:handheld?frames=$frames" --realtime --speed "$speed" \
-  --gate every --set volume_resolution=64 --set compute_size_ratio=4 \
+"$binary" run --source "$source" --realtime --speed "$speed" "${slam_args[@]}" \
   --dds-domain "$domain" --dds-ns soak --dds-config "$here/tests/support/dds_loopback.xml" --quiet --no-plot --out "$out/run" \
   >"$out/stdout.txt" 2>"$out/stderr.txt" &
 pid=$!
 trap 'kill -INT $pid 2>/dev/null || true' EXIT
 
-echo "elapsed_s,rss_kb,open_fds,threads,rows,rows_per_s,decision_latency_p50_ms,decision_latency_p99_ms,pose_latency_p50_ms,pose_latency_p99_ms,slam_queue_drops" >"$csv"
+echo "elapsed_s,rss_kb,open_fds,threads,rows,rows_per_s,decision_latency_p50_ms,decision_latency_p99_ms,pose_latency_p50_ms,pose_latency_p99_ms,slam_queue_drops,slam_processed" >"$csv"
 start=$(date +%s)
 last_rows=0
+last_t=$start
 while kill -0 "$pid" 2>/dev/null; do
   sleep "$period"
   now=$(date +%s)
@@ -60,6 +85,8 @@ while kill -0 "$pid" 2>/dev/null; do
   rss=$(awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status")
   threads=$(awk '/^Threads:/ { print $2 }' "/proc/$pid/status")
   fds=$(ls "/proc/$pid/fd" 2>/dev/null | wc -l)
+  # frames.csv appears once the source is open (the loop renders its frames first).
+  [[ -r "$out/run/frames.csv" ]] || { echo "soak.sh: $elapsed s: no frames.csv yet" >&2; continue; }
   rows=$(($(wc -l <"$out/run/frames.csv") - 1))
   new=$((rows - last_rows))
   # Latencies of the rows written in this period (columns decision_latency_ms = 15, reason = 12,
@@ -74,9 +101,10 @@ while kill -0 "$pid" 2>/dev/null; do
       if ($19 != "") q[++nq] = $19
       if ($12 == "slam_queue_full") drops++
     }
-    END { printf "%s,%s,%s,%s,%d", pct(d, nd, 0.5), pct(d, nd, 0.99), pct(q, nq, 0.5), pct(q, nq, 0.99), drops }')
-  echo "$elapsed,$rss,$fds,$threads,$rows,$(awk -v n="$new" -v p="$period" 'BEGIN { printf "%.1f", n / p }'),$stats" >>"$csv"
+    END { printf "%s,%s,%s,%s,%d,%d", pct(d, nd, 0.5), pct(d, nd, 0.99), pct(q, nq, 0.5), pct(q, nq, 0.99), drops, nq }')
+  echo "$elapsed,$rss,$fds,$threads,$rows,$(awk -v n="$new" -v p="$((now - last_t))" 'BEGIN { printf "%.1f", p > 0 ? n / p : 0 }'),$stats" >>"$csv"
   last_rows=$rows
+  last_t=$now
   if ((elapsed >= duration)); then break; fi
 done
 

@@ -230,7 +230,7 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
   if (colon == std::string::npos) {
     throw SourceError("source '" + uri +
                       "': no such folder; expected a folder or SCHEME:TARGET, e.g. tum:PATH, icl:PATH, "
-                      "synthetic:handheld, openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID, concat:SRC1,SRC2");
+                      "synthetic:handheld, openni2:DEVICE_OR_ONI_FILE, dds:DOMAIN_ID, concat:SRC1,SRC2, loop:SRC");
   }
   const std::string scheme = lower(uri.substr(0, colon));
   std::string target = uri.substr(colon + 1);
@@ -241,6 +241,16 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
       throw SourceError("source '" + uri + "': " + e.what());
     }
     auto source = detail::open_concat(uri, target, options_in);
+    if (options_in.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options_in);
+    return source;
+  }
+  if (scheme == "loop") {  // its part carries its own keys: no query of its own
+    try {
+      options_in.validate();
+    } catch (const std::invalid_argument& e) {
+      throw SourceError("source '" + uri + "': " + e.what());
+    }
+    auto source = detail::open_loop(uri, target, options_in);
     if (options_in.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options_in);
     return source;
   }
@@ -295,7 +305,7 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
     source = opener(uri, target, params);
   } else {
     throw SourceError("source '" + uri + "': unknown scheme '" + scheme +
-                      "' (known: tum, icl, synthetic, openni2, concat, and dds when the program links "
+                      "' (known: tum, icl, synthetic, openni2, concat, loop, and dds when the program links "
                       "slamadapt::dds)");
   }
   if (options.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options);

@@ -35,4 +35,9 @@ std::unique_ptr<FrameSource> open_concat(const std::string& uri,
                                          const std::string& list,
                                          const SourceOptions& options);
 
+/// `loop:SRC` (`part` is what follows "loop:"); see loop_source.cpp.
+std::unique_ptr<FrameSource> open_loop(const std::string& uri,
+                                       const std::string& part,
+                                       const SourceOptions& options);
+
 }  // namespace slamadapt::runtime::detail
