@@ -102,7 +102,7 @@ while kill -0 "$pid" 2>/dev/null; do
       if ($12 == "slam_queue_full") drops++
     }
     END { printf "%s,%s,%s,%s,%d,%d", pct(d, nd, 0.5), pct(d, nd, 0.99), pct(q, nq, 0.5), pct(q, nq, 0.99), drops, nq }')
-  echo "$elapsed,$rss,$fds,$threads,$rows,$(awk -v n="$new" -v p="$((now - last_t))" 'BEGIN { printf "%.1f", p > 0 ? n / p : 0 }'),$stats" >>"$csv"
+  echo "$elapsed,$rss,$fds,$threads,$rows,$(awk -v n="$new" -v p="$((now - last_t))" 'BEGIN { printf "%.1f", (p > 0 ? n / p : 0) }'),$stats" >>"$csv"
   last_rows=$rows
   last_t=$now
   if ((elapsed >= duration)); then break; fi

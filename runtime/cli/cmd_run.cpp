@@ -14,12 +14,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -381,9 +383,53 @@ void run(RunArgs a) {
   progress_observer->state = [&progress](const runtime::RuntimeState& s) { progress.update(s); };
   rt.add_observer(progress_observer);
 
+  // DDS peers that come and go: a watcher reports each change of the readers matched by the state
+  // and events writers as a dds_peers event (events.jsonl, DDS). It is joined right after the run;
+  // once stop() has begun, report_event refuses, so kStopped stays the last event.
+  std::mutex peers_mutex;
+  std::condition_variable peers_cv;
+  bool peers_stop = false;
+  std::thread peers_watcher;
+  if (bridge) {
+    peers_watcher = std::thread([&] {
+      std::uint32_t state_readers = 0, event_readers = 0;
+      std::unique_lock lock(peers_mutex);
+      while (!peers_cv.wait_for(lock, std::chrono::milliseconds(200), [&] { return peers_stop; })) {
+        const runtime::DdsWriterStatus st = bridge->state_writer_status();
+        const runtime::DdsWriterStatus ev = bridge->events_writer_status();
+        if (st.matched == state_readers && ev.matched == event_readers) continue;
+        runtime::AdaptationEvent e;
+        e.kind = runtime::EventKind::kDdsPeers;
+        e.reason = "DDS readers of state " + std::to_string(state_readers) + " -> " +
+                   std::to_string(st.matched) + ", of events " + std::to_string(event_readers) +
+                   " -> " + std::to_string(ev.matched) + " (state readers matched so far: " +
+                   std::to_string(st.matched_total) + ")";
+        state_readers = st.matched;
+        event_readers = ev.matched;
+        (void)rt.report_event(std::move(e));
+      }
+    });
+  }
+  const auto stop_peers_watcher = [&] {
+    if (!peers_watcher.joinable()) return;
+    {
+      std::lock_guard lock(peers_mutex);
+      peers_stop = true;
+    }
+    peers_cv.notify_all();
+    peers_watcher.join();
+  };
+
   g_interrupted = false;
   handle_stop_signals(true);
-  const runtime::RunSummary summary = rt.run_source(*source, &g_interrupted);
+  runtime::RunSummary summary;
+  try {
+    summary = rt.run_source(*source, &g_interrupted);
+  } catch (...) {
+    stop_peers_watcher();
+    throw;
+  }
+  stop_peers_watcher();
   handle_stop_signals(false);
   progress.done();
 

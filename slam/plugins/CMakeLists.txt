@@ -29,17 +29,25 @@ install(TARGETS slamadapt_plugin_opencv_rgbd
 if(SLAMADAPT_BUILD_TESTS)
   slamadapt_add_plugin(slamadapt_plugin_test_wrong_abi testing/wrong_abi_plugin.c)
   slamadapt_add_plugin(slamadapt_plugin_test_no_entry testing/no_entry_plugin.c)
+  # Throws, fails, stalls or returns NaN poses by parameter: the runtime's fault tests load it.
+  slamadapt_add_plugin(slamadapt_plugin_test_faults testing/fault_plugin.cpp)
 endif()
 
 # Tests and benchmarks are defined after slam/, so wire them up at the end of the top directory:
 # test_plugin* and bench_* targets get the plugin paths as compile definitions and build the
-# plugins first (a missing plugin is then a test failure, never a skip).
+# plugins first (a missing plugin is then a test failure, never a skip); so do the integration
+# tests of faults (test_*fault*), which load the fault plugin into `slamadapt run`.
 function(slamadapt_wire_plugin_consumers)
   if(NOT TARGET slamadapt_test_support)
     return()
   endif()
   get_property(consumers DIRECTORY ${PROJECT_SOURCE_DIR}/tests PROPERTY BUILDSYSTEM_TARGETS)
   foreach(consumer ${consumers})
+    if(consumer MATCHES "fault" AND TARGET slamadapt_plugin_test_faults)
+      add_dependencies(${consumer} slamadapt_plugin_test_faults)
+      target_compile_definitions(${consumer} PRIVATE
+        SLAMADAPT_TEST_FAULT_PLUGIN="$<TARGET_FILE:slamadapt_plugin_test_faults>")
+    endif()
     if(consumer MATCHES "^(test_plugin|bench_)")
       add_dependencies(${consumer} slamadapt_plugin_opencv_rgbd)
       target_compile_definitions(${consumer} PRIVATE

@@ -184,6 +184,14 @@ class Runtime::Impl {
 
   CommandResult submit(const Command& c) { return gate_.submit(c, started_.load()); }
 
+  bool report_event(AdaptationEvent&& e) {
+    std::lock_guard lock(report_mutex_);
+    if (!started_ || reports_closed_) return false;
+    if (e.from_profile.empty()) e.from_profile = profiles_.names[gate_.active()];
+    sink_.post_event(std::move(e));
+    return true;
+  }
+
   RunSummary stop(StopReason reason, std::string detail) {
     std::lock_guard lock(stop_mutex_);
     if (stopped_) return summary_;
@@ -206,6 +214,10 @@ class Runtime::Impl {
       detail = self_stop_detail_;
     }
     gate_.finish(/*running=*/false);
+    {
+      std::lock_guard report_lock(report_mutex_);  // no outside event after kStopped
+      reports_closed_ = true;
+    }
     {
       AdaptationEvent e;
       e.kind = EventKind::kStopped;
@@ -332,6 +344,8 @@ class Runtime::Impl {
   std::atomic<bool> stopping_{false};
   bool stopped_ = false;
   std::mutex stop_mutex_;
+  std::mutex report_mutex_;     // report_event() against stop()'s closing of the event stream
+  bool reports_closed_ = false;  // guarded by report_mutex_
   RunSummary summary_;
   std::atomic<bool> self_stop_{false};
   std::mutex self_stop_mutex_;
@@ -351,6 +365,7 @@ void Runtime::add_command_inbox(std::shared_ptr<CommandInbox> inbox) {
 void Runtime::start() { impl_->start(); }
 PushResult Runtime::push(Frame&& frame) { return impl_->push(std::move(frame)); }
 CommandResult Runtime::submit(const Command& c) { return impl_->submit(c); }
+bool Runtime::report_event(AdaptationEvent event) { return impl_->report_event(std::move(event)); }
 RunSummary Runtime::stop(StopReason reason, std::string detail) {
   return impl_->stop(reason, std::move(detail));
 }

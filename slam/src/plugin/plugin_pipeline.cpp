@@ -269,15 +269,19 @@ TrackResult PluginPipeline::process(const Frame& frame) {
   const int rc = impl_->api->process(impl_->instance, &in, &out);
   out.note[SLAMADAPT_NOTE_SIZE - 1] = '\0';
   if (rc != 0) {
+    // A broken instance is a fault, not a lost frame: the caller (the runtime) restarts the
+    // pipeline, whose start() makes the instance usable again.
     impl_->broken = true;
-    result.note = std::string("plugin process failed: ") + out.note;
-    return result;
+    impl_->fail("process failed at frame " + std::to_string(frame.index), out.note);
   }
   Eigen::Matrix4d m;
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) m(r, c) = out.T_world_cam[r * 4 + c];
   }
   if (!m.allFinite()) {
+    // Passed on as it is, marked lost: a non-finite pose is the caller's to treat as a fault (the
+    // runtime discards it and restarts at the last good pose); it is never made a good one here.
+    result.T_world_cam.matrix() = m;
     result.note = "plugin returned a non-finite pose";
     return result;
   }

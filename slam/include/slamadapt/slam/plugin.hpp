@@ -46,7 +46,9 @@ class PluginPipeline final : public Pipeline {
   [[nodiscard]] std::vector<ParamDescription> describe_params() const override;
   /// Throws ParamError for a bad parameter, PluginError when the plugin refuses to start.
   void start(const ParamSet& params, const Eigen::Isometry3d& T_world_cam0) override;
-  /// Before start(), or when the plugin reports a broken instance, returns kLost with a note.
+  /// Before start(), or after the plugin reported a broken instance, returns kLost with a note.
+  /// Throws PluginError when the plugin's process() fails (non-zero: the instance is broken until
+  /// start() again). A non-finite pose comes back as it is, kLost, with a note.
   [[nodiscard]] TrackResult process(const Frame& frame) override;
   ApplyResult apply_params(const ParamSet& params) override;
   [[nodiscard]] ParamSet params() const override;

@@ -298,6 +298,7 @@ enum class EventKind : std::uint8_t {
   kTrackingRecovered, ///< SLAM tracks again after a loss (reason: how many frames were lost)
   kBadStamp,          ///< frames with unusable stamps were dropped (the first, then every 1000th)
   kStampJump,         ///< the stream's clock jumped by more than RuntimeOptions::max_stamp_step_s
+  kDdsPeers,          ///< DDS readers of the runtime's topics came or went (reason: how many now)
 };
 
 [[nodiscard]] constexpr std::string_view to_string(EventKind k) {
@@ -319,6 +320,7 @@ enum class EventKind : std::uint8_t {
     case EventKind::kTrackingRecovered: return "tracking_recovered";
     case EventKind::kBadStamp: return "bad_stamp";
     case EventKind::kStampJump: return "stamp_jump";
+    case EventKind::kDdsPeers: return "dds_peers";
   }
   return "unknown";
 }

@@ -239,6 +239,11 @@ class Runtime {
   /// Any thread. Rejected at once when invalid or when commands are disabled.
   CommandResult submit(const Command& command);
 
+  /// Posts an event from a part outside the runtime's stages (the DDS bridge's peers coming and
+  /// going) to the observers, stamped with the sequence and wall time like the others. Any thread.
+  /// False (nothing posted) before start() and once stop() has begun: kStopped stays the last event.
+  bool report_event(AdaptationEvent event);
+
   /// Ends the run: no more frames are taken, what is queued is gated and processed (drain), every
   /// thread is joined, the final state and the kStopped event reach the observers. Idempotent.
   RunSummary stop(StopReason reason = StopReason::kRequested, std::string detail = {});
