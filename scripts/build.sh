@@ -2,8 +2,8 @@
 # One entry point for a fresh Debian 12 machine: installs the missing Debian packages, builds, then
 #   run   -> runs the main job: `slamadapt run` on the built-in synthetic scene   (Release build)
 #   test  -> runs the whole test suite with warnings as errors                      (Release build)
-#   asan  -> runs the unit tests and fuzz replays under AddressSanitizer + UndefinedBehaviorSanitizer
-#            (CTest preset asan-unit; what CI runs)
+#   asan  -> runs the unit tests and fuzz replays (but the long numeric ones) and the fault / DDS
+#            integration tests under AddressSanitizer + UndefinedBehaviorSanitizer (what CI runs)
 #   asan-all -> the same build with everything: labels unit, fuzz, integration, and the data tests of
 #            bad input and the CLI (CTest presets asan, asan-data); by hand, not yet timed for CI
 #   tsan  -> runs the tests of code with threads (sources, core, dds, integration) under
@@ -30,10 +30,16 @@ case "$mode" in
     ctest --preset ci -j "$jobs"
     ;;
   asan)
+    # What CI runs (docs/fuzzing.md, "CI time"): the unit tests and fuzz replays but the long numeric
+    # ones (they run in the Release stage; under ASan they were 222 of 738 test-seconds), and the
+    # integration tests of faults, DDS peers and the DDS bridge (real processes, participants).
     cmake --preset asan >/dev/null
-    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --preset asan-unit -j "$jobs"
+    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests test_runtime_faults_cli \
+      test_dds_bridge test_run_dds
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    ctest --preset asan-unit -j "$jobs" --timeout 300 \
+      -E '^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)$|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/)'
+    ctest --preset asan -j "$jobs" --timeout 300 -L integration -R '^(RuntimeFaultsCli|DdsBridge|RunDds)[./]'
     ;;
   asan-all)
     cmake --preset asan >/dev/null
