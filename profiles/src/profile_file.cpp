@@ -116,6 +116,10 @@ std::string write_profile_text(const ProfileFile& file) {
   out << YAML::Key << "method" << YAML::Value << YAML::DoubleQuoted << file.provenance.method;
   out << YAML::Key << "date" << YAML::Value << YAML::DoubleQuoted << file.provenance.date;
   out << YAML::Key << "command" << YAML::Value << YAML::DoubleQuoted << file.provenance.command;
+  if (!file.provenance.energy_source.empty()) {
+    out << YAML::Key << "energy_source" << YAML::Value << YAML::DoubleQuoted
+        << file.provenance.energy_source;
+  }
   out << YAML::EndMap;
   const DivergenceInfo& dv = file.divergence;
   if (!dv.intensity.empty() || !dv.depth.empty() || !dv.statistic.empty()) {

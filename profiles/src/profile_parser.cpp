@@ -243,7 +243,10 @@ class Parser {
 
   void parse_provenance(const YAML::Node& node, Provenance& out) {
     std::vector<std::pair<std::string, YAML::Node>> fields;
-    if (!read_map(node, "provenance", {"dataset", "method", "date", "command"}, fields)) return;
+    if (!read_map(node, "provenance", {"dataset", "method", "date", "command", "energy_source"},
+                  fields)) {
+      return;
+    }
     if (const YAML::Node* f = require(fields, node, "provenance", "dataset")) {
       read_string(*f, "provenance.dataset", out.dataset);
     }
@@ -255,6 +258,13 @@ class Parser {
     }
     if (const YAML::Node* f = field(fields, "command")) {
       read_string(*f, "provenance.command", out.command, true);
+    }
+    if (const YAML::Node* f = field(fields, "energy_source")) {
+      if (read_string(*f, "provenance.energy_source", out.energy_source) &&
+          out.energy_source != "rapl" && out.energy_source != "modelled") {
+        error(*f, "provenance.energy_source",
+              "'" + out.energy_source + "': expected rapl or modelled");
+      }
     }
   }
 

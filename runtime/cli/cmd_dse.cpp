@@ -24,6 +24,7 @@
 #include "slamadapt/profiles/dse_front.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
 #include "slamadapt/runtime/lab/dse_runner.hpp"
+#include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
 
@@ -236,8 +237,18 @@ void run_dse_command(const DseArgs& a) {
   method << "], objectives " << a.output.objectives << " (time = " << a.time_clock
          << " time per frame)" << ", MS bound " << a.output.bound_statistic
          << " of " << a.output.bound_intensity << "/" << a.output.bound_depth
-         << ", energy modelled as CPU-seconds x " << a.cpu_power_w << " W";
+         << ", energy ";
+  // The workers run on this machine: what this process can read, they can.
+  std::string why_modelled;
+  const bool rapl = runtime::RaplEnergyMeter::open(runtime::kPowercapRoot, &why_modelled) != nullptr;
+  if (rapl) {
+    method << "measured by the RAPL package counters";
+  } else {
+    method << "modelled as CPU-seconds x " << a.cpu_power_w << " W (no RAPL: " << why_modelled
+           << ")";
+  }
   provenance.method = method.str();
+  provenance.energy_source = rapl ? runtime::kEnergySourceRapl : runtime::kEnergySourceModelled;
   provenance.date = utc_now();
   provenance.command = canonical_command(a);
   write_outputs(results.records(), a.output, provenance, a.out, descriptions);

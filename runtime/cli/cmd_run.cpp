@@ -33,6 +33,7 @@
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
 #include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
@@ -87,7 +88,7 @@ struct RunArgs {
   std::string source;
   std::string profiles;
   std::string pipeline = std::string(slam::kDefaultPipeline);
-  std::string battery = "sim";
+  std::string battery;  ///< empty: "sim", or the demo's battery without --source
   // Numbers left unset keep the runtime's defaults (RuntimeOptions; shown by --help).
   std::optional<double> target_ate_m, frame_budget_ms;
   bool realtime = false;
@@ -288,8 +289,50 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
+/// `slamadapt run` without --source is the demo (docs/runtime.md, "The default run"): a scene that
+/// alternates slow and fast motion, a small simulated battery that runs low within the 20 s, the
+/// budget gate on the coarse-alignment flow, and the switcher options the shipped
+/// kinfu-synthetic-alternating.yaml was validated with. Each applies only when its option is not
+/// given. The defaults for any other source stay those of RuntimeOptions and `--battery sim`.
+constexpr const char* kDemoBattery = "sim:capacity_j=120";
+constexpr const char* kDemoGate = "budget:align";
+constexpr const char* kDemoMeasure = "align";
+constexpr double kDemoDownMargin = 0.8;
+constexpr double kDemoDownDwellS = 2.0;
+
+/// Fills in the demo's defaults; returns the equivalent command line.
+std::string apply_demo_defaults(RunArgs& a) {
+  a.source = std::string(runtime::kDefaultSourceUri);
+  std::string said = "slamadapt run --source '" + a.source + "'";
+  if (a.battery.empty()) {
+    a.battery = kDemoBattery;
+    said.append(" --battery ").append(a.battery);
+  }
+  if (a.gate.empty()) {
+    a.gate = kDemoGate;
+    said.append(" --gate ").append(a.gate);
+  }
+  if (a.intensity_measure.empty()) {
+    a.intensity_measure = kDemoMeasure;
+    said.append(" --intensity-measure ").append(a.intensity_measure);
+  }
+  if (!a.down_margin) {
+    a.down_margin = kDemoDownMargin;
+    said.append(" --down-margin ").append(format_number(kDemoDownMargin));
+  }
+  if (!a.down_dwell_s) {
+    a.down_dwell_s = kDemoDownDwellS;
+    said.append(" --down-dwell ").append(format_number(kDemoDownDwellS));
+  }
+  return said;
+}
+
 void run(RunArgs a) {
-  if (a.source.empty()) a.source = std::string(runtime::kDefaultSourceUri);
+  if (a.source.empty()) {
+    const std::string said = apply_demo_defaults(a);
+    std::printf("slamadapt run: no --source: the demo, i.e. %s\n", said.c_str());
+  }
+  if (a.battery.empty()) a.battery = "sim";
   (void)make_options(a);  // bad options are refused before the source is opened
 
   runtime::SourceOptions so;
@@ -381,9 +424,15 @@ void run(RunArgs a) {
   progress_observer->state = [&progress](const runtime::RuntimeState& s) { progress.update(s); };
   rt.add_observer(progress_observer);
 
+  // Energy measured by the machine (RAPL) beside the battery model's; the power figure 0 means
+  // that without RAPL nothing is measured and the battery model's energy is the run's figure.
+  runtime::EnergyMeasurement machine_energy(0.0);
   g_interrupted = false;
   handle_stop_signals(true);
+  machine_energy.start();
   const runtime::RunSummary summary = rt.run_source(*source, &g_interrupted);
+  const double machine_energy_j = machine_energy.joules();
+  const bool rapl = std::string(machine_energy.source()) == runtime::kEnergySourceRapl;
   handle_stop_signals(false);
   progress.done();
 
@@ -409,7 +458,13 @@ void run(RunArgs a) {
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
                             {"source_gaps_skipped", source->counters().gaps_skipped},
-                            {"rows_written", recorder->rows_written()}};
+                            {"rows_written", recorder->rows_written()},
+                            {"energy_source", machine_energy.source()}};
+    if (rapl) {
+      extra["energy_measured_j"] = machine_energy_j;
+    } else {
+      extra["energy_not_measured"] = machine_energy.why_modelled();
+    }
     // Tracking loss and the battery / budget traces, read back from frames.csv (when it was
     // written whole).
     if (recorder->write_errors().empty()) {
@@ -420,6 +475,7 @@ void run(RunArgs a) {
     }
     runtime::PlotOptions po;
     po.title = a.source;
+    po.events_jsonl = recorder->paths().events_jsonl;
     write_errors = write_final_outputs(
         *recorder,
         runtime::summary_json_text(summary, accuracy, rt.profiles(), extra.dump()) + "\n",
@@ -429,6 +485,13 @@ void run(RunArgs a) {
     rt.export_map(a.map_ply);  // the SLAM thread is joined: the map is final
   }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  if (rapl) {
+    std::printf("  energy measured (RAPL, every process on the packages): %.1f J over the run\n",
+                machine_energy_j);
+  } else {
+    std::printf("  energy: modelled (the battery model above; no RAPL: %s)\n",
+                machine_energy.why_modelled().c_str());
+  }
   if (!a.map_ply.empty()) std::printf("  map: %s\n", a.map_ply.c_str());
   if (tracking.empty()) {
     tracking = "tracking: " + std::to_string(summary.counters.tracking_lost) + " of " +
@@ -456,7 +519,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--source", args->source,
                   "Frame source: tum:PATH, icl:PATH, synthetic:PRESET?seed=N, openni2:DEVICE, or "
                   "a plain TUM-layout folder (docs/sources.md)")
-      ->default_str(std::string(runtime::kDefaultSourceUri));
+      ->default_str(std::string("the demo: ") + std::string(runtime::kDefaultSourceUri) +
+                    " with the demo's battery, gate, measure and switcher defaults (each shown "
+                    "as 'demo:'; docs/runtime.md)");
   cmd->add_option("--profiles", args->profiles,
                   "Profile file or folder ('none': one profile with the pipeline's defaults)")
       ->default_str("the shipped profiles for the pipeline");
@@ -465,7 +530,7 @@ void add_run_command(CLI::App& app) {
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
                   "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
                   "needs --dds)")
-      ->default_str("sim");
+      ->default_str(std::string("sim; without --source: ") + kDemoBattery);
   add_number(cmd, "--target-ate", args->target_ate_m, NumberRule::positive(),
              "Application's maximum ATE, metres")
       ->default_str("none");
@@ -490,7 +555,8 @@ void add_run_command(CLI::App& app) {
                   "divergence | every | fixed:K[:P] (keep 1 in K from frame P) | "
                   "budget[:M1+M2][@guard] (hold --keep-fraction with motion measures; default "
                   "measure photometric; @guard: SLAM's tracking quality forces keeps)")
-      ->default_str("divergence, or budget with --keep-fraction / --max-slam-fps");
+      ->default_str(std::string("divergence, or budget with --keep-fraction / --max-slam-fps; demo: ") +
+                    kDemoGate);
   add_number(cmd, "--keep-fraction", args->keep_fraction, NumberRule{0.0, 1.0, true},
              "Budget gate: keep this fraction of the frames (implies --gate budget)")
       ->default_str(format_number(defaults.gate.budget.keep_fraction));
@@ -524,15 +590,17 @@ void add_run_command(CLI::App& app) {
       ->default_str(format_number(defaults.switcher.min_dwell_s));
   add_number(cmd, "--down-dwell", args->down_dwell_s, NumberRule::non_negative(),
              "Calm time before switching down, s")
-      ->default_str(format_number(defaults.switcher.down_dwell_s));
+      ->default_str(format_number(defaults.switcher.down_dwell_s) +
+                    "; demo: " + format_number(kDemoDownDwellS));
   add_number(cmd, "--down-margin", args->down_margin, NumberRule{0.0, 1.0, true},
              "Calm means s <= margin * cheaper bound")
-      ->default_str(format_number(defaults.switcher.down_margin));
+      ->default_str(format_number(defaults.switcher.down_margin) +
+                    "; demo: " + format_number(kDemoDownMargin));
   cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with")
       ->default_str("the cheapest eligible");
   cmd->add_option("--intensity-measure", args->intensity_measure,
                   "Intensity measure of the divergence gate and the switcher: intensity_kl, exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units")
-      ->default_str("intensity_kl");
+      ->default_str(std::string("intensity_kl; demo: ") + kDemoMeasure);
   add_number(cmd, "--watchdog", args->watchdog_s, NumberRule::positive(), "SLAM stall timeout, s")
       ->default_str(format_number(defaults.slam_watchdog_timeout_s));
   cmd->add_option("--on-fault", args->on_fault, "restart | stop");

@@ -240,6 +240,15 @@ void RunRecorder::write_row(const Row& r) {
   put_number(o, r.inlier_fraction);
   o += ',';
   put_number(o, r.residual_m);
+  o += ',';
+  put_number(o, d.switch_stat_I);
+  o += ',';
+  put_number(o, d.switch_stat_D);
+  // An unbounded profile (no ms_bound) leaves the bound cells empty.
+  o += ',';
+  if (std::isfinite(d.bound_I)) put_number(o, d.bound_I);
+  o += ',';
+  if (std::isfinite(d.bound_D)) put_number(o, d.bound_D);
   o += '\n';
   ++rows_;
 }

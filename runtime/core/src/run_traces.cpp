@@ -85,6 +85,14 @@ std::vector<FrameRow> read_frame_rows(const std::string& frames_csv) {
     r.tau_d = cell_number(at("tau_d"));
     r.battery_soc = cell_number(at("battery_soc"));
     r.keep_fraction = cell_number(at("keep_fraction"));
+    const auto optional_at = [&](const char* name) {
+      const auto it = col.find(name);
+      return it == col.end() ? NAN : cell_number(cells[it->second]);
+    };
+    r.switch_stat_i = optional_at("switch_stat_i");
+    r.switch_stat_d = optional_at("switch_stat_d");
+    r.bound_i = optional_at("bound_i");
+    r.bound_d = optional_at("bound_d");
     r.decision = at("decision");
     r.reason = at("reason");
     r.gate_reason = at("gate_reason");

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -35,6 +36,29 @@ fs::path write_csv(const std::string& body) {
   const fs::path dir = test::scratch_dir("traces");
   std::ofstream(dir / "frames.csv") << kHeader << body;
   return dir / "frames.csv";
+}
+
+TEST(RunTraces, ReadsTheSwitchStatisticAndBoundColumnsWhenPresent) {
+  // This file's header predates the four columns: they read as NaN.
+  const auto old_rows = read_frame_rows(write_csv(row(0, "kept", "first_frame", "ok")).string());
+  ASSERT_EQ(old_rows.size(), 1u);
+  EXPECT_TRUE(std::isnan(old_rows[0].switch_stat_i));
+  EXPECT_TRUE(std::isnan(old_rows[0].bound_d));
+
+  const fs::path dir = test::scratch_dir("traces_switch");
+  std::string header = kHeader;
+  header.pop_back();
+  header.append(",switch_stat_i,switch_stat_d,bound_i,bound_d\n");
+  std::string body = row(0, "kept", "first_frame", "ok");
+  body.pop_back();
+  body.append(",0.25,0.125,0.5,\n");  // an unbounded depth bound is written empty
+  std::ofstream(dir / "frames.csv") << header << body;
+  const auto rows = read_frame_rows((dir / "frames.csv").string());
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_DOUBLE_EQ(rows[0].switch_stat_i, 0.25);
+  EXPECT_DOUBLE_EQ(rows[0].switch_stat_d, 0.125);
+  EXPECT_DOUBLE_EQ(rows[0].bound_i, 0.5);
+  EXPECT_TRUE(std::isnan(rows[0].bound_d));
 }
 
 TEST(RunTraces, CountsKeptProcessedAndLossSpans) {

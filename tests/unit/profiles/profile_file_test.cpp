@@ -322,6 +322,23 @@ TEST(ProfileFile, WriteThenParseReproducesTheFile) {
   EXPECT_EQ(text.rfind("format: slamadapt-profiles/1", 0), 0u) << text;
 }
 
+TEST(ProfileFile, EnergySourceIsRaplOrModelled) {
+  std::string text = kValid;
+  text.insert(text.find("divergence:"), "  energy_source: rapl\n");
+  const LoadResult ok = parse_profile_text(text, "rapl.yaml");
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ(ok.file->provenance.energy_source, "rapl");
+  EXPECT_EQ(parse_profile_text(kValid, "none.yaml").file->provenance.energy_source, "");
+
+  std::string bad = kValid;
+  bad.insert(bad.find("divergence:"), "  energy_source: measured\n");
+  const LoadResult r = parse_profile_text(bad, "bad.yaml");
+  EXPECT_FALSE(r.ok());
+  const Diagnostic* d = find_diag(r, "provenance.energy_source", "expected rapl or modelled");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->line, 8);
+}
+
 TEST(ProfileFile, RoundTripIsExactForSeededRandomFiles) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -339,6 +356,7 @@ TEST(ProfileFile, RoundTripIsExactForSeededRandomFiles) {
     f.provenance.date = "2026";
     f.provenance.command = awkward[rng() % awkward.size()];
     if (trial % 2 == 0) f.divergence = {"kl", "emd", "max"};
+    if (trial % 3 == 1) f.provenance.energy_source = trial % 2 ? "rapl" : "modelled";
     f.objectives = {"ate_m", "time_per_frame_ms"};
     const int n = small(rng);
     for (int i = 0; i < n; ++i) {

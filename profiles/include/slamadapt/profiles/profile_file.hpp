@@ -58,6 +58,9 @@ struct Provenance {
   std::string method;   ///< how (e.g. "dse random 200 samples x 4 drop rates")
   std::string date;     ///< when (ISO 8601 recommended)
   std::string command;  ///< the command that made it
+  /// Where the energy metrics come from: "rapl" (Linux powercap energy counters, measured),
+  /// "modelled" (CPU time x a power figure), or "" (not said; optional key).
+  std::string energy_source;
   bool operator==(const Provenance&) const = default;
 };
 

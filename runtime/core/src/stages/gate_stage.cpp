@@ -559,6 +559,13 @@ void GateStage::gate_frame(const InputEntry& entry) {
 
   d.kept = keep;
   d.active_profile = profiles_.names[active_.load()];
+  if (options_.switching) {
+    const policies::Divergence s = switcher_->statistic();
+    d.switch_stat_I = s.intensity;
+    d.switch_stat_D = s.depth;
+  }
+  d.bound_I = profiles_.profiles[active_.load()].ms_bound.intensity;
+  d.bound_D = profiles_.profiles[active_.load()].ms_bound.depth;
   const std::int64_t t1 = steady_ns();
   d.gate_work_ms = ms_between(t0, t1 - waited_ns);
   d.decision_latency_ms = ms_between(entry.arrival_ns, t1);

@@ -156,6 +156,13 @@ struct FrameDecision {
   double gate_tau = kNotComputed;
   double keep_fraction = kNotComputed;
   double battery_soc = kNotComputed;  ///< state of charge in [0, 1] the gate used
+  /// The profile switcher's statistic s (policies::ProfileSwitcher::statistic(), updated on kept
+  /// frames; NaN before the first update or with switching off) and the MS bound of the profile
+  /// active when the gate decided: the two numbers a switch compares (timeline plot).
+  double switch_stat_I = kNotComputed;
+  double switch_stat_D = kNotComputed;
+  double bound_I = kNotComputed;
+  double bound_D = kNotComputed;
   bool kept = false;            ///< passed to the SLAM queue
   DecisionReason reason = DecisionReason::kBelowThreshold;
   Name active_profile;          ///< the profile active when the gate decided

@@ -36,7 +36,7 @@ inline constexpr const char* kFramesCsvHeader =
     "sequence,index,t_s,delta_i,delta_d,delta_i_consecutive,delta_d_consecutive,tau_i,tau_d,"
     "battery_soc,decision,reason,gate_reason,profile,decision_latency_ms,gate_work_ms,"
     "pose_status,slam_ms,pose_latency_ms,energy_j,gate_measure,gate_tau,keep_fraction,"
-    "inlier_fraction,residual_m";
+    "inlier_fraction,residual_m,switch_stat_i,switch_stat_d,bound_i,bound_d";
 
 /// The longest a complete row, pose or event waits in memory before it is written out, seconds.
 inline constexpr double kRecorderFlushPeriodS = 0.25;
@@ -145,12 +145,20 @@ struct PlotOptions {
   int width_px = 1400;
   int height_px = 800;
   std::string title;  ///< e.g. the source string
+  /// The run's events.jsonl: profile switches are drawn as vertical lines labelled with the new
+  /// profile and the reason ("" = none drawn).
+  std::string events_jsonl;
 };
 
-/// Draws the divergence timeline from frames.csv into a PNG: delta_I and delta_D against time
-/// (top and bottom panels), thresholds tau as lines, kept frames as filled dots, dropped frames as
+/// Draws the run's timeline from frames.csv into a PNG: delta_I and delta_D against time (top and
+/// middle panels) with the thresholds tau (dashed), the switcher's statistic s (solid dark line)
+/// and the active profile's MS bound (red steps), kept frames as filled dots, dropped frames as
 /// small grey dots, SLAM-queue drops as red crosses, the active profile as coloured bands with a
-/// legend. Throws std::runtime_error when the CSV cannot be read or the PNG not written.
+/// legend, and each profile switch of `options.events_jsonl` as a vertical line (red: up, on a
+/// bound exceeded; green: down, calm; grey: other) labelled "-> profile (reason)". The bottom panel
+/// holds the battery's state of charge, the fraction of frames kept over the last second, the
+/// budget gate's keep fraction (budget mode) and tracking loss. Throws std::runtime_error when the
+/// CSV or the events cannot be read or the PNG not written.
 void write_divergence_plot(const std::string& frames_csv, const std::string& png_path,
                            const PlotOptions& options = {});
 

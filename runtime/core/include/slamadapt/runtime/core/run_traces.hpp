@@ -4,6 +4,7 @@
 // Read back from frames.csv after the run, so it costs the frame path nothing.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -16,6 +17,9 @@ struct FrameRow {
   double delta_i = 0.0, delta_d = 0.0, tau_i = 0.0, tau_d = 0.0;
   double battery_soc = 0.0;
   double keep_fraction = 0.0;  ///< NaN outside the budget gate
+  /// The switcher's statistic and the active profile's MS bound (NaN when empty, or when the file
+  /// predates these columns: they are optional).
+  double switch_stat_i = NAN, switch_stat_d = NAN, bound_i = NAN, bound_d = NAN;
   std::string decision;        ///< "kept" = processed by SLAM (the frame's final fate)
   std::string reason;          ///< final reason ("slam_queue_full": the gate kept it, SLAM had no room)
   std::string gate_reason;

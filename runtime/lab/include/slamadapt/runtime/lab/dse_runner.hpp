@@ -17,9 +17,13 @@
 //   process's high-water mark is reset through /proc/self/clear_refs before the run; NaN when that
 //   is not possible). Meaningful per sample only when one sample runs per process at a time, which
 //   is what the worker processes guarantee;
-// - energy: MODELLED, not measured — CPU time of the process during the run (all threads, user +
-//   system) x `cpu_power_w`, divided by the frames of the stream before dropping (so that dropping
-//   frames saves energy per input frame). This machine has no power sensor.
+// - energy: MEASURED where the machine allows — the Linux powercap/RAPL package counters over the
+//   run (runtime/sources/energy_meter.hpp; the whole package's energy, so with more than one worker
+//   a sample's figure includes the others' work), when every counter is readable; MODELLED
+//   otherwise — CPU time of the process during the run (all threads, user + system) x
+//   `cpu_power_w`. Either way divided by the frames of the stream before dropping (so that
+//   dropping frames saves energy per input frame). The profile file's provenance.energy_source
+//   says which ("rapl" | "modelled"); this machine has no /sys/class/powercap: modelled.
 // A sample fails (recorded with the reason, never dropped) when the pipeline throws, the worker
 // process dies or times out, fewer than 3 poses associate with ground truth, or tracking is lost on
 // more than `max_lost_fraction` of the frames SLAM got (its metrics are then still recorded).

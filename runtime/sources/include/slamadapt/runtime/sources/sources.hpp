@@ -141,7 +141,8 @@ struct CalibrationFile {
 /// True when this build can open `openni2:` sources (libopenni2 was found at configure time).
 [[nodiscard]] bool openni2_supported();
 
-/// The source string `slamadapt run` uses when given none.
-inline constexpr std::string_view kDefaultSourceUri = "synthetic:handheld";
+/// The source string `slamadapt run` uses when given none (the demo: 20 s of alternating slow and
+/// fast motion, with the shipped kinfu-synthetic-alternating.yaml; docs/runtime.md).
+inline constexpr std::string_view kDefaultSourceUri = "synthetic:alternating?frames=600";
 
 }  // namespace slamadapt::runtime
