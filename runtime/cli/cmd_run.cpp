@@ -476,6 +476,10 @@ void run(RunArgs a) {
     runtime::PlotOptions po;
     po.title = a.source;
     po.events_jsonl = recorder->paths().events_jsonl;
+    if (!a.intensity_measure.empty() && a.intensity_measure != "intensity_kl") {
+      po.intensity_label = "delta_I: measure '" + a.intensity_measure +
+                           "' against the last kept frame (its own units)";
+    }
     write_errors = write_final_outputs(
         *recorder,
         runtime::summary_json_text(summary, accuracy, rt.profiles(), extra.dump()) + "\n",

@@ -57,12 +57,16 @@ TEST(RunCli, ShippedProfilesMeasuredOnTheSameKindOfDataAreChosen) {
     EXPECT_EQ(wait_exit(spawn(args, dir)), 0) << slurp(dir / "stderr.txt");
     return nlohmann::json::parse(slurp(out / "summary.json"))["profiles_file"].get<std::string>();
   };
-  // The shipped folder holds one file measured on fr1_rpy and one on the synthetic handheld scene;
-  // the first by name is the synthetic one, so a name-order choice would fail the TUM case.
+  // The shipped folder holds one file measured on fr1_rpy and two on synthetic scenes (alternating,
+  // handheld); the first by name is a synthetic one, so a name-order choice would fail the TUM
+  // case, and a scheme-only match would give the handheld scene the alternating file.
   EXPECT_NE(profiles_file("tum:" + slamadapt::test::data_path("tum_fr1_rpy").string(), "tum")
                 .find("kinfu-tum-fr1_rpy.yaml"),
             std::string::npos);
   EXPECT_NE(profiles_file("synthetic:handheld?frames=3", "syn").find("kinfu-synthetic-handheld.yaml"),
+            std::string::npos);
+  EXPECT_NE(profiles_file("synthetic:alternating?frames=3", "alt")
+                .find("kinfu-synthetic-alternating.yaml"),
             std::string::npos);
 }
 

@@ -320,7 +320,7 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
                  robust_max(vi, 1e-3)};
   const Panel pd{{left, top + panel_h + gap, options.width_px - left - right, panel_h}, t0, t1,
                  robust_max(vd, 1e-3)};
-  draw_panel(img, pi, pts, true, "intensity divergence delta_I (nats)", profile_names);
+  draw_panel(img, pi, pts, true, options.intensity_label, profile_names);
   draw_panel(img, pd, pts, false, "depth divergence delta_D (nats)", profile_names);
   const Panel pt{{left, top + 2 * (panel_h + gap), options.width_px - left - right, trace_h}, t0, t1,
                  1.0};

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 
 #include "slamadapt/runtime/lab/dse_runner.hpp"
 #include "slamadapt/runtime/sources/energy_meter.hpp"
@@ -143,7 +144,7 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
   const bool peak_reset = reset_peak_memory();
   const std::int64_t baseline_bytes = slam::current_memory_bytes();
   const double cpu_start = cpu_seconds();
-  EnergyMeasurement energy(options.cpu_power_w);  // RAPL when readable, else CPU time x watts
+  EnergyMeasurement energy(0.0);  // RAPL when readable; the model is applied below
   energy.start();
   double slam_ms = 0.0;
   double slam_cpu_ms = 0.0;
@@ -173,7 +174,8 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     error = "SLAM failed at frame " + std::to_string(record.frames_processed) + ": " + e.what();
   }
   record.cpu_s = cpu_seconds() - cpu_start;
-  const double energy_j = energy.joules();
+  const double rapl_j = energy.joules();
+  const bool rapl = std::string(energy.source()) == kEnergySourceRapl;
   if (peak_reset) {
     const std::int64_t peak = slam::peak_memory_bytes();
     record.memory_mb = double(std::max<std::int64_t>(0, peak - baseline_bytes)) / (1024.0 * 1024.0);
@@ -185,7 +187,8 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     record.time_per_input_frame_ms = total_ms / double(record.frames_in);
     record.wall_per_frame_ms = slam_ms / double(record.frames_processed);
   }
-  record.energy_j_per_frame = energy_j / double(record.frames_in);
+  record.energy_j_per_frame =
+      (rapl ? rapl_j : record.cpu_s * options.cpu_power_w) / double(record.frames_in);
   if (!error.empty()) return finish(error);
 
   try {

@@ -145,6 +145,8 @@ struct PlotOptions {
   int width_px = 1400;
   int height_px = 800;
   std::string title;  ///< e.g. the source string
+  /// The top panel's label: what delta_i is (the runtime's intensity measure).
+  std::string intensity_label = "intensity divergence delta_I (nats)";
   /// The run's events.jsonl: profile switches are drawn as vertical lines labelled with the new
   /// profile and the reason ("" = none drawn).
   std::string events_jsonl;
