@@ -25,7 +25,7 @@ using namespace slamadapt;
 profiles::ProfileFile make_front(std::size_t n) {
   profiles::ProfileFile f;
   f.pipeline = "kinfu";
-  f.provenance = {"bench", "generated", "2026-12-17", "bench_profiles"};
+  f.provenance = {"bench", "generated", "2026-12-17", "bench_profiles", ""};
   f.divergence = {"intensity_kl", "depth_kl", "max"};
   f.objectives = {"ate_m", "energy_j_per_frame"};
   for (std::size_t i = 0; i < n; ++i) {

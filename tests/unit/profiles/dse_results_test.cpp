@@ -119,7 +119,7 @@ TEST(DseFront, FrontBecomesAValidProfileFileWithBoundsAndProvenance) {
   FrontOptions options;
   options.pipeline = "kinfu";
   options.statistic = "p95";
-  options.provenance = {"tum:fr1_rpy", "dse random", "2026-12-12", "slamadapt dse ..."};
+  options.provenance = {"tum:fr1_rpy", "dse random", "2026-12-12", "slamadapt dse ...", "modelled"};
   const ProfileFile file = front_profile_file(records, options);
   ASSERT_EQ(file.profiles.size(), 3u);
   EXPECT_EQ(file.profiles[0].name, "dse4-k2");  // fastest first
