@@ -2,7 +2,7 @@
 // frame gate, profile switching) into a SLAM pipeline; a short summary is printed and, with --out,
 // the run's files are written (see runtime/outputs.hpp and docs/runtime.md).
 //
-//   slamadapt run                                     synthetic scene, shipped profiles, sim battery
+//   slamadapt run                                     the demo (run_demo.hpp): alternating scene
 //   slamadapt run --source tum:/data/fr1_rpy --realtime --out run1
 //   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of docs/results-fr1_rpy.md
 //
@@ -30,6 +30,7 @@
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "number_option.hpp"
+#include "run_demo.hpp"
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
@@ -289,48 +290,11 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
-/// `slamadapt run` without --source is the demo (docs/runtime.md, "The default run"): a scene that
-/// alternates slow and fast motion, a small simulated battery that runs low within the 20 s, the
-/// budget gate on the coarse-alignment flow, and the switcher options the shipped
-/// kinfu-synthetic-alternating.yaml was validated with. Each applies only when its option is not
-/// given. The defaults for any other source stay those of RuntimeOptions and `--battery sim`.
-constexpr const char* kDemoBattery = "sim:capacity_j=120";
-constexpr const char* kDemoGate = "budget:align";
-constexpr const char* kDemoMeasure = "align";
-constexpr double kDemoDownMargin = 0.8;
-constexpr double kDemoDownDwellS = 2.0;
-
-/// Fills in the demo's defaults; returns the equivalent command line.
-std::string apply_demo_defaults(RunArgs& a) {
-  a.source = std::string(runtime::kDefaultSourceUri);
-  std::string said = "slamadapt run --source '" + a.source + "'";
-  if (a.battery.empty()) {
-    a.battery = kDemoBattery;
-    said.append(" --battery ").append(a.battery);
-  }
-  if (a.gate.empty()) {
-    a.gate = kDemoGate;
-    said.append(" --gate ").append(a.gate);
-  }
-  if (a.intensity_measure.empty()) {
-    a.intensity_measure = kDemoMeasure;
-    said.append(" --intensity-measure ").append(a.intensity_measure);
-  }
-  if (!a.down_margin) {
-    a.down_margin = kDemoDownMargin;
-    said.append(" --down-margin ").append(format_number(kDemoDownMargin));
-  }
-  if (!a.down_dwell_s) {
-    a.down_dwell_s = kDemoDownDwellS;
-    said.append(" --down-dwell ").append(format_number(kDemoDownDwellS));
-  }
-  return said;
-}
-
 void run(RunArgs a) {
-  if (a.source.empty()) {
-    const std::string said = apply_demo_defaults(a);
-    std::printf("slamadapt run: no --source: the demo, i.e. %s\n", said.c_str());
+  if (a.source.empty()) {  // the demo (run_demo.hpp)
+    std::printf("slamadapt run: no --source: the demo, i.e. %s\n",
+                apply_demo_defaults(a.source, a.battery, a.gate, a.intensity_measure,
+                                    a.down_margin, a.down_dwell_s).c_str());
   }
   if (a.battery.empty()) a.battery = "sim";
   (void)make_options(a);  // bad options are refused before the source is opened
@@ -424,9 +388,7 @@ void run(RunArgs a) {
   progress_observer->state = [&progress](const runtime::RuntimeState& s) { progress.update(s); };
   rt.add_observer(progress_observer);
 
-  // Energy measured by the machine (RAPL) beside the battery model's; the power figure 0 means
-  // that without RAPL nothing is measured and the battery model's energy is the run's figure.
-  runtime::EnergyMeasurement machine_energy(0.0);
+  runtime::EnergyMeasurement machine_energy(0.0);  // RAPL, if readable; else the battery model's
   g_interrupted = false;
   handle_stop_signals(true);
   machine_energy.start();
