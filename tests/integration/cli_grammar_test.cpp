@@ -157,7 +157,7 @@ TEST(CliGrammar, ABuildTreeFindsTheShippedProfilesFromAnyWorkingDirectory) {
   EXPECT_EQ(out.find("single profile 'default'"), std::string::npos) << out;
   // The build's own copy next to the program, as an installed tree has it (not the source tree).
   const std::string build_copy =
-      std::string(SLAMADAPT_BINARY_DIR) + "/share/slamadapt/profiles/kinfu-synthetic-handheld.yaml";
+      std::string(SLAMADAPT_BINARY_DIR) + "/share/slamadapt/profiles/kinfu-synthetic-alternating.yaml";
   EXPECT_EQ(nlohmann::json::parse(summary)["profiles_file"].get<std::string>(), build_copy);
 }
 
