@@ -2,7 +2,7 @@
 // frame gate, profile switching) into a SLAM pipeline; a short summary is printed and, with --out,
 // the run's files are written (see runtime/outputs.hpp and docs/runtime.md).
 //
-//   slamadapt run                                     synthetic scene, shipped profiles, sim battery
+//   slamadapt run                                     the demo (run_demo.hpp): alternating scene
 //   slamadapt run --source tum:/data/fr1_rpy --realtime --out run1
 //   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of docs/results-fr1_rpy.md
 //
@@ -32,9 +32,11 @@
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "number_option.hpp"
+#include "run_demo.hpp"
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
 #include "slamadapt/runtime/core/output_file.hpp"
 #include "slamadapt/runtime/core/outputs.hpp"
@@ -89,7 +91,7 @@ struct RunArgs {
   std::string source;
   std::string profiles;
   std::string pipeline = std::string(slam::kDefaultPipeline);
-  std::string battery = "sim";
+  std::string battery;  ///< empty: "sim", or the demo's battery without --source
   // Numbers left unset keep the runtime's defaults (RuntimeOptions; shown by --help).
   std::optional<double> target_ate_m, frame_budget_ms;
   bool realtime = false;
@@ -291,7 +293,12 @@ class Progress {
 };
 
 void run(RunArgs a) {
-  if (a.source.empty()) a.source = std::string(runtime::kDefaultSourceUri);
+  if (a.source.empty()) {  // the demo (run_demo.hpp)
+    std::printf("slamadapt run: no --source: the demo, i.e. %s\n",
+                apply_demo_defaults(a.source, a.battery, a.gate, a.intensity_measure,
+                                    a.down_margin, a.down_dwell_s).c_str());
+  }
+  if (a.battery.empty()) a.battery = "sim";
   (void)make_options(a);  // bad options are refused before the source is opened
 
   runtime::SourceOptions so;
@@ -420,8 +427,10 @@ void run(RunArgs a) {
     peers_watcher.join();
   };
 
+  runtime::EnergyMeasurement machine_energy(0.0);  // RAPL, if readable; else the battery model's
   g_interrupted = false;
   handle_stop_signals(true);
+  machine_energy.start();
   runtime::RunSummary summary;
   try {
     summary = rt.run_source(*source, &g_interrupted);
@@ -430,6 +439,8 @@ void run(RunArgs a) {
     throw;
   }
   stop_peers_watcher();
+  const double machine_energy_j = machine_energy.joules();
+  const bool rapl = std::string(machine_energy.source()) == runtime::kEnergySourceRapl;
   handle_stop_signals(false);
   progress.done();
 
@@ -455,7 +466,13 @@ void run(RunArgs a) {
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
                             {"source_gaps_skipped", source->counters().gaps_skipped},
-                            {"rows_written", recorder->rows_written()}};
+                            {"rows_written", recorder->rows_written()},
+                            {"energy_source", machine_energy.source()}};
+    if (rapl) {
+      extra["energy_measured_j"] = machine_energy_j;
+    } else {
+      extra["energy_not_measured"] = machine_energy.why_modelled();
+    }
     // Tracking loss and the battery / budget traces, read back from frames.csv (when it was
     // written whole).
     if (recorder->write_errors().empty()) {
@@ -466,6 +483,11 @@ void run(RunArgs a) {
     }
     runtime::PlotOptions po;
     po.title = a.source;
+    po.events_jsonl = recorder->paths().events_jsonl;
+    if (!a.intensity_measure.empty() && a.intensity_measure != "intensity_kl") {
+      po.intensity_label = "delta_I: measure '" + a.intensity_measure +
+                           "' against the last kept frame (its own units)";
+    }
     write_errors = write_final_outputs(
         *recorder,
         runtime::summary_json_text(summary, accuracy, rt.profiles(), extra.dump()) + "\n",
@@ -475,6 +497,13 @@ void run(RunArgs a) {
     rt.export_map(a.map_ply);  // the SLAM thread is joined: the map is final
   }
   print_summary(a, summary, accuracy, rt.profiles(), loaded.from, default_profile);
+  if (rapl) {
+    std::printf("  energy measured (RAPL, every process on the packages): %.1f J over the run\n",
+                machine_energy_j);
+  } else {
+    std::printf("  energy: modelled (the battery model above; no RAPL: %s)\n",
+                machine_energy.why_modelled().c_str());
+  }
   if (!a.map_ply.empty()) std::printf("  map: %s\n", a.map_ply.c_str());
   if (tracking.empty()) {
     tracking = "tracking: " + std::to_string(summary.counters.tracking_lost) + " of " +
@@ -502,7 +531,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--source", args->source,
                   "Frame source: tum:PATH, icl:PATH, synthetic:PRESET?seed=N, openni2:DEVICE, or "
                   "a plain TUM-layout folder (docs/sources.md)")
-      ->default_str(std::string(runtime::kDefaultSourceUri));
+      ->default_str(std::string("the demo: ") + std::string(runtime::kDefaultSourceUri) +
+                    " with the demo's battery, gate, measure and switcher defaults (each shown "
+                    "as 'demo:'; docs/runtime.md)");
   cmd->add_option("--profiles", args->profiles,
                   "Profile file or folder ('none': one profile with the pipeline's defaults)")
       ->default_str("the shipped profiles for the pipeline");
@@ -511,7 +542,7 @@ void add_run_command(CLI::App& app) {
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
                   "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
                   "needs --dds)")
-      ->default_str("sim");
+      ->default_str(std::string("sim; without --source: ") + kDemoBattery);
   add_number(cmd, "--target-ate", args->target_ate_m, NumberRule::positive(),
              "Application's maximum ATE, metres")
       ->default_str("none");
@@ -537,7 +568,8 @@ void add_run_command(CLI::App& app) {
                   "budget[:M1+M2][@path][@guard] (hold --keep-fraction with motion measures; "
                   "budget alone = budget:align@path; @path: measures frame to frame, added up; "
                   "@guard: SLAM's tracking quality forces keeps)")
-      ->default_str("divergence, or budget with --keep-fraction / --max-slam-fps");
+      ->default_str(std::string("divergence, or budget with --keep-fraction / --max-slam-fps; demo: ") +
+                    kDemoGate);
   add_number(cmd, "--keep-fraction", args->keep_fraction, NumberRule{0.0, 1.0, true},
              "Budget gate: keep this fraction of the frames (implies --gate budget)")
       ->default_str(format_number(defaults.gate.budget.keep_fraction));
@@ -571,15 +603,17 @@ void add_run_command(CLI::App& app) {
       ->default_str(format_number(defaults.switcher.min_dwell_s));
   add_number(cmd, "--down-dwell", args->down_dwell_s, NumberRule::non_negative(),
              "Calm time before switching down, s")
-      ->default_str(format_number(defaults.switcher.down_dwell_s));
+      ->default_str(format_number(defaults.switcher.down_dwell_s) +
+                    "; demo: " + format_number(kDemoDownDwellS));
   add_number(cmd, "--down-margin", args->down_margin, NumberRule{0.0, 1.0, true},
              "Calm means s <= margin * cheaper bound")
-      ->default_str(format_number(defaults.switcher.down_margin));
+      ->default_str(format_number(defaults.switcher.down_margin) +
+                    "; demo: " + format_number(kDemoDownMargin));
   cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with")
       ->default_str("the cheapest eligible");
   cmd->add_option("--intensity-measure", args->intensity_measure,
                   "Intensity measure of the divergence gate and the switcher: intensity_kl, exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units")
-      ->default_str("intensity_kl");
+      ->default_str(std::string("intensity_kl; demo: ") + kDemoMeasure);
   add_number(cmd, "--watchdog", args->watchdog_s, NumberRule::positive(), "SLAM stall timeout, s")
       ->default_str(format_number(defaults.slam_watchdog_timeout_s));
   cmd->add_option("--on-fault", args->on_fault, "restart | stop");
