@@ -8,7 +8,6 @@
 namespace slamadapt::policies {
 namespace {
 
-constexpr int kMaxWindowFrames = 64;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool finite_non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
@@ -75,13 +74,7 @@ void ApplicationTargets::validate() const {
 
 void SwitcherOptions::validate() const {
   std::ostringstream out;
-  if (window_frames < 1 || window_frames > kMaxWindowFrames) {
-    out << "SwitcherOptions.window_frames = " << window_frames << ": must be in [1, "
-        << kMaxWindowFrames << "]\n";
-  }
-  if (!(quantile > 0.0 && quantile <= 1.0)) {
-    out << "SwitcherOptions.quantile = " << quantile << ": must be in (0, 1]\n";
-  }
+  out << statistic_spec().problems("SwitcherOptions");
   if (!(down_margin > 0.0 && down_margin <= 1.0)) {
     out << "SwitcherOptions.down_margin = " << down_margin << ": must be in (0, 1]\n";
   }
@@ -103,7 +96,12 @@ void SwitcherOptions::validate() const {
 
 ProfileSwitcher::ProfileSwitcher(std::vector<ProfilePoint> profiles, ApplicationTargets targets,
                                  SwitcherOptions options, std::optional<std::size_t> initial)
-    : profiles_(std::move(profiles)), targets_(targets), options_(options) {
+    : profiles_(std::move(profiles)),
+      targets_(targets),
+      options_(options),
+      // An invalid spec is reported with every other problem below; the tracker is never used then.
+      tracker_(options.statistic_spec().problems("").empty() ? options.statistic_spec()
+                                                            : StatisticSpec{}) {
   std::ostringstream problems;
   if (profiles_.empty()) problems << "no profiles\n";
   for (std::size_t i = 0; i < profiles_.size(); ++i) {
@@ -140,7 +138,6 @@ ProfileSwitcher::ProfileSwitcher(std::vector<ProfilePoint> profiles, Application
   const std::size_t n = profiles_.size();
   costs_.assign(n * n, SwitchCost::kLive);
   calm_since_s_.assign(n, kNaN);
-  window_.assign(static_cast<std::size_t>(options_.window_frames), Divergence{kNaN, kNaN});
   statistic_ = Divergence{kNaN, kNaN};
   recompute_eligibility();
   if (initial) {
@@ -243,31 +240,6 @@ void ProfileSwitcher::apply_switch(SwitchEvent& event, double t_s) {
   std::fill(calm_since_s_.begin(), calm_since_s_.end(), kNaN);
 }
 
-void ProfileSwitcher::push_sample(const Divergence& d) {
-  window_[window_next_] = d;
-  window_next_ = (window_next_ + 1) % window_.size();
-  window_size_ = std::min(window_size_ + 1, window_.size());
-}
-
-Divergence ProfileSwitcher::window_statistic() const {
-  // Nearest-rank quantile per component over the finite-or-inf (non-NaN) samples of the window.
-  auto quantile_of = [&](auto member) {
-    std::array<double, kMaxWindowFrames> values{};
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < window_size_; ++i) {
-      const double v = window_[i].*member;
-      if (!std::isnan(v)) values[n++] = v;
-    }
-    if (n == 0) return kNaN;
-    const auto rank = static_cast<std::size_t>(std::ceil(options_.quantile * static_cast<double>(n)));
-    const std::size_t k = std::clamp<std::size_t>(rank, 1, n) - 1;
-    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k),
-                     values.begin() + static_cast<std::ptrdiff_t>(n));
-    return values[k];
-  };
-  return Divergence{quantile_of(&Divergence::intensity), quantile_of(&Divergence::depth)};
-}
-
 SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_divergence) {
   SwitchDecision out;
   auto emit = [&](const SwitchEvent& e) {
@@ -283,12 +255,7 @@ SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_
     if (!std::isnan(since) && t_s < since) since = t_s;
   }
 
-  if (options_.statistic == DivergenceStatistic::kRaw) {
-    statistic_ = kept_frame_divergence;
-  } else {
-    push_sample(kept_frame_divergence);
-    statistic_ = window_statistic();
-  }
+  statistic_ = tracker_.push(kept_frame_divergence);
   const Divergence& s = statistic_;
   const std::optional<std::size_t> covering = cheapest_covering(s);
   const bool now_out = !covering.has_value();

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "slamadapt/policies/divergence_statistic.hpp"
 #include "slamadapt/policies/types.hpp"
 
 namespace slamadapt::policies {
@@ -69,12 +70,6 @@ struct ApplicationTargets {
   void validate() const;  ///< throws std::invalid_argument, one line per broken rule
 };
 
-/// Which divergence of the kept frames is compared with the bounds.
-enum class DivergenceStatistic {
-  kRaw,             ///< each kept frame's own divergence (the paper's max rule, frame by frame)
-  kWindowQuantile,  ///< per component, the `quantile` of the last `window_frames` kept frames
-};
-
 /// Which metric makes a profile "cheaper".
 enum class CostMetric {
   kTimePerFrame,    ///< time_per_frame_ms
@@ -82,12 +77,17 @@ enum class CostMetric {
 };
 
 struct SwitcherOptions {
-  /// Default: the second largest of the last 5 kept frames (nearest-rank 0.75 quantile of 5), so a
-  /// single auto-exposure spike (DESIGN.md "The max is fragile") does not switch, two within five
-  /// kept frames do. kRaw reacts to every single frame.
+  /// The statistic s compared with the bounds (divergence_statistic.hpp, the definition the DSE
+  /// measures bounds in). Default: the second largest of the last 5 kept frames (nearest-rank 0.75
+  /// quantile of 5), so a single auto-exposure spike (DESIGN.md "The max is fragile") does not
+  /// switch, two within five kept frames do. kRaw reacts to every single frame.
   DivergenceStatistic statistic = DivergenceStatistic::kWindowQuantile;
   int window_frames = 5;   ///< 1..64
   double quantile = 0.75;  ///< in (0, 1]; nearest rank: the ceil(q * n)-th smallest of n values
+  /// The three fields above as the shared definition's spec.
+  [[nodiscard]] StatisticSpec statistic_spec() const {
+    return StatisticSpec{statistic, window_frames, quantile};
+  }
 
   /// "Well inside": s <= down_margin * M of the cheaper profile, in (0, 1].
   double down_margin = 0.5;
@@ -200,8 +200,6 @@ class ProfileSwitcher {
   void recompute_eligibility();
   SwitchEvent make_event(double t_s, SwitchReason reason, std::size_t to) const;
   void apply_switch(SwitchEvent& event, double t_s);
-  void push_sample(const Divergence& d);
-  [[nodiscard]] Divergence window_statistic() const;
 
   std::vector<ProfilePoint> profiles_;
   ApplicationTargets targets_;
@@ -219,10 +217,7 @@ class ProfileSwitcher {
   long switch_count_ = 0;
   Divergence statistic_;
   std::vector<double> calm_since_s_;  ///< per profile; NaN: not calm
-  // Ring buffer of the last window_frames kept divergences (NaN = missing component).
-  std::vector<Divergence> window_;
-  std::size_t window_next_ = 0;
-  std::size_t window_size_ = 0;
+  DivergenceTracker tracker_;  ///< s, by the shared definition (divergence_statistic.hpp)
 };
 
 }  // namespace slamadapt::policies
