@@ -118,11 +118,27 @@ std::string write_profile_text(const ProfileFile& file) {
   out << YAML::Key << "command" << YAML::Value << YAML::DoubleQuoted << file.provenance.command;
   out << YAML::EndMap;
   const DivergenceInfo& dv = file.divergence;
-  if (!dv.intensity.empty() || !dv.depth.empty() || !dv.statistic.empty()) {
+  if (!dv.empty()) {
     out << YAML::Key << "divergence" << YAML::Value << YAML::BeginMap;
-    if (!dv.intensity.empty()) out << YAML::Key << "intensity" << YAML::Value << YAML::DoubleQuoted << dv.intensity;
-    if (!dv.depth.empty()) out << YAML::Key << "depth" << YAML::Value << YAML::DoubleQuoted << dv.depth;
-    if (!dv.statistic.empty()) out << YAML::Key << "statistic" << YAML::Value << YAML::DoubleQuoted << dv.statistic;
+    auto text = [&](const char* key, const std::string& value) {
+      if (!value.empty()) out << YAML::Key << key << YAML::Value << YAML::DoubleQuoted << value;
+    };
+    text("intensity", dv.intensity);
+    text("depth", dv.depth);
+    text("stride", dv.stride);
+    text("statistic", dv.statistic);
+    if (dv.window_frames) out << YAML::Key << "window_frames" << YAML::Value << *dv.window_frames;
+    if (dv.quantile) out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.quantile);
+    if (dv.bound_window_s || dv.bound_quantile) {
+      out << YAML::Key << "bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      if (dv.bound_window_s) {
+        out << YAML::Key << "window_s" << YAML::Value << format_double(*dv.bound_window_s);
+      }
+      if (dv.bound_quantile) {
+        out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.bound_quantile);
+      }
+      out << YAML::EndMap;
+    }
     out << YAML::EndMap;
   }
   out << YAML::Key << "objectives" << YAML::Value << YAML::Flow << YAML::BeginSeq;
@@ -138,6 +154,9 @@ std::string write_profile_text(const ProfileFile& file) {
       emit_value(out, value);
     }
     out << YAML::EndMap;
+    if (p.keep_fraction) {
+      out << YAML::Key << "keep_fraction" << YAML::Value << format_double(*p.keep_fraction);
+    }
     out << YAML::Key << "ms_bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "intensity" << YAML::Value << format_double(p.ms_bound.intensity);
     out << YAML::Key << "depth" << YAML::Value << format_double(p.ms_bound.depth);
@@ -158,6 +177,74 @@ std::string write_profile_text(const ProfileFile& file) {
   out << YAML::EndSeq;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
+}
+
+bool DivergenceInfo::window_bounds() const {
+  return policies::parse_divergence_statistic(statistic).has_value();
+}
+
+std::optional<policies::StatisticSpec> DivergenceInfo::statistic_spec() const {
+  const auto kind = policies::parse_divergence_statistic(statistic);
+  if (!kind) return std::nullopt;
+  policies::StatisticSpec spec;
+  spec.statistic = *kind;
+  if (window_frames) spec.window_frames = *window_frames;
+  if (quantile) spec.quantile = *quantile;
+  return spec;
+}
+
+DivergenceInfo DivergenceInfo::for_window_bounds(std::string intensity, std::string depth,
+                                                 policies::DivergenceStride stride,
+                                                 const policies::StatisticSpec& spec) {
+  DivergenceInfo info;
+  info.intensity = std::move(intensity);
+  info.depth = std::move(depth);
+  info.stride = policies::to_string(stride);
+  info.statistic = policies::to_string(spec.statistic);
+  if (spec.statistic == policies::DivergenceStatistic::kWindowQuantile) {
+    info.window_frames = spec.window_frames;
+    info.quantile = spec.quantile;
+  }
+  return info;
+}
+
+std::string DivergenceInfo::describe() const {
+  std::string s = (intensity.empty() ? "?" : intensity);
+  s.append("/").append(depth.empty() ? "?" : depth);
+  if (const auto spec = statistic_spec()) {
+    s.append(", stride ").append(stride.empty() ? "?" : stride);
+    s.append(", statistic ").append(spec->name());
+  } else {
+    s.append(", whole-stream ").append(statistic.empty() ? "?" : statistic);
+  }
+  return s;
+}
+
+std::string RunDivergence::describe() const {
+  std::string s = intensity;
+  s.append("/").append(depth).append(", stride ").append(policies::to_string(stride));
+  s.append(", statistic ").append(statistic.name());
+  return s;
+}
+
+std::string divergence_mismatch(const DivergenceInfo& file, const RunDivergence& run,
+                                const std::string& file_name) {
+  if (file.empty()) return "";
+  std::vector<std::string> what;
+  if (!file.intensity.empty() && file.intensity != run.intensity) what.emplace_back("measure");
+  else if (!file.depth.empty() && file.depth != run.depth) what.emplace_back("measure");
+  if (const auto spec = file.statistic_spec()) {
+    if (file.stride != policies::to_string(run.stride)) what.emplace_back("stride");
+    if (!spec->same_as(run.statistic)) what.emplace_back("statistic");
+  }
+  if (what.empty()) return "";
+  std::string differs;
+  for (const std::string& w : what) differs.append(differs.empty() ? "" : ", ").append(w);
+  std::string message = file_name;
+  message.append(": the bounds were measured as ").append(file.describe());
+  message.append("; this run compares ").append(run.describe()).append(" (").append(differs);
+  message.append(" differ); bounds and run must use the same measure, stride and statistic");
+  return message;
 }
 
 void write_profile_file(const std::string& path, const ProfileFile& file) {

@@ -198,6 +198,9 @@ class Parser {
     return std::isfinite(v) && v > 0.0 ? "" : "must be finite and > 0";
   }
   static const char* finite(double v) { return std::isfinite(v) ? "" : "must be finite"; }
+  static const char* unit_interval(double v) {
+    return v > 0.0 && v <= 1.0 ? "" : "must be in (0, 1]";
+  }
 
   void parse_root(const YAML::Node& root, ProfileFile& out) {
     if (!root.IsDefined() || root.IsNull()) {
@@ -260,20 +263,73 @@ class Parser {
 
   void parse_divergence(const YAML::Node& node, DivergenceInfo& out) {
     std::vector<std::pair<std::string, YAML::Node>> fields;
-    if (!read_map(node, "divergence", {"intensity", "depth", "statistic"}, fields)) return;
+    if (!read_map(node, "divergence",
+                  {"intensity", "depth", "stride", "statistic", "window_frames", "quantile", "bound"},
+                  fields)) {
+      return;
+    }
     if (const YAML::Node* f = field(fields, "intensity")) {
       read_string(*f, "divergence.intensity", out.intensity);
     }
     if (const YAML::Node* f = field(fields, "depth")) read_string(*f, "divergence.depth", out.depth);
-    if (const YAML::Node* f = field(fields, "statistic")) {
-      if (read_string(*f, "divergence.statistic", out.statistic)) {
+    const YAML::Node* statistic_node = field(fields, "statistic");
+    if (statistic_node) {
+      if (read_string(*statistic_node, "divergence.statistic", out.statistic)) {
         const std::string& s = out.statistic;
         double q = 0.0;
         const bool quantile = s.size() > 1 && s[0] == 'p' && parse_real_text(s.substr(1), q) &&
                               q > 0.0 && q <= 100.0;
-        if (s != "max" && s != "mean" && !quantile) {
-          error(*f, "divergence.statistic",
-                "'" + s + "' is not a statistic (expected max, mean or pNN with 0 < NN <= 100)");
+        if (s != "max" && s != "mean" && !quantile && !out.window_bounds()) {
+          error(*statistic_node, "divergence.statistic",
+                "'" + s + "' is not a statistic (expected raw or window_quantile for window "
+                "bounds; max, mean or pNN with 0 < NN <= 100 for whole-stream bounds)");
+        }
+      }
+    }
+    const bool window_quantile = out.statistic == "window_quantile";
+    const YAML::Node* stride_node = field(fields, "stride");
+    if (stride_node) {
+      if (read_string(*stride_node, "divergence.stride", out.stride) &&
+          !policies::parse_divergence_stride(out.stride)) {
+        error(*stride_node, "divergence.stride",
+              "'" + out.stride + "' is not a stride (expected kept or consecutive)");
+      }
+    } else if (out.window_bounds()) {
+      error(node, "divergence.stride",
+            "missing: window bounds (statistic " + out.statistic + ") need the stride they were "
+            "measured at (kept or consecutive)");
+    }
+    if (const YAML::Node* f = field(fields, "window_frames")) {
+      double w = 0.0;
+      if (read_number(*f, "divergence.window_frames", w, [](double v) {
+            return v >= 1.0 && v <= policies::kMaxStatisticWindow && v == std::floor(v)
+                       ? ""
+                       : "must be an integer in [1, 64]";
+          })) {
+        out.window_frames = static_cast<int>(w);
+      }
+      if (!window_quantile) {
+        error(*f, "divergence.window_frames", "only with statistic window_quantile");
+      }
+    } else if (window_quantile) {
+      error(node, "divergence.window_frames", "missing: statistic window_quantile needs it");
+    }
+    if (const YAML::Node* f = field(fields, "quantile")) {
+      double q = 0.0;
+      if (read_number(*f, "divergence.quantile", q, unit_interval)) out.quantile = q;
+      if (!window_quantile) error(*f, "divergence.quantile", "only with statistic window_quantile");
+    } else if (window_quantile) {
+      error(node, "divergence.quantile", "missing: statistic window_quantile needs it");
+    }
+    if (const YAML::Node* f = field(fields, "bound")) {
+      std::vector<std::pair<std::string, YAML::Node>> bound;
+      if (read_map(*f, "divergence.bound", {"window_s", "quantile"}, bound)) {
+        double v = 0.0;
+        if (const YAML::Node* b = require(bound, *f, "divergence.bound", "window_s")) {
+          if (read_number(*b, "divergence.bound.window_s", v, positive)) out.bound_window_s = v;
+        }
+        if (const YAML::Node* b = require(bound, *f, "divergence.bound", "quantile")) {
+          if (read_number(*b, "divergence.bound.quantile", v, unit_interval)) out.bound_quantile = v;
         }
       }
     }
@@ -335,9 +391,15 @@ class Parser {
 
   bool parse_profile(const YAML::Node& node, const std::string& path, Profile& p) {
     std::vector<std::pair<std::string, YAML::Node>> fields;
-    if (!read_map(node, path, {"name", "params", "ms_bound", "metrics"}, fields)) return false;
+    if (!read_map(node, path, {"name", "params", "keep_fraction", "ms_bound", "metrics"}, fields)) {
+      return false;
+    }
     if (const YAML::Node* f = require(fields, node, path, "name")) read_string(*f, path + ".name", p.name);
     if (const YAML::Node* f = field(fields, "params")) parse_params(*f, path + ".params", p.params);
+    if (const YAML::Node* f = field(fields, "keep_fraction")) {
+      double v = 0.0;
+      if (read_number(*f, path + ".keep_fraction", v, unit_interval)) p.keep_fraction = v;
+    }
     if (const YAML::Node* f = require(fields, node, path, "ms_bound")) {
       const std::string bpath = path + ".ms_bound";
       std::vector<std::pair<std::string, YAML::Node>> bound;

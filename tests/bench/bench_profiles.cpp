@@ -26,7 +26,9 @@ profiles::ProfileFile make_front(std::size_t n) {
   profiles::ProfileFile f;
   f.pipeline = "kinfu";
   f.provenance = {"bench", "generated", "2026-12-17", "bench_profiles"};
-  f.divergence = {"intensity_kl", "depth_kl", "max"};
+  f.divergence.intensity = "intensity_kl";
+  f.divergence.depth = "depth_kl";
+  f.divergence.statistic = "max";
   f.objectives = {"ate_m", "energy_j_per_frame"};
   for (std::size_t i = 0; i < n; ++i) {
     profiles::Profile p;

@@ -338,7 +338,19 @@ TEST(ProfileFile, RoundTripIsExactForSeededRandomFiles) {
     f.provenance.method = "m";
     f.provenance.date = "2026";
     f.provenance.command = awkward[rng() % awkward.size()];
-    if (trial % 2 == 0) f.divergence = {"kl", "emd", "max"};
+    if (trial % 4 == 0) {
+      f.divergence.intensity = "kl";
+      f.divergence.depth = "emd";
+      f.divergence.statistic = "max";
+    } else if (trial % 4 == 1) {
+      policies::StatisticSpec spec;
+      spec.window_frames = small(rng);
+      spec.quantile = 0.5 + 0.5 * unit(rng);
+      f.divergence = DivergenceInfo::for_window_bounds("intensity_kl", "depth_kl",
+                                                       policies::DivergenceStride::kKept, spec);
+      f.divergence.bound_window_s = 0.5 + unit(rng);
+      f.divergence.bound_quantile = 0.9;
+    }
     f.objectives = {"ate_m", "time_per_frame_ms"};
     const int n = small(rng);
     for (int i = 0; i < n; ++i) {
@@ -357,6 +369,7 @@ TEST(ProfileFile, RoundTripIsExactForSeededRandomFiles) {
       if (i % 2 == 0) p.metrics.memory_mb = unit(rng) * 1000;
       if (i % 3 == 0) p.metrics.energy_j_per_frame = unit(rng);
       if (i % 4 == 0) p.metrics.rpe_m = unit(rng);
+      if (i % 2 == 1) p.keep_fraction = 0.1 + 0.9 * unit(rng);
       f.profiles.push_back(p);
     }
     const std::string text = write_profile_text(f);
@@ -408,6 +421,108 @@ TEST(ProfileFile, SwitchCostIsTheMostExpensiveChangedParameter) {
   b["mode"] = std::string("accurate");
   EXPECT_EQ(switch_cost(a, b, info.params), slam::ApplyMode::kReinit);
   EXPECT_EQ(switch_cost(a, {{"unknown", 1.0}}, info.params), slam::ApplyMode::kReinit);
+}
+
+}  // namespace
+}  // namespace slamadapt::profiles
+
+namespace slamadapt::profiles {
+namespace {
+
+std::string with_divergence(const std::string& section) {
+  std::string text = kValid;
+  const std::string old = "divergence: {intensity: kl, depth: kl, statistic: p95}";
+  text.replace(text.find(old), old.size(), section);
+  return text;
+}
+
+TEST(ProfileFile, ReadsWindowBoundsAndKeepFraction) {
+  std::string text = with_divergence(
+      "divergence: {intensity: intensity_kl, depth: depth_kl, stride: kept, statistic: "
+      "window_quantile, window_frames: 5, quantile: 0.75, bound: {window_s: 1.0, quantile: 0.9}}");
+  text.replace(text.find("    ms_bound: {intensity: 0.2"), 0, "    keep_fraction: 0.5\n");
+  const LoadResult r = parse_profile_text(text, "w.yaml");
+  ASSERT_TRUE(r.ok()) << r.report();
+  const DivergenceInfo& d = r.file->divergence;
+  EXPECT_TRUE(d.window_bounds());
+  EXPECT_EQ(d.stride, "kept");
+  EXPECT_EQ(d.window_frames, 5);
+  EXPECT_EQ(d.quantile, 0.75);
+  EXPECT_EQ(d.bound_window_s, 1.0);
+  EXPECT_EQ(d.bound_quantile, 0.9);
+  ASSERT_TRUE(d.statistic_spec());
+  EXPECT_TRUE(d.statistic_spec()->same_as(policies::StatisticSpec{}));
+  EXPECT_EQ(r.file->profiles[0].keep_fraction, 0.5);
+  EXPECT_FALSE(r.file->profiles[1].keep_fraction);
+  const LoadResult back = parse_profile_text(write_profile_text(*r.file), "back.yaml");
+  ASSERT_TRUE(back.ok()) << back.report();
+  EXPECT_EQ(*back.file, *r.file);
+}
+
+TEST(ProfileFile, ReportsEveryProblemOfAWindowBoundSection) {
+  const LoadResult r = parse_profile_text(
+      with_divergence("divergence: {intensity: intensity_kl, depth: depth_kl, statistic: "
+                      "window_quantile, quantile: 1.5, bound: {window_s: 0}}"),
+      "bad.yaml");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(find_diag(r, "divergence.stride", "missing"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "divergence.window_frames", "missing"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "divergence.quantile", "(0, 1]"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "divergence.bound.window_s", "> 0"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "divergence.bound", "quantile"), nullptr) << r.report();
+  const LoadResult stride = parse_profile_text(
+      with_divergence("divergence: {intensity: kl, depth: kl, stride: every, statistic: raw}"),
+      "s.yaml");
+  EXPECT_NE(find_diag(stride, "divergence.stride", "kept or consecutive"), nullptr)
+      << stride.report();
+  const LoadResult window_on_max = parse_profile_text(
+      with_divergence("divergence: {intensity: kl, depth: kl, statistic: max, window_frames: 5}"),
+      "m.yaml");
+  EXPECT_NE(find_diag(window_on_max, "divergence.window_frames", "only with"), nullptr)
+      << window_on_max.report();
+  std::string keep = kValid;
+  keep.replace(keep.find("    ms_bound: {intensity: 0.2"), 0, "    keep_fraction: 0\n");
+  const LoadResult k = parse_profile_text(keep, "k.yaml");
+  EXPECT_NE(find_diag(k, "profiles[0].keep_fraction", "(0, 1]"), nullptr) << k.report();
+}
+
+TEST(DivergenceMismatch, NamesBothWhenMeasureStrideOrStatisticDiffer) {
+  const DivergenceInfo file = DivergenceInfo::for_window_bounds(
+      "intensity_kl", "depth_kl", policies::DivergenceStride::kKept, policies::StatisticSpec{});
+  RunDivergence run{"intensity_kl", "depth_kl", policies::DivergenceStride::kKept, {}};
+  EXPECT_EQ(divergence_mismatch(file, run, "f.yaml"), "");
+
+  RunDivergence other_measure = run;
+  other_measure.intensity = "emd";
+  const std::string m = divergence_mismatch(file, other_measure, "f.yaml");
+  EXPECT_NE(m.find("f.yaml: the bounds were measured as intensity_kl/depth_kl, stride kept, "
+                   "statistic q0.75w5; this run compares emd/depth_kl"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("(measure differ)"), std::string::npos) << m;
+
+  RunDivergence other_stride = run;
+  other_stride.stride = policies::DivergenceStride::kConsecutive;
+  const std::string s = divergence_mismatch(file, other_stride, "f.yaml");
+  EXPECT_NE(s.find("stride consecutive"), std::string::npos) << s;
+  EXPECT_NE(s.find("(stride differ)"), std::string::npos) << s;
+
+  RunDivergence other_statistic = run;
+  other_statistic.statistic.statistic = policies::DivergenceStatistic::kRaw;
+  const std::string q = divergence_mismatch(file, other_statistic, "f.yaml");
+  EXPECT_NE(q.find("statistic q0.75w5"), std::string::npos) << q;
+  EXPECT_NE(q.find("statistic raw"), std::string::npos) << q;
+  other_statistic.statistic = {policies::DivergenceStatistic::kWindowQuantile, 9, 0.75};
+  EXPECT_NE(divergence_mismatch(file, other_statistic, "f.yaml"), "");
+
+  // Whole-stream bounds (older files): compared by measure only; no section: nothing to compare.
+  DivergenceInfo old;
+  old.intensity = "intensity_kl";
+  old.depth = "depth_kl";
+  old.statistic = "max";
+  EXPECT_EQ(divergence_mismatch(old, other_statistic, "old.yaml"), "");
+  EXPECT_NE(divergence_mismatch(old, other_measure, "old.yaml"), "");
+  EXPECT_EQ(divergence_mismatch(DivergenceInfo{}, other_measure, "none.yaml"), "");
 }
 
 }  // namespace

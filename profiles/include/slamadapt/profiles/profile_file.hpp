@@ -3,11 +3,15 @@
 //   format: slamadapt-profiles/1
 //   pipeline: kinfu                       # slam::Pipeline::name() it is for
 //   provenance: {dataset: ..., method: ..., date: ..., command: ...}
-//   divergence: {intensity: kl, depth: kl, statistic: max}   # optional: how the bounds were measured
+//   divergence: {intensity: intensity_kl, depth: depth_kl,    # optional: how the bounds were
+//                stride: kept, statistic: window_quantile,    #   measured (what the switcher must
+//                window_frames: 5, quantile: 0.75,            #   compare them with)
+//                bound: {window_s: 1.0, quantile: 0.9}}
 //   objectives: [ate_m, time_per_frame_ms]                    # minimised metrics of the front
 //   profiles:
 //     - name: fast
 //       params: {icp_iterations: 4, voxel_size_m: 0.02}
+//       keep_fraction: 0.5                # optional: the gate's budget it was measured at
 //       ms_bound: {intensity: 0.4, depth: 0.3}
 //       metrics: {ate_m: 0.05, time_per_frame_ms: 12.0, memory_mb: 300, energy_j_per_frame: 0.1}
 //
@@ -50,6 +54,9 @@ using Metrics = policies::ProfileMetrics;  ///< `metrics:` (ate_m and time_per_f
 /// (missing names: the pipeline's default).
 struct Profile : policies::ProfilePoint {
   slam::ParamSet params;
+  /// The budget gate's keep fraction the profile was measured with (`keep_fraction:`, in (0, 1]);
+  /// with the budget gate, the runtime holds it while the profile is active. Unset: the run's.
+  std::optional<double> keep_fraction;
   bool operator==(const Profile&) const = default;
 };
 
@@ -61,13 +68,55 @@ struct Provenance {
   bool operator==(const Provenance&) const = default;
 };
 
-/// How the MS bounds were measured (optional section; empty strings when absent).
+/// How the MS bounds were measured (optional section; empty strings / unset when absent). Two kinds:
+///   - window bounds (statistic "raw" or "window_quantile", the runtime's): the bound is in the
+///     switcher's own statistic (policies/divergence_statistic.hpp) of `intensity` / `depth` at
+///     `stride`, so a run must use the same measure, stride and statistic (check_run_divergence);
+///   - whole-stream bounds (statistic "max", "mean" or "pNN", files before window bounds): a
+///     statistic of a whole stream's divergences, with no stride or window recorded; loaded as
+///     before, compared only by measure.
 struct DivergenceInfo {
-  std::string intensity;  ///< intensity measure name, e.g. "kl"
-  std::string depth;      ///< depth measure name
-  std::string statistic;  ///< "max", "mean" or "pNN" (quantile, e.g. "p95")
+  std::string intensity;  ///< intensity measure name, e.g. "intensity_kl"
+  std::string depth;      ///< depth measure name, e.g. "depth_kl"
+  /// "raw" | "window_quantile" (window bounds), or "max" | "mean" | "pNN" (whole-stream bounds).
+  std::string statistic;
+  std::string stride;     ///< "kept" | "consecutive" (window bounds; required with them)
+  std::optional<int> window_frames;  ///< window_quantile: W, 1..64 (required with it)
+  std::optional<double> quantile;    ///< window_quantile: q in (0, 1] (required with it)
+  /// `bound:` how the DSE made a bound from short windows of the stream: their length (s, > 0)
+  /// and the quantile (in (0, 1]) taken over the windows where the profile tracked.
+  std::optional<double> bound_window_s;
+  std::optional<double> bound_quantile;
   bool operator==(const DivergenceInfo&) const = default;
+  [[nodiscard]] bool empty() const { return *this == DivergenceInfo{}; }
+  /// True for window bounds (statistic "raw" or "window_quantile").
+  [[nodiscard]] bool window_bounds() const;
+  /// The run-time statistic of window bounds (nullopt for whole-stream bounds or none).
+  [[nodiscard]] std::optional<policies::StatisticSpec> statistic_spec() const;
+  /// The divergence section for window bounds in `spec` at `stride`.
+  [[nodiscard]] static DivergenceInfo for_window_bounds(std::string intensity, std::string depth,
+                                                        policies::DivergenceStride stride,
+                                                        const policies::StatisticSpec& spec);
+  /// "intensity_kl/depth_kl, stride kept, statistic q0.75w5" (for messages).
+  [[nodiscard]] std::string describe() const;
 };
+
+/// What a run compares with the bounds: its intensity and depth measure names, stride and
+/// statistic (slamadapt::runtime fills it from RuntimeOptions).
+struct RunDivergence {
+  std::string intensity;
+  std::string depth;
+  policies::DivergenceStride stride = policies::DivergenceStride::kKept;
+  policies::StatisticSpec statistic;
+  [[nodiscard]] std::string describe() const;
+};
+
+/// "" when a run measuring `run` may use bounds measured as `file` says, else one line naming
+/// both (what differs: measure, stride or statistic). A file without a divergence section is
+/// accepted (nothing to compare); whole-stream bounds are compared by measure only (their statistic
+/// is not a run-time one). `file_name` starts the message.
+[[nodiscard]] std::string divergence_mismatch(const DivergenceInfo& file, const RunDivergence& run,
+                                              const std::string& file_name);
 
 struct ProfileFile {
   std::string pipeline;
