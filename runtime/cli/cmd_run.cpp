@@ -104,6 +104,9 @@ struct RunArgs {
   std::string law;
   bool no_switching = false;
   std::string statistic;
+  std::optional<int> switch_window;
+  std::optional<double> switch_quantile;
+  std::string switch_stride;
   std::optional<double> min_dwell_s, down_dwell_s, down_margin;
   std::string initial_profile;
   std::string intensity_measure;
@@ -172,6 +175,16 @@ RuntimeOptions make_options(const RunArgs& a) {
     o.switcher.statistic = policies::DivergenceStatistic::kWindowQuantile;
   } else {
     throw std::invalid_argument("--switch-statistic '" + a.statistic + "': expected raw or quantile");
+  }
+  if (a.switch_window) o.switcher.window_frames = *a.switch_window;
+  if (a.switch_quantile) o.switcher.quantile = *a.switch_quantile;
+  if (!a.switch_stride.empty()) {
+    const auto stride = policies::parse_divergence_stride(a.switch_stride);
+    if (!stride) {
+      throw std::invalid_argument("--switch-stride '" + a.switch_stride +
+                                  "': expected kept or consecutive");
+    }
+    o.switcher_stride = *stride;
   }
   if (a.min_dwell_s) o.switcher.min_dwell_s = *a.min_dwell_s;
   if (a.down_dwell_s) o.switcher.down_dwell_s = *a.down_dwell_s;
@@ -308,6 +321,15 @@ void run(RunArgs a) {
       source->info().uri.empty() ? a.source : source->info().uri);  // a plain folder is tum:
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
+  }
+  // The bounds mean something only in the measure, stride and statistic they were measured in.
+  if (const std::string mismatch = profiles::divergence_mismatch(
+          loaded.divergence, runtime::run_divergence(options), loaded.from);
+      !mismatch.empty()) {
+    throw std::invalid_argument(mismatch +
+                                " (match it with --intensity-measure / --switch-stride / "
+                                "--switch-statistic / --switch-window / --switch-quantile, or give "
+                                "--profiles none)");
   }
   const bool default_profile = loaded.profiles.empty();  // --set below may add one
   if (!a.set.empty()) {
@@ -518,7 +540,20 @@ void add_run_command(CLI::App& app) {
              "Threshold pressure per unit of SLAM backlog")
       ->default_str(format_number(defaults.gate.backlog_weight));
   cmd->add_flag("--no-switching", args->no_switching, "Keep the initial profile (commands still apply)");
-  cmd->add_option("--switch-statistic", args->statistic, "raw | quantile")->default_str("quantile");
+  cmd->add_option("--switch-statistic", args->statistic,
+                  "Divergence statistic compared with the profiles' bounds: raw | quantile (of "
+                  "the last --switch-window kept frames); must be the profile file's")
+      ->default_str("quantile");
+  add_number(cmd, "--switch-window", args->switch_window, NumberRule::integer_in(1, 64),
+             "Kept frames the quantile statistic looks at")
+      ->default_str(std::to_string(defaults.switcher.window_frames));
+  add_number(cmd, "--switch-quantile", args->switch_quantile, NumberRule{0.0, 1.0, true},
+             "Quantile of the statistic (nearest rank), in (0, 1]")
+      ->default_str(format_number(defaults.switcher.quantile));
+  cmd->add_option("--switch-stride", args->switch_stride,
+                  "What a kept frame's divergence is taken against: kept (the previous kept "
+                  "frame) | consecutive (the previous input frame)")
+      ->default_str("kept");
   add_number(cmd, "--min-dwell", args->min_dwell_s, NumberRule::non_negative(),
              "Minimum time between switches, s")
       ->default_str(format_number(defaults.switcher.min_dwell_s));

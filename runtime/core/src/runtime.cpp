@@ -83,6 +83,15 @@ std::string_view to_string(StopReason r) {
   return "unknown";
 }
 
+profiles::RunDivergence run_divergence(const RuntimeOptions& options) {
+  profiles::RunDivergence run;
+  run.intensity = std::string(to_string(options.intensity_measure));
+  run.depth = std::string(to_string(Measure::kDepthKl));
+  run.stride = options.switcher_stride;
+  run.statistic = options.switcher.statistic_spec();
+  return run;
+}
+
 void RuntimeOptions::validate() const {
   std::ostringstream problems;
   auto rule = [&](bool ok, const char* what) {

@@ -432,7 +432,8 @@ void GateStage::learn_measure_scales(const Divergence& dv) {
 }
 
 // The switcher sees the divergence of each kept frame (after the first) against the frame kept
-// before it: the same quantity the profiles' bounds were measured in.
+// before it (or, with DivergenceStride::kConsecutive, the input frame before it): the quantity
+// the profiles' bounds were measured in (RuntimeOptions::switcher_stride).
 void GateStage::update_switcher(const Frame& frame, const policies::Divergence& div) {
   const policies::SwitchDecision sd = switcher_->update(frame.t_s, div);
   for (int i = 0; i < sd.event_count; ++i) {
@@ -453,6 +454,16 @@ void GateStage::update_switcher(const Frame& frame, const policies::Divergence& 
   }
   active_.store(static_cast<std::uint32_t>(sd.active));
   if (sd.switched) publish_state(true);
+}
+
+// The active profile's budget (the keep fraction it was measured at) from the frame after the
+// switch on; profiles without one run at the options' budget.
+void GateStage::hold_profile_budget() {
+  const std::size_t active = active_.load();
+  if (active == budget_profile_) return;
+  budget_profile_ = active;
+  const std::optional<double>& own = profiles_.profiles[active].keep_fraction;
+  (void)gate_.set_keep_fraction(own ? *own : options_.gate.budget.keep_fraction);
 }
 
 void GateStage::gate_frame(const InputEntry& entry) {
@@ -514,11 +525,13 @@ void GateStage::gate_frame(const InputEntry& entry) {
         ref_ = -1;
       }
     }
+    policies::Divergence consecutive{kNotComputed, kNotComputed};
     if (prev_ >= 0) {
       const Divergence dc = engine_.divergence(sig, signatures_[prev_]);
       if (dc.ok()) {
         d.delta_I_consecutive = dc.value(options_.intensity_measure).value_or(kNotComputed);
         d.delta_D_consecutive = dc.depth_valid ? dc.depth : kNotComputed;
+        consecutive = {d.delta_I_consecutive, d.delta_D_consecutive};
       }
     }
     d.delta_I = div.intensity;
@@ -534,6 +547,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
     // budget gate would otherwise halve its budget on every offline run.
     in.backlog = (budget_mode_ && options_.block_when_full) ? 0.0 : slam_.backlog();
     in.active_bound = profiles_.profiles[active_.load()].ms_bound;
+    if (budget_mode_ && options_.profile_keep_fractions) hold_profile_budget();
     const policies::GateDecision gd = gate_.decide(in);
     last_tau_ = gd.thresholds;
     d.tau_I = gd.thresholds.intensity;
@@ -548,7 +562,11 @@ void GateStage::gate_frame(const InputEntry& entry) {
       const bool had_reference = ref_ >= 0;
       ref_ = cur;  // the kept frame's signature is the new reference; never recomputed
       if (budget_mode_ && dv.ok()) learn_measure_scales(dv);
-      if (options_.switching && had_reference) update_switcher(frame, div);
+      if (options_.switching && had_reference) {
+        update_switcher(frame, options_.switcher_stride == policies::DivergenceStride::kKept
+                                   ? div
+                                   : consecutive);
+      }
     } else if (d.reason == DecisionReason::kFixedRate) {
       counters.dropped_fixed.fetch_add(1);
     } else {

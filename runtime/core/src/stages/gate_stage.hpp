@@ -79,6 +79,7 @@ class GateStage {
   void answer_command(const Command& c, const CommandResult& r, double t_s);
   void apply_command(const Command& c);
   void update_switcher(const Frame& frame, const policies::Divergence& div);
+  void hold_profile_budget();
   void report_switch_event(const policies::SwitchEvent& ev, std::int64_t frame_index);
   void absorb_energy();
   void read_battery(double t_s);
@@ -126,6 +127,7 @@ class GateStage {
   // Budget mode: the motion model from SLAM's last two good poses, and each measure's typical
   // value at a keep (to combine measures of different units).
   bool budget_mode_ = false;
+  std::size_t budget_profile_ = static_cast<std::size_t>(-1);  ///< whose budget the gate holds
   std::uint64_t handed_to_slam_ = 0;   // kept frames enqueued for SLAM
   std::uint64_t reports_taken_ = 0;    // SLAM reports consumed
   policies::TrackingQuality last_tracking_;  // of the last report, for the state

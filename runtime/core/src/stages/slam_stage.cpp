@@ -4,6 +4,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <stdexcept>
 
 #include "slamadapt/policies/battery.hpp"
@@ -177,6 +178,15 @@ bool SlamStage::prepare_pipeline(const SlamEntry& entry) {
   return true;
 }
 
+namespace {
+// CPU time of the calling thread (the SLAM thread), ms.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+}
+}  // namespace
+
 void SlamStage::process_one(const SlamEntry& entry) {
   if (!prepare_pipeline(entry)) return;
   const Frame& frame = pool_[entry.slot];
@@ -193,6 +203,7 @@ void SlamStage::process_one(const SlamEntry& entry) {
   }
   slam::TrackResult result;
   std::string error;
+  const double cpu0_ms = thread_cpu_ms();
   try {
     result = pipeline_->process(frame);
   } catch (const std::exception& ex) {
@@ -219,6 +230,7 @@ void SlamStage::process_one(const SlamEntry& entry) {
   p.sequence = entry.sequence;
   p.profile = profiles_.names[current];
   p.slam_ms = ms_between(t0, t1);
+  p.slam_cpu_ms = thread_cpu_ms() - cpu0_ms;
   p.pose_latency_ms = ms_between(entry.arrival_ns, t1);
   if (frame.T_world_cam_gt) {
     p.has_ground_truth = true;

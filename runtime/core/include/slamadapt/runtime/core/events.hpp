@@ -186,6 +186,9 @@ struct FramePose {
   PoseStatus status = PoseStatus::kOk;
   Name profile;                 ///< the profile the frame was processed with
   double slam_ms = kNotComputed;  ///< wall time of Pipeline::process for this frame
+  /// CPU time of the SLAM thread during that call (the whole cost when the pipeline runs on one
+  /// thread, e.g. kinfu with threads=1; its own worker threads are not counted).
+  double slam_cpu_ms = kNotComputed;
   double pose_latency_ms = kNotComputed;  ///< arrival (push) to pose available, steady clock
   double energy_j = 0.0;        ///< energy charged to the battery model for this frame
   /// The pipeline's tracking quality (slam::TrackingQuality; NaN: not measured).

@@ -88,7 +88,16 @@ struct RuntimeOptions {
 
   /// Automatic profile switching. Off: the initial profile stays unless a command forces another.
   bool switching = true;
+  /// The switcher's statistic (window, quantile) is switcher.statistic_spec(); this is its stride:
+  /// each kept frame's divergence against the previous kept frame (default) or against the
+  /// previous input frame. A profile file's bounds must be in the same measure, stride and
+  /// statistic (run_divergence(), profiles::divergence_mismatch).
+  policies::DivergenceStride switcher_stride = policies::DivergenceStride::kKept;
   policies::SwitcherOptions switcher;
+  /// GateMode::kBudget: a profile's keep_fraction (the budget it was measured at) is the gate's
+  /// budget while it is active; gate.budget.keep_fraction is used for profiles without one. false:
+  /// gate.budget.keep_fraction always.
+  bool profile_keep_fractions = true;
   policies::ApplicationTargets targets;
   /// Profile to start with (by name); empty: the switcher's choice (the cheapest eligible one).
   std::string initial_profile;
@@ -123,6 +132,10 @@ struct RuntimeOptions {
   /// Throws std::invalid_argument naming every field that is out of range (one line each).
   void validate() const;
 };
+
+/// What a run with `options` compares with the profiles' bounds: intensity_measure / depth_kl, the
+/// switcher's stride and statistic (for profiles::divergence_mismatch).
+[[nodiscard]] profiles::RunDivergence run_divergence(const RuntimeOptions& options);
 
 /// Receives what the runtime does. Called on the runtime's notifier thread only (one at a time, in
 /// the order added); must not call back into Runtime::stop().
