@@ -35,7 +35,12 @@ using profiles::DseError;
 
 struct OutputArgs {
   std::string objectives = "ate,time";
-  std::string bound_statistic = "max";
+  std::string bound_statistic = "window";
+  std::string window_statistic = policies::StatisticSpec{}.name();
+  double bound_quantile = 0.9;
+  double window_s = 1.0;
+  double window_target_m = profiles::WindowTarget{}.max_rpe_m;
+  double window_target_deg = profiles::WindowTarget{}.max_rpe_deg;
   std::string bound_intensity = "intensity_kl";
   std::string bound_depth = "depth_kl";
   std::string pipeline = std::string(slam::kDefaultPipeline);
@@ -89,6 +94,19 @@ std::vector<std::string> measures_in(const std::vector<profiles::SampleRecord>& 
 }
 
 /// Front (profile file), plots and report from the records.
+policies::StatisticSpec window_spec(const OutputArgs& args) {
+  const auto spec = policies::StatisticSpec::parse(args.window_statistic);
+  if (!spec) {
+    throw DseError("--window-statistic '" + args.window_statistic +
+                   "': expected raw or qQwN (quantile Q of the last N kept frames), e.g. q0.75w5");
+  }
+  return *spec;
+}
+
+profiles::WindowTarget window_target(const OutputArgs& args) {
+  return profiles::WindowTarget{args.window_target_m, args.window_target_deg};
+}
+
 void write_outputs(const std::vector<profiles::SampleRecord>& records, const OutputArgs& args,
                    const profiles::Provenance& provenance, const fs::path& out,
                    const std::vector<slam::ParamDescription>& descriptions) {
@@ -99,7 +117,9 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   std::erase_if(measures, [&](const std::string& m) {
     return std::find(present.begin(), present.end(), m) == present.end();
   });
-  const std::string report = runtime::dse_report(records, objectives, measures);
+  const std::string report = runtime::dse_report(records, objectives, measures) +
+                             runtime::dse_window_report(records, measures, window_target(args),
+                                                        args.window_s);
   write_text(out / "report.md", report);
   std::cout << report;
   runtime::plot_ate_vs_time(records, objectives, (out / "fig6_ate_vs_time.png").string(),
@@ -118,6 +138,10 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   front.statistic = args.bound_statistic;
   front.intensity_measure = args.bound_intensity;
   front.depth_measure = args.bound_depth;
+  front.window_statistic = window_spec(args);
+  front.bound_quantile = args.bound_quantile;
+  front.window_s = args.window_s;
+  front.target = window_target(args);
   front.provenance = provenance;
   bool any_ok = false;
   for (const auto& r : records) any_ok = any_ok || r.ok;
@@ -144,7 +168,13 @@ std::string canonical_command(const DseArgs& a) {
     << a.output.objectives << " --workers " << a.workers << " --shard " << a.shard;
   if (a.max_frames > 0) c << " --max-frames " << a.max_frames;
   c << " --bound-statistic " << a.output.bound_statistic << " --bound-intensity "
-    << a.output.bound_intensity << " --cpu-power-w " << a.cpu_power_w << " --time-clock "
+    << a.output.bound_intensity;
+  if (a.output.bound_statistic == "window") {
+    c << " --window-statistic " << a.output.window_statistic << " --bound-quantile "
+      << a.output.bound_quantile << " --window-target-m " << a.output.window_target_m
+      << " --window-target-deg " << a.output.window_target_deg;
+  }
+  c << " --window-s " << a.output.window_s << " --cpu-power-w " << a.cpu_power_w << " --time-clock "
     << a.time_clock << " --out " << a.out;
   return c.str();
 }
@@ -182,6 +212,10 @@ void run_dse_command(const DseArgs& a) {
   profiles::FrontOptions probe;
   probe.pipeline = a.output.pipeline;
   probe.statistic = a.output.bound_statistic;
+  probe.window_statistic = window_spec(a.output);
+  probe.bound_quantile = a.output.bound_quantile;
+  probe.window_s = a.output.window_s;
+  probe.target = window_target(a.output);
   probe.validate();
   const std::vector<std::string> measures = runtime::dse_measure_names(options.run.divergence);
   for (const std::string& m : {a.output.bound_intensity, a.output.bound_depth}) {
@@ -193,6 +227,9 @@ void run_dse_command(const DseArgs& a) {
   const auto descriptions = pipeline->describe_params();
   const profiles::ParamSpace space =
       profiles::load_param_space(a.space, descriptions, pipeline->name());
+  options.run.gate = space.gate;
+  options.run.window_s = a.output.window_s;
+  options.validate();
   // The dataset must open and give a frame (with ground truth when ATE is an objective).
   runtime::SourceOptions source_options;
   source_options.load_colour = false;
@@ -233,9 +270,20 @@ void run_dse_command(const DseArgs& a) {
   for (std::size_t i = 0; i < space.keep_every.size(); ++i) {
     method << (i ? ", " : "") << space.keep_every[i];
   }
-  method << "], objectives " << a.output.objectives << " (time = " << a.time_clock
-         << " time per frame)" << ", MS bound " << a.output.bound_statistic
-         << " of " << a.output.bound_intensity << "/" << a.output.bound_depth
+  method << "], "
+         << (space.gate.empty() ? std::string("fixed-rate dropping")
+                                : "the runtime's gate " + space.gate + " at keep fraction 1/k")
+         << ", objectives " << a.output.objectives << " (time = " << a.time_clock
+         << " time per frame)" << ", MS bound ";
+  if (a.output.bound_statistic == "window") {
+    method << "from " << a.output.window_s << " s windows: the " << a.output.bound_quantile
+           << " quantile over the windows tracked (RPE <= " << a.output.window_target_m
+           << " m and " << a.output.window_target_deg << " deg, no loss) of the largest "
+           << a.output.window_statistic << " statistic";
+  } else {
+    method << a.output.bound_statistic;
+  }
+  method << " of " << a.output.bound_intensity << "/" << a.output.bound_depth
          << ", energy modelled as CPU-seconds x " << a.cpu_power_w << " W";
   provenance.method = method.str();
   provenance.date = utc_now();
@@ -247,8 +295,22 @@ void add_output_options(CLI::App* cmd, OutputArgs& o) {
   cmd->add_option("--objectives", o.objectives, "minimised: any of ate,time,memory,energy")
       ->default_val("ate,time");
   cmd->add_option("--bound-statistic", o.bound_statistic,
-                  "statistic of the stream's divergence used as MS bound: max|mean|p50|p95|p99")
-      ->default_val("max");
+                  "MS bound: window (a quantile over the short windows a sample tracked, in the "
+                  "switcher's statistic) or a whole-stream max|mean|p50|p95|p99")
+      ->default_val("window");
+  cmd->add_option("--window-statistic", o.window_statistic,
+                  "window bounds: the run-time statistic, raw or qQwN (must be the run's "
+                  "--switch-statistic/--switch-quantile/--switch-window)")
+      ->default_val(o.window_statistic);
+  add_number(cmd, "--bound-quantile", o.bound_quantile, NumberRule{0.0, 1.0, true},
+             "window bounds: quantile over the tracked windows");
+  add_number(cmd, "--window-s", o.window_s, NumberRule::positive(),
+             "window length, s of stream time (dse: how the samples are cut; dse-report: what "
+             "they were cut at)");
+  add_number(cmd, "--window-target-m", o.window_target_m, NumberRule::positive(),
+             "a window is tracked when no frame is lost and its RPE is within this (m)...");
+  add_number(cmd, "--window-target-deg", o.window_target_deg, NumberRule::positive(),
+             "...and this (deg)");
   cmd->add_option("--bound-intensity", o.bound_intensity,
                   "intensity measure of the MS bound: intensity_kl|emd|windowed|exposure")
       ->default_val("intensity_kl");
@@ -381,6 +443,8 @@ void add_dse_command(CLI::App& app) {
     double cpu_power_w = 2.0;
     double max_lost_fraction = 0.5;
     std::string time_clock = "cpu";
+    std::string gate;
+    double window_s = 1.0;
   };
   auto w = std::make_shared<WorkerArgs>();
   CLI::App* worker = app.add_subcommand("dse-worker", "internal: one DSE worker process");
@@ -391,6 +455,8 @@ void add_dse_command(CLI::App& app) {
   worker->add_option("--cpu-power-w", w->cpu_power_w);
   worker->add_option("--max-lost-fraction", w->max_lost_fraction);
   worker->add_option("--time-clock", w->time_clock);
+  worker->add_option("--gate", w->gate);
+  worker->add_option("--window-s", w->window_s);
   worker->callback([w] {
     runtime::SampleRunOptions options;
     options.pipeline = w->pipeline;
@@ -398,6 +464,8 @@ void add_dse_command(CLI::App& app) {
     options.max_lost_fraction = w->max_lost_fraction;
     options.time_clock = w->time_clock == "wall" ? runtime::SampleRunOptions::Clock::kWall
                                                  : runtime::SampleRunOptions::Clock::kCpu;
+    options.gate = w->gate;
+    options.window_s = w->window_s;
     std::optional<std::int64_t> max_frames;
     if (w->max_frames > 0) max_frames = w->max_frames;
     const int code = runtime::run_dse_worker(w->source, max_frames, options);

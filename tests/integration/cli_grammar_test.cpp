@@ -161,4 +161,51 @@ TEST(CliGrammar, ABuildTreeFindsTheShippedProfilesFromAnyWorkingDirectory) {
   EXPECT_EQ(nlohmann::json::parse(summary)["profiles_file"].get<std::string>(), build_copy);
 }
 
+
+// Issue 14: a profile file whose bounds were measured in another measure, stride or statistic
+// than the run compares is refused, naming both; the same file with a matching run is used.
+TEST(CliGrammar, RunRefusesBoundsMeasuredInAnotherMeasureStrideOrStatistic) {
+  const fs::path dir = slamadapt::test::scratch_dir("bounds");
+  const fs::path file = dir / "window-bounds.yaml";
+  std::ofstream(file) << R"(format: slamadapt-profiles/1
+pipeline: kinfu
+provenance: {dataset: "synthetic:handheld", method: hand-written for a test, date: 2026-12-17}
+divergence: {intensity: intensity_kl, depth: depth_kl, stride: kept, statistic: window_quantile,
+             window_frames: 5, quantile: 0.75, bound: {window_s: 1.0, quantile: 0.9}}
+objectives: [ate_m, time_per_frame_ms]
+profiles:
+  - name: small
+    params: {volume_resolution: 32, compute_size_ratio: 2}
+    ms_bound: {intensity: 0.5, depth: 0.5}
+    metrics: {ate_m: 0.01, time_per_frame_ms: 5}
+)";
+  const std::vector<std::string> base = {"run", "--source", "synthetic:handheld?width=64&frames=4",
+                                         "--battery", "fixed:1", "--quiet", "--profiles",
+                                         file.string()};
+  const Result ok = run_program(base, dir);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  struct Case {
+    std::vector<std::string> extra;
+    std::string run_side;
+    std::string differs;
+  };
+  const std::vector<Case> cases = {
+      {{"--switch-statistic", "raw"}, "statistic raw", "(statistic differ)"},
+      {{"--switch-window", "9"}, "statistic q0.75w9", "(statistic differ)"},
+      {{"--switch-stride", "consecutive"}, "stride consecutive", "(stride differ)"},
+      {{"--intensity-measure", "emd"}, "emd/depth_kl", "(measure differ)"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    const Result r = run_program(args, dir);
+    EXPECT_NE(r.exit_code, 0) << c.extra[0] << " was accepted";
+    EXPECT_NE(r.err.find("measured as intensity_kl/depth_kl, stride kept, statistic q0.75w5"),
+              std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find(c.run_side), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.differs), std::string::npos) << r.err;
+  }
+}
+
 }  // namespace

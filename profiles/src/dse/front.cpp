@@ -19,9 +19,25 @@ std::string objective_metric(Objective objective) {
 void FrontOptions::validate() const {
   if (pipeline.empty()) throw DseError("front: no pipeline name");
   const auto& names = bound_statistic_names();
-  if (std::find(names.begin(), names.end(), statistic) == names.end()) {
+  if (statistic == "window") {
+    const auto& candidates = window_statistic_candidates();
+    if (std::none_of(candidates.begin(), candidates.end(), [&](const policies::StatisticSpec& c) {
+          return c.same_as(window_statistic);
+        })) {
+      std::string known;
+      for (const auto& c : candidates) known.append(known.empty() ? "" : ", ").append(c.name());
+      throw DseError("window statistic '" + window_statistic.name() +
+                     "' is not one the DSE records (" + known + ")");
+    }
+    if (!(bound_quantile > 0.0 && bound_quantile <= 1.0)) {
+      throw DseError("bound quantile must be in (0, 1]");
+    }
+    if (!(window_s > 0.0) || !(target.max_rpe_m > 0.0) || !(target.max_rpe_deg > 0.0)) {
+      throw DseError("window length and window targets must be > 0");
+    }
+  } else if (std::find(names.begin(), names.end(), statistic) == names.end()) {
     throw DseError("unknown MS-bound statistic '" + statistic +
-                   "' (expected max, mean, p50, p95 or p99)");
+                   "' (expected max, mean, p50, p95, p99 or window)");
   }
   if (objectives.empty()) throw DseError("front: no objectives");
 }
@@ -42,6 +58,60 @@ std::optional<double> finite_or_none(double v) {
 
 }  // namespace
 
+bool window_tracked(const WindowRecord& w, const WindowTarget& target) {
+  return w.lost == 0 && std::isfinite(w.rpe_m) && std::isfinite(w.rpe_deg) &&
+         w.rpe_m <= target.max_rpe_m && w.rpe_deg <= target.max_rpe_deg;
+}
+
+double window_bound(const SampleRecord& r, const std::string& measure,
+                    const policies::StatisticSpec& spec, double bound_quantile,
+                    const WindowTarget& target) {
+  const std::string key = measure + "/" + spec.name();
+  std::vector<double> values;
+  for (const WindowRecord& w : r.windows) {
+    if (!window_tracked(w, target)) continue;
+    const auto it = w.statistic.find(key);
+    if (it != w.statistic.end() && !std::isnan(it->second)) values.push_back(it->second);
+  }
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values.begin(), values.end());
+  // Nearest rank, as the run-time statistic (policies/divergence_statistic.hpp).
+  const auto rank = static_cast<std::size_t>(std::ceil(bound_quantile * double(values.size())));
+  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+}
+
+std::vector<WindowCorrelation> window_rank_correlations(std::span<const SampleRecord> records,
+                                                        const std::vector<std::string>& measures,
+                                                        const WindowTarget& target) {
+  std::vector<WindowCorrelation> out;
+  for (const std::string& m : measures) {
+    for (const policies::StatisticSpec& spec : window_statistic_candidates()) {
+      WindowCorrelation c;
+      c.measure = m;
+      c.statistic = spec.name();
+      const std::string key = m + "/" + c.statistic;
+      std::vector<double> x, e_m, e_deg, untracked;
+      for (const SampleRecord& r : records) {
+        if (!r.ok) continue;
+        for (const WindowRecord& w : r.windows) {
+          const auto it = w.statistic.find(key);
+          if (it == w.statistic.end() || !std::isfinite(it->second)) continue;
+          x.push_back(it->second);
+          e_m.push_back(w.rpe_m);
+          e_deg.push_back(w.rpe_deg);
+          untracked.push_back(window_tracked(w, target) ? 0.0 : 1.0);
+          if (std::isfinite(w.rpe_m)) ++c.windows;
+        }
+      }
+      c.rho_rpe_m = spearman(x, e_m);
+      c.rho_rpe_deg = spearman(x, e_deg);
+      c.rho_untracked = spearman(x, untracked);
+      out.push_back(std::move(c));
+    }
+  }
+  return out;
+}
+
 ProfileFile front_profile_file(std::span<const SampleRecord> records, const FrontOptions& options) {
   options.validate();
   std::vector<std::size_t> front = pareto_front(records, options.objectives);
@@ -58,17 +128,39 @@ ProfileFile front_profile_file(std::span<const SampleRecord> records, const Fron
   ProfileFile file;
   file.pipeline = options.pipeline;
   file.provenance = options.provenance;
-  file.divergence.intensity = options.intensity_measure;
-  file.divergence.depth = options.depth_measure;
-  file.divergence.statistic = options.statistic;
+  const bool windows = options.statistic == "window";
+  if (windows) {
+    file.divergence = DivergenceInfo::for_window_bounds(options.intensity_measure,
+                                                        options.depth_measure,
+                                                        policies::DivergenceStride::kKept,
+                                                        options.window_statistic);
+    file.divergence.bound_window_s = options.window_s;
+    file.divergence.bound_quantile = options.bound_quantile;
+  } else {
+    file.divergence.intensity = options.intensity_measure;
+    file.divergence.depth = options.depth_measure;
+    file.divergence.statistic = options.statistic;
+  }
   for (Objective o : options.objectives) file.objectives.push_back(objective_metric(o));
   for (std::size_t i : front) {
     const SampleRecord& r = records[i];
     Profile p;
     p.name = "dse" + std::to_string(r.point.id) + "-k" + std::to_string(r.point.keep_every);
     p.params = r.point.params;
-    p.ms_bound.intensity = bound_of(r, options.intensity_measure, options.statistic);
-    p.ms_bound.depth = bound_of(r, options.depth_measure, options.statistic);
+    if (windows) {
+      // A sample that tracked no window gets bound 0: it covers nothing beyond a still camera.
+      const auto bound = [&](const std::string& measure) {
+        const double b = window_bound(r, measure, options.window_statistic,
+                                      options.bound_quantile, options.target);
+        return std::isfinite(b) ? b : 0.0;
+      };
+      p.ms_bound.intensity = bound(options.intensity_measure);
+      p.ms_bound.depth = bound(options.depth_measure);
+    } else {
+      p.ms_bound.intensity = bound_of(r, options.intensity_measure, options.statistic);
+      p.ms_bound.depth = bound_of(r, options.depth_measure, options.statistic);
+    }
+    if (std::isfinite(r.keep_fraction)) p.keep_fraction = r.keep_fraction;
     p.metrics.ate_m = r.ate_m;
     p.metrics.time_per_frame_ms = r.time_per_frame_ms;
     p.metrics.memory_mb = finite_or_none(r.memory_mb);

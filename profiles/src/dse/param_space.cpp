@@ -311,7 +311,7 @@ ParamSpace parse_param_space(std::string_view yaml_text, const std::string& file
     problems.throw_if_any();
   }
   if (!root.IsMap()) {
-    problems.add_line(1, "", "expected a YAML map with format, params, fixed, keep_every");
+    problems.add_line(1, "", "expected a YAML map with format, params, fixed, keep_every, gate");
     problems.throw_if_any();
   }
   ParamSpace space;
@@ -321,9 +321,10 @@ ParamSpace parse_param_space(std::string_view yaml_text, const std::string& file
   for (const auto& entry : root) {
     const std::string k = entry.first.IsScalar() ? entry.first.Scalar() : "";
     keys.insert(k);
-    if (k != "format" && k != "pipeline" && k != "params" && k != "fixed" && k != "keep_every") {
+    if (k != "format" && k != "pipeline" && k != "params" && k != "fixed" && k != "keep_every" &&
+        k != "gate") {
       problems.add(entry.first, k,
-                   "unknown key (expected format, pipeline, params, fixed, keep_every)");
+                   "unknown key (expected format, pipeline, params, fixed, keep_every, gate)");
     }
   }
   const YAML::Node format = root["format"];
@@ -380,6 +381,17 @@ ParamSpace parse_param_space(std::string_view yaml_text, const std::string& file
         std::optional<slam::ParamValue> v = node_value(entry.second, *d, key, problems);
         if (v && check_in_domain(*v, *d, entry.second, key, problems)) space.fixed[name] = *v;
       }
+    }
+  }
+  if (const YAML::Node gate = root["gate"]) {
+    if (!gate.IsScalar() || gate.Scalar().empty()) {
+      problems.add(gate, "gate", "expected 'fixed' or a budget gate spec such as budget:photometric");
+    } else if (gate.Scalar() != "fixed" && gate.Scalar().rfind("budget", 0) != 0) {
+      problems.add(gate, "gate",
+                   "'" + gate.Scalar() + "': expected fixed or budget[:MEASURES][@guard] (the "
+                   "runtime's budget gate, as slamadapt run --gate)");
+    } else if (gate.Scalar() != "fixed") {
+      space.gate = gate.Scalar();
     }
   }
   if (const YAML::Node keep = root["keep_every"]) {

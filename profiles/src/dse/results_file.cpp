@@ -103,6 +103,99 @@ std::int64_t parse_int(const std::string& text, const std::string& column) {
   return v;
 }
 
+std::string window_column() {
+  std::string c = "windows:";
+  bool first = true;
+  for (const policies::StatisticSpec& spec : window_statistic_candidates()) {
+    if (!first) c += '|';
+    c += spec.name();
+    first = false;
+  }
+  return c;
+}
+
+// The measures of a header, in order (from its ms.<measure>.max columns).
+std::vector<std::string> header_measures(const std::vector<std::string>& header) {
+  std::vector<std::string> measures;
+  for (const std::string& c : header) {
+    if (c.rfind("ms.", 0) == 0 && c.size() > 7 && c.compare(c.size() - 4, 4, ".max") == 0) {
+      measures.push_back(c.substr(3, c.size() - 7));
+    }
+  }
+  return measures;
+}
+
+std::vector<std::string> split_on(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = text.find(separator, start);
+    parts.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return parts;
+}
+
+std::string window_number(double x) {
+  if (std::isnan(x)) return "nan";
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, result.ptr);
+}
+
+std::string format_windows(const SampleRecord& r, const std::vector<std::string>& measures,
+                           const std::vector<std::string>& stats) {
+  std::string out;
+  for (std::size_t w = 0; w < r.windows.size(); ++w) {
+    const WindowRecord& win = r.windows[w];
+    if (w > 0) out += ';';
+    out.append(window_number(win.t_begin_s)).append(" ").append(std::to_string(win.frames_in));
+    out.append(" ").append(std::to_string(win.kept)).append(" ").append(std::to_string(win.lost));
+    out.append(" ").append(window_number(win.rpe_m)).append(" ").append(window_number(win.rpe_deg));
+    for (const std::string& m : measures) {
+      for (const std::string& st : stats) {
+        const auto it = win.statistic.find(m + "/" + st);
+        out.append(" ").append(window_number(it == win.statistic.end() ? WindowRecord::kNaN
+                                                                         : it->second));
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<WindowRecord> parse_windows(const std::string& text, const std::string& column,
+                                        const std::vector<std::string>& measures) {
+  std::vector<WindowRecord> windows;
+  if (text.empty()) return windows;
+  const std::vector<std::string> stats = split_on(column.substr(column.find(':') + 1), '|');
+  const std::size_t expected = 6 + measures.size() * stats.size();
+  for (const std::string& part : split_on(text, ';')) {
+    std::vector<std::string> tokens;
+    for (const std::string& t : split_on(part, ' ')) tokens.push_back(t);
+    if (tokens.size() != expected) {
+      throw DseError("column " + column + ": a window has " + std::to_string(tokens.size()) +
+                     " numbers, expected " + std::to_string(expected));
+    }
+    auto number = [&](const std::string& t) {
+      return t == "nan" ? WindowRecord::kNaN : parse_double(t, column);
+    };
+    WindowRecord w;
+    w.t_begin_s = number(tokens[0]);
+    w.frames_in = parse_int(tokens[1], column);
+    w.kept = parse_int(tokens[2], column);
+    w.lost = parse_int(tokens[3], column);
+    w.rpe_m = number(tokens[4]);
+    w.rpe_deg = number(tokens[5]);
+    std::size_t k = 6;
+    for (const std::string& m : measures) {
+      for (const std::string& st : stats) w.statistic[m + "/" + st] = number(tokens[k++]);
+    }
+    windows.push_back(std::move(w));
+  }
+  return windows;
+}
+
 SampleRecord parse_row(const std::vector<std::string>& fields,
                        const std::vector<std::string>& header,
                        const std::vector<slam::ParamDescription>& descriptions) {
@@ -130,6 +223,8 @@ SampleRecord parse_row(const std::vector<std::string>& fields,
     else if (c == "frames_processed") r.frames_processed = parse_int(f, c);
     else if (c == "frames_lost") r.frames_lost = parse_int(f, c);
     else if (c == "wall_s") r.wall_s = parse_double(f, c);
+    else if (c == "keep_fraction") r.keep_fraction = parse_double(f, c);
+    else if (c.rfind("windows:", 0) == 0) r.windows = parse_windows(f, c, header_measures(header));
     else if (c.rfind("param.", 0) == 0) {
       const std::string name = c.substr(6);
       const auto d = std::find_if(descriptions.begin(), descriptions.end(),
@@ -177,6 +272,21 @@ std::vector<std::string> read_lines(const std::filesystem::path& path, std::stri
 
 }  // namespace
 
+const std::vector<policies::StatisticSpec>& window_statistic_candidates() {
+  static const std::vector<policies::StatisticSpec> candidates = [] {
+    using policies::DivergenceStatistic;
+    std::vector<policies::StatisticSpec> c;
+    c.push_back({DivergenceStatistic::kRaw, 1, 1.0});
+    for (const int w : {3, 5, 9}) {
+      for (const double q : {0.5, 0.75, 1.0}) {
+        c.push_back({DivergenceStatistic::kWindowQuantile, w, q});
+      }
+    }
+    return c;
+  }();
+  return candidates;
+}
+
 std::vector<std::string> results_header(const std::vector<slam::ParamDescription>& descriptions,
                                         const std::vector<std::string>& measures) {
   std::vector<std::string> header = fixed_columns();
@@ -184,6 +294,8 @@ std::vector<std::string> results_header(const std::vector<slam::ParamDescription
   for (const std::string& m : measures) {
     for (const std::string& s : ms_stats()) header.push_back("ms." + m + "." + s);
   }
+  header.emplace_back("keep_fraction");
+  header.push_back(window_column());
   return header;
 }
 
@@ -208,7 +320,10 @@ std::string format_results_row(const SampleRecord& r, const std::vector<std::str
     else if (c == "frames_processed") f = std::to_string(r.frames_processed);
     else if (c == "frames_lost") f = std::to_string(r.frames_lost);
     else if (c == "wall_s") f = format_double(r.wall_s);
-    else if (c.rfind("param.", 0) == 0) {
+    else if (c == "keep_fraction") f = format_double(r.keep_fraction);
+    else if (c.rfind("windows:", 0) == 0) {
+      f = format_windows(r, header_measures(header), split_on(c.substr(c.find(':') + 1), '|'));
+    } else if (c.rfind("param.", 0) == 0) {
       const auto it = r.point.params.find(c.substr(6));
       if (it != r.point.params.end()) f = format_value(it->second);
     } else if (c.rfind("ms.", 0) == 0) {

@@ -170,5 +170,34 @@ TEST(GateSpec, ParsesEveryModeAndRefusesBadSpecs) {
   }
 }
 
+
+// A profile measured at a budget (profile file `keep_fraction:`) runs at it while it is active.
+TEST(BudgetGate, HoldsTheActiveProfilesOwnKeepFraction) {
+  for (const bool own : {true, false}) {
+    RuntimeOptions o = budget_options("budget:photometric", 0.5);
+    o.profile_keep_fractions = own;
+    profiles::Profile p;
+    p.name = "measured-at-a-quarter";
+    p.ms_bound = {1.0, 1.0};
+    p.metrics.ate_m = 0.01;
+    p.metrics.time_per_frame_ms = 1.0;
+    p.keep_fraction = 0.25;
+    auto decisions = std::make_shared<Decisions>();
+    Runtime rt(o, std::make_unique<test::QuietPipeline>(), {p});
+    rt.add_observer(decisions);
+    auto source = open_source(kStream);
+    (void)rt.run_source(*source);
+    std::lock_guard l(decisions->mutex);
+    int kept_late = 0, late = 0;
+    for (const auto& d : decisions->all) {
+      if (d.index < kFrames / 2) continue;
+      ++late;
+      kept_late += d.kept;
+      EXPECT_DOUBLE_EQ(d.keep_fraction, own ? 0.25 : 0.5) << "frame " << d.index;
+    }
+    EXPECT_NEAR(double(kept_late) / late, own ? 0.25 : 0.5, 0.08) << "own " << own;
+  }
+}
+
 }  // namespace
 }  // namespace slamadapt::runtime

@@ -185,5 +185,48 @@ TEST(DseCli, WorkerProcessesWriteSamplesFrontAndPlots) {
   EXPECT_EQ(profiles::read_results(dir / "all.csv", slam::kinfu_param_descriptions()).size(), 3u);
 }
 
+
+// The gate in the loop: the runtime's budget gate picks the frames, and the windows hold the
+// run-time statistic (the max over the windows of the raw statistic is the stream's max).
+TEST(DseRunner, GatedSampleRunsTheRuntimesBudgetGateAndMeasuresWindows) {
+  static const LoadedStream gated_stream =
+      load_stream("synthetic:handheld?frames=60&width=160&height=120&seed=2");
+  const profiles::Sampler sampler(tiny_space(), {});
+  const profiles::SamplePoint point = sampler.propose(1, 4, {});  // default params, keep_every 3
+  SampleRunOptions options;
+  options.gate = "budget";
+  options.window_s = 0.5;
+  const profiles::SampleRecord r = run_sample(gated_stream, point, options);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.frames_in, 60);
+  EXPECT_NEAR(r.keep_fraction, 1.0 / 3.0, 1e-12);
+  // The budget's controller starts from the first measure and follows the scene's speed-up with a
+  // lag (keep_budget.hpp), so the fraction is near, not at, 1/3; a fixed rate would give 20.
+  EXPECT_GT(r.frames_processed, 10);
+  EXPECT_LT(r.frames_processed, 45);
+  EXPECT_GT(r.time_per_frame_ms, 0.0);
+  ASSERT_GE(r.windows.size(), 3u);  // 2 s of stream in 0.5 s windows
+  std::int64_t in = 0, kept = 0;
+  double raw_max = 0.0;
+  for (const auto& w : r.windows) {
+    in += w.frames_in;
+    kept += w.kept;
+    EXPECT_EQ(w.statistic.size(), 5 * profiles::window_statistic_candidates().size());
+    const double v = w.statistic.at("intensity_kl/raw");
+    if (std::isfinite(v)) raw_max = std::max(raw_max, v);
+    if (w.kept >= 2) {
+      EXPECT_TRUE(std::isfinite(w.rpe_m));
+      EXPECT_GE(w.rpe_deg, 0.0);
+    }
+  }
+  EXPECT_LE(in, 60);
+  EXPECT_GE(in, 45);
+  EXPECT_LE(kept, r.frames_processed);
+  EXPECT_DOUBLE_EQ(raw_max, r.divergence.at("intensity_kl").max);
+  SampleRunOptions bad = options;
+  bad.gate = "fixed:3";
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace slamadapt::runtime

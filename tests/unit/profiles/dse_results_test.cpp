@@ -154,3 +154,134 @@ TEST(DseFront, HypervolumeGrowsWithMoreSamplesInACommonFrame) {
 
 }  // namespace
 }  // namespace slamadapt::profiles
+
+namespace slamadapt::profiles {
+namespace {
+
+// Two windows: one tracked with statistic `a`, one not (a lost frame) with statistic `b`.
+SampleRecord with_windows(std::int64_t id, double a, double b, double ate, double time_ms) {
+  SampleRecord r = make_record(id, ate, time_ms);
+  r.keep_fraction = 1.0 / r.point.keep_every;
+  const std::string key = "intensity_kl/" + policies::StatisticSpec{}.name();
+  const std::string depth = "depth_kl/" + policies::StatisticSpec{}.name();
+  WindowRecord tracked;
+  tracked.t_begin_s = 10.0;
+  tracked.frames_in = 30;
+  tracked.kept = 15;
+  tracked.rpe_m = 0.01;
+  tracked.rpe_deg = 0.5;
+  tracked.statistic[key] = a;
+  tracked.statistic[depth] = a / 2;
+  WindowRecord lost = tracked;
+  lost.t_begin_s = 11.0;
+  lost.lost = 1;
+  lost.rpe_m = 0.2;
+  lost.statistic[key] = b;
+  lost.statistic[depth] = std::numeric_limits<double>::quiet_NaN();
+  r.windows = {tracked, lost};
+  return r;
+}
+
+TEST(DseResults, WindowsAndKeepFractionRoundTrip) {
+  const auto dir = test::scratch_dir("windows");
+  const auto descriptions = slam::kinfu_param_descriptions();
+  const SampleRecord written = with_windows(3, 0.4, 0.9, 0.02, 30.0);
+  {
+    ResultsFile file(dir / "samples.csv", descriptions, kMeasures);
+    file.append(written);
+  }
+  const std::vector<SampleRecord> back = read_results(dir / "samples.csv", descriptions);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].keep_fraction, written.keep_fraction);
+  ASSERT_EQ(back[0].windows.size(), 2u);
+  for (std::size_t w = 0; w < 2; ++w) {
+    const WindowRecord& a = written.windows[w];
+    const WindowRecord& b = back[0].windows[w];
+    EXPECT_EQ(b.t_begin_s, a.t_begin_s);
+    EXPECT_EQ(b.frames_in, a.frames_in);
+    EXPECT_EQ(b.kept, a.kept);
+    EXPECT_EQ(b.lost, a.lost);
+    EXPECT_EQ(b.rpe_m, a.rpe_m);
+    // Every measure x candidate is a column; the ones not set read back as NaN.
+    EXPECT_EQ(b.statistic.size(), kMeasures.size() * window_statistic_candidates().size());
+    for (const auto& [key, value] : a.statistic) {
+      if (std::isnan(value)) {
+        EXPECT_TRUE(std::isnan(b.statistic.at(key))) << key;
+      } else {
+        EXPECT_EQ(b.statistic.at(key), value) << key;
+      }
+    }
+  }
+}
+
+TEST(DseFront, WindowBoundIsAQuantileOverTrackedWindowsOnly) {
+  const SampleRecord r = with_windows(1, 0.4, 0.9, 0.02, 30.0);
+  const WindowTarget target;
+  EXPECT_TRUE(window_tracked(r.windows[0], target));
+  EXPECT_FALSE(window_tracked(r.windows[1], target));  // lost, and its RPE is over the target
+  // The untracked window's larger statistic does not count.
+  EXPECT_EQ(window_bound(r, "intensity_kl", policies::StatisticSpec{}, 1.0, target), 0.4);
+  // Not recorded in that statistic: NaN.
+  EXPECT_TRUE(std::isnan(window_bound(r, "intensity_kl", {policies::DivergenceStatistic::kRaw, 1, 1.0},
+                                      1.0, target)));
+  // Nearest rank over 4 tracked windows 0.1..0.4: q 0.5 -> 2nd, q 0.9 -> 4th.
+  SampleRecord many = r;
+  many.windows.clear();
+  for (const double v : {0.3, 0.1, 0.4, 0.2}) {
+    WindowRecord w = r.windows[0];
+    w.statistic["intensity_kl/" + policies::StatisticSpec{}.name()] = v;
+    many.windows.push_back(w);
+  }
+  EXPECT_EQ(window_bound(many, "intensity_kl", policies::StatisticSpec{}, 0.5, target), 0.2);
+  EXPECT_EQ(window_bound(many, "intensity_kl", policies::StatisticSpec{}, 0.9, target), 0.4);
+}
+
+TEST(DseFront, WindowFrontRecordsMeasureStrideStatisticAndKeepFractions) {
+  const auto descriptions = slam::kinfu_param_descriptions();
+  std::vector<SampleRecord> records{with_windows(0, 0.4, 0.9, 0.02, 30.0),
+                                    with_windows(1, 0.6, 0.9, 0.01, 50.0)};
+  FrontOptions options;
+  options.pipeline = "kinfu";
+  options.statistic = "window";
+  options.provenance = {"tum:fr1_rpy", "dse", "2026-12-17", "slamadapt dse ..."};
+  const ProfileFile file = front_profile_file(records, options);
+  ASSERT_EQ(file.profiles.size(), 2u);
+  EXPECT_EQ(file.profiles[0].ms_bound.intensity, 0.4);
+  EXPECT_EQ(file.profiles[0].ms_bound.depth, 0.2);
+  EXPECT_EQ(file.profiles[0].keep_fraction, records[0].keep_fraction);
+  EXPECT_EQ(file.divergence.stride, "kept");
+  EXPECT_EQ(file.divergence.statistic, "window_quantile");
+  EXPECT_EQ(file.divergence.bound_quantile, 0.9);
+  const PipelineInfo info{"kinfu", descriptions};
+  const LoadResult loaded = parse_profile_text(write_profile_text(file), "front.yaml", &info);
+  ASSERT_TRUE(loaded.ok()) << loaded.report();
+  // A run with the switcher's defaults uses exactly these bounds.
+  const RunDivergence run{"intensity_kl", "depth_kl", policies::DivergenceStride::kKept, {}};
+  EXPECT_EQ(divergence_mismatch(loaded.file->divergence, run, "front.yaml"), "");
+  options.window_statistic = {policies::DivergenceStatistic::kWindowQuantile, 7, 0.75};
+  EXPECT_THROW((void)front_profile_file(records, options), DseError);  // not a recorded candidate
+}
+
+TEST(DseFront, WindowCorrelationRanksAStatisticThatOrdersTheErrors) {
+  SampleRecord r = make_record(0, 0.02, 30.0);
+  const std::string key = "intensity_kl/raw";
+  for (int i = 0; i < 10; ++i) {
+    WindowRecord w;
+    w.t_begin_s = i;
+    w.kept = 10;
+    w.rpe_m = 0.01 * i;
+    w.rpe_deg = 1.0 * (10 - i);
+    w.statistic[key] = 0.1 * i * i;  // monotone in rpe_m, reversed in rpe_deg
+    r.windows.push_back(w);
+  }
+  const auto rows = window_rank_correlations(std::vector<SampleRecord>{r}, {"intensity_kl"}, {});
+  ASSERT_EQ(rows.size(), window_statistic_candidates().size());
+  EXPECT_EQ(rows[0].statistic, "raw");
+  EXPECT_EQ(rows[0].windows, 10u);
+  EXPECT_NEAR(rows[0].rho_rpe_m, 1.0, 1e-12);
+  EXPECT_NEAR(rows[0].rho_rpe_deg, -1.0, 1e-12);
+  EXPECT_EQ(rows[1].windows, 0u);  // not recorded
+}
+
+}  // namespace
+}  // namespace slamadapt::profiles

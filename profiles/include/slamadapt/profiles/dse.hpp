@@ -15,6 +15,8 @@
 //       depth_cutoff_m: 4.0
 //     keep_every: [1, 2, 3, 4]           # frame-drop rates: SLAM gets one frame in k
 //                                        # (drop rate 1 - 1/k); default [1]
+//     gate: budget:photometric           # optional: the runtime's budget gate at keep fraction
+//                                        # 1/k picks the frames (default fixed: 0, k, 2k, ...)
 //
 // Every parameter is checked against the pipeline's own describe_params(): its name, its type,
 // its legal range or choices. Every problem of a file is reported at once (file:line: key: rule).
@@ -35,6 +37,7 @@
 #include <string_view>
 #include <vector>
 
+#include "slamadapt/policies/divergence_statistic.hpp"
 #include "slamadapt/profiles/dse_stats.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 
@@ -66,6 +69,10 @@ struct ParamSpace {
   std::vector<ParamDim> dims;        ///< explored parameters, in file order
   slam::ParamSet fixed;              ///< held fixed in every sample (overrides defaults)
   std::vector<int> keep_every{1};    ///< frame-drop rates: one frame in k is kept; unique, >= 1
+  /// `gate:` empty ("fixed", the default): SLAM gets frames 0, k, 2k, ... A budget gate spec
+  /// ("budget", "budget:photometric", as `slamadapt run --gate`): the runtime's gate at keep
+  /// fraction 1/k decides which frames SLAM gets (the gate in the loop; runtime/lab/dse_runner.hpp).
+  std::string gate;
   std::vector<slam::ParamDescription> descriptions;  ///< the pipeline's, as validated against
 };
 
@@ -97,6 +104,30 @@ struct SamplePoint {
   slam::ParamSet params;    ///< the complete set: defaults, then fixed, then sampled values
 };
 
+/// One short window of a sample's run (window bounds, docs/dse.md "Bounds from windows"): the
+/// input frames with stream time in [t_begin_s, t_begin_s + window length).
+struct WindowRecord {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double t_begin_s = kNaN;   ///< stream time where the window starts
+  std::int64_t frames_in = 0;  ///< input frames in it
+  std::int64_t kept = 0;       ///< of those, frames SLAM got
+  std::int64_t lost = 0;       ///< of those, frames SLAM reported lost (or failed)
+  /// Relative pose error of the window: the estimated motion from its first to its last kept frame
+  /// with ground truth against the true one, translation (m) and rotation (deg); NaN with fewer
+  /// than 2 such frames.
+  double rpe_m = kNaN;
+  double rpe_deg = kNaN;
+  /// Per "<measure>/<statistic>" (statistic: policies::StatisticSpec::name() of one of
+  /// window_statistic_candidates()): the largest value the run-time statistic took at the
+  /// window's kept frames (NaN when it took none), fed with every kept frame's divergence
+  /// against the previous kept frame from the start of the run (what the switcher would have seen).
+  std::map<std::string, double> statistic;
+};
+
+/// The statistics recorded per window (for the rank-correlation table and for bounds in any of
+/// them): raw, and window quantiles q0.5/q0.75/q1 of 3, 5 and 9 kept frames.
+[[nodiscard]] const std::vector<policies::StatisticSpec>& window_statistic_candidates();
+
 /// What one sample measured. Failed samples keep their point and the reason; their metrics are NaN.
 struct SampleRecord {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -116,6 +147,10 @@ struct SampleRecord {
   std::int64_t frames_processed = 0;      ///< frames SLAM got
   std::int64_t frames_lost = 0;           ///< frames SLAM reported as lost
   double wall_s = kNaN;                   ///< wall time of the whole sample
+  /// The budget gate's keep fraction the sample ran at (1 / keep_every; NaN: fixed-rate dropping).
+  double keep_fraction = kNaN;
+  /// The sample's run cut into short windows (empty when windows were not measured).
+  std::vector<WindowRecord> windows;
   /// MS parameters of the stream SLAM got: statistics of the divergence between consecutive kept
   /// frames, per divergence measure (e.g. "intensity_kl", "depth_kl").
   std::map<std::string, SeriesStats> divergence;
@@ -192,7 +227,10 @@ struct Shard {
 
 /// The column names of a results file for this pipeline and these divergence measures.
 /// Fixed columns, then "param.<name>" per described parameter, then
-/// "ms.<measure>.<stat>" for stat in max, mean, variance, p50, p95, p99.
+/// "ms.<measure>.<stat>" for stat in max, mean, variance, p50, p95, p99, then "keep_fraction" and
+/// "windows:<stat>|<stat>|..." (the window_statistic_candidates() names). The windows field holds
+/// the windows separated by ';', each "t_begin frames_in kept lost rpe_m rpe_deg" followed by the
+/// value of every measure (in header order) x statistic (in the column's order), "nan" for NaN.
 [[nodiscard]] std::vector<std::string> results_header(
     const std::vector<slam::ParamDescription>& descriptions,
     const std::vector<std::string>& measures);

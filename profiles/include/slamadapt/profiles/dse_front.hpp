@@ -3,6 +3,7 @@
 // samplers, and the rank correlation between divergence statistics and ATE.
 #pragma once
 
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,13 +17,52 @@ namespace slamadapt::profiles {
 /// "energy_j_per_frame").
 [[nodiscard]] std::string objective_metric(Objective objective);
 
+/// When a window counts as tracked: no frame lost in it, at least 2 kept frames with ground truth,
+/// and its relative pose error within the application's target. Defaults: 1 s windows of
+/// fr1_rpy-like hand-held motion (docs/dse.md "Bounds from windows" says how they were chosen).
+struct WindowTarget {
+  double max_rpe_m = 0.05;    ///< translation error over the window, m (> 0)
+  double max_rpe_deg = 5.0;   ///< rotation error over the window, degrees (> 0)
+};
+[[nodiscard]] bool window_tracked(const WindowRecord& window, const WindowTarget& target);
+
+/// A sample's window bound in `measure` / `spec` (one of window_statistic_candidates()): the
+/// nearest-rank `bound_quantile` of the windows' statistic over the windows it tracked. NaN when it
+/// tracked none (or the statistic was not recorded).
+[[nodiscard]] double window_bound(const SampleRecord& record, const std::string& measure,
+                                  const policies::StatisticSpec& spec, double bound_quantile,
+                                  const WindowTarget& target);
+
+/// Spearman correlation of one measure/statistic with window error, over the windows (with a
+/// statistic value and an error) of the successful records.
+struct WindowCorrelation {
+  std::string measure;
+  std::string statistic;     ///< StatisticSpec::name()
+  std::size_t windows = 0;   ///< pairs used (rpe_m)
+  double rho_rpe_m = std::numeric_limits<double>::quiet_NaN();
+  double rho_rpe_deg = std::numeric_limits<double>::quiet_NaN();
+  /// Spearman with "not tracked" (1) vs tracked (0): does the statistic rank the failures high?
+  double rho_untracked = std::numeric_limits<double>::quiet_NaN();
+};
+/// One row per measure x window_statistic_candidates(), in that order.
+[[nodiscard]] std::vector<WindowCorrelation> window_rank_correlations(
+    std::span<const SampleRecord> records, const std::vector<std::string>& measures,
+    const WindowTarget& target);
+
 struct FrontOptions {
   std::string pipeline;                   ///< Pipeline::name()
   std::vector<Objective> objectives{Objective::kAte, Objective::kTime};
   /// Divergence measures (results-file names) and statistic the MS bounds are taken from.
   std::string intensity_measure = "intensity_kl";
   std::string depth_measure = "depth_kl";
-  std::string statistic = "max";          ///< max | mean | p50 | p95 | p99
+  /// Whole-stream bounds: max | mean | p50 | p95 | p99 of the stream's divergence. "window": window
+  /// bounds (window_bound with the options below); the file's divergence section then records
+  /// measure, stride kept, `window_statistic`, `window_s` and `bound_quantile`.
+  std::string statistic = "max";
+  policies::StatisticSpec window_statistic;  ///< "window": one of window_statistic_candidates()
+  double bound_quantile = 0.9;               ///< "window": in (0, 1]
+  double window_s = 1.0;                     ///< "window": the window length the records used
+  WindowTarget target;                       ///< "window": when a window counts as tracked
   Provenance provenance;
   /// Throws DseError for an unknown statistic or an empty pipeline name.
   void validate() const;

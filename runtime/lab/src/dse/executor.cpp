@@ -220,6 +220,12 @@ DseSummary run_dse(const profiles::ParamSpace& space, const std::string& source_
     if (options.max_frames) {
       argv.insert(argv.end(), {"--max-frames", std::to_string(*options.max_frames)});
     }
+    if (!options.run.gate.empty()) argv.insert(argv.end(), {"--gate", options.run.gate});
+    {
+      char window[32];
+      std::snprintf(window, sizeof window, "%.17g", options.run.window_s);
+      argv.insert(argv.end(), {"--window-s", window});
+    }
     signal(SIGPIPE, SIG_IGN);  // a dead worker must not kill the parent on write
     const int count = int(std::min<std::int64_t>(options.workers, std::int64_t(pending.size())));
     std::vector<Worker> workers;

@@ -157,3 +157,50 @@ std::string dse_report(const std::vector<profiles::SampleRecord>& records,
 }
 
 }  // namespace slamadapt::runtime
+
+namespace slamadapt::runtime {
+
+std::string dse_window_report(const std::vector<profiles::SampleRecord>& records,
+                              const std::vector<std::string>& measures,
+                              const profiles::WindowTarget& target, double window_s) {
+  std::size_t samples = 0, windows = 0, tracked = 0;
+  for (const auto& r : records) {
+    if (!r.ok || r.windows.empty()) continue;
+    ++samples;
+    for (const auto& w : r.windows) {
+      ++windows;
+      if (profiles::window_tracked(w, target)) ++tracked;
+    }
+  }
+  std::ostringstream out;
+  char line[512];
+  out << "\n## Bounds from windows\n\n";
+  if (windows == 0) {
+    out << "No windows recorded (results from before window bounds).\n";
+    return out.str();
+  }
+  std::snprintf(line, sizeof line,
+                "%zu windows of %.3g s in %zu successful samples; %zu tracked (no frame lost, "
+                "RPE <= %.3g m and <= %.3g deg).\n\n",
+                windows, window_s, samples, tracked, target.max_rpe_m, target.max_rpe_deg);
+  out << line;
+  out << "Spearman rank correlation over those windows of each measure's run-time statistic "
+         "(largest value in the window) with the window's error, best first by translation:\n\n"
+         "| measure | statistic | windows | rho vs RPE (m) | rho vs RPE (deg) | rho vs not tracked |\n"
+         "|---|---|---|---|---|---|\n";
+  std::vector<profiles::WindowCorrelation> rows =
+      profiles::window_rank_correlations(records, measures, target);
+  std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
+    const double x = std::isnan(a.rho_rpe_m) ? -2.0 : a.rho_rpe_m;
+    const double y = std::isnan(b.rho_rpe_m) ? -2.0 : b.rho_rpe_m;
+    return x > y;
+  });
+  for (const auto& c : rows) {
+    std::snprintf(line, sizeof line, "| %s | %s | %zu | %.3f | %.3f | %.3f |\n", c.measure.c_str(),
+                  c.statistic.c_str(), c.windows, c.rho_rpe_m, c.rho_rpe_deg, c.rho_untracked);
+    out << line;
+  }
+  return out.str();
+}
+
+}  // namespace slamadapt::runtime

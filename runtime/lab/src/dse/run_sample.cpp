@@ -6,9 +6,16 @@
 #include <cmath>
 #include <ctime>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 
+#include "slamadapt/policies/divergence_statistic.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
+#include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/lab/dse_runner.hpp"
+#include "slamadapt/runtime/lab/gate_eval.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
 #include "slamadapt/slam/metrics.hpp"
@@ -17,6 +24,8 @@
 namespace slamadapt::runtime {
 
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double cpu_seconds() {
   timespec ts{};
@@ -31,6 +40,138 @@ bool reset_peak_memory() {
   clear << "5";
   clear.flush();
   return static_cast<bool>(clear);
+}
+
+// What SLAM did with one frame it got.
+struct KeptFrame {
+  std::size_t position = 0;  ///< in LoadedStream::frames
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+  bool lost = false;
+};
+
+// The sample's SLAM run through the runtime: its budget gate at keep fraction 1 / keep_every picks
+// the frames (offline: nothing dropped for lack of room, switching off, one profile = the
+// sample's parameters, a full battery). Fills `kept`, the SLAM times and returns "" or an error.
+std::string run_through_gate(const LoadedStream& stream, const profiles::SamplePoint& point,
+                             const SampleRunOptions& options, std::vector<KeptFrame>& kept,
+                             double& slam_ms, double& slam_cpu_ms) {
+  RuntimeOptions ro = gate_eval_runtime_options();
+  apply_gate_spec(options.gate, ro);
+  ro.gate.budget.keep_fraction = 1.0 / double(point.keep_every);
+  ro.block_when_full = true;
+  ro.switching = false;
+  ro.profile_keep_fractions = false;
+  profiles::Profile profile;
+  profile.name = "sample";
+  profile.ms_bound = {std::numeric_limits<double>::infinity(),
+                      std::numeric_limits<double>::infinity()};
+  profile.params = point.params;
+  Runtime rt(ro, slam::make_pipeline(options.pipeline), {profile}, make_fixed_battery(1.0));
+  // Written on the notifier thread; read after stop() joined it.
+  std::vector<FramePose> poses;
+  poses.reserve(stream.frames.size());
+  auto collector = std::make_shared<CallbackObserver>();
+  collector->pose = [&poses](const FramePose& p) { poses.push_back(p); };
+  rt.add_observer(collector);
+  rt.start();
+  for (const Frame& f : stream.frames) {
+    Frame copy = f;
+    if (rt.push(std::move(copy)) == PushResult::kRefused) break;  // stopped itself (fault)
+  }
+  const RunSummary summary = rt.stop(StopReason::kSourceEnded);
+  if (summary.notices_dropped > 0) {
+    return std::to_string(summary.notices_dropped) + " frame notices were dropped";
+  }
+  std::vector<std::size_t> position_of;  // frame index -> position (indices rise)
+  for (const FramePose& p : poses) {
+    const auto it = std::lower_bound(stream.frames.begin(), stream.frames.end(), p.index,
+                                     [](const Frame& f, std::int64_t i) { return f.index < i; });
+    if (it == stream.frames.end() || it->index != p.index) {
+      return "pose of frame " + std::to_string(p.index) + " not in the stream";
+    }
+    KeptFrame k;
+    k.position = std::size_t(it - stream.frames.begin());
+    k.T_world_cam = p.T_world_cam;
+    k.lost = p.status == PoseStatus::kLost || p.status == PoseStatus::kFailed;
+    kept.push_back(k);
+    if (std::isfinite(p.slam_ms)) slam_ms += p.slam_ms;
+    if (std::isfinite(p.slam_cpu_ms)) slam_cpu_ms += p.slam_cpu_ms;
+  }
+  if (summary.stop_reason == StopReason::kSlamFault) {
+    return "SLAM fault: " + summary.stop_detail;
+  }
+  return "";
+}
+
+// Relative pose error of the motion a -> b: translation (m) and rotation (deg).
+std::pair<double, double> relative_error(const Eigen::Isometry3d& gt_a, const Eigen::Isometry3d& gt_b,
+                                         const Eigen::Isometry3d& est_a,
+                                         const Eigen::Isometry3d& est_b) {
+  const Eigen::Isometry3d e = (gt_a.inverse() * gt_b).inverse() * (est_a.inverse() * est_b);
+  const double cos_angle = std::clamp((e.rotation().trace() - 1.0) / 2.0, -1.0, 1.0);
+  return {e.translation().norm(), std::acos(cos_angle) * 180.0 / M_PI};
+}
+
+// The run cut into windows of window_s of stream time (see dse_runner.hpp).
+std::vector<profiles::WindowRecord> measure_windows(
+    const LoadedStream& stream, const std::vector<KeptFrame>& kept,
+    const std::vector<std::string>& measures,
+    const std::vector<std::vector<double>>& kept_divergence, double window_s) {
+  std::vector<profiles::WindowRecord> windows;
+  if (stream.frames.empty() || kept.empty()) return windows;
+  const double t0 = stream.frames.front().t_s;
+  const double t_end = stream.frames.back().t_s;
+  const auto window_of = [&](double t) { return std::int64_t(std::floor((t - t0) / window_s)); };
+  const std::int64_t count = window_of(t_end) + 1;
+  windows.resize(std::size_t(count));
+  for (std::int64_t w = 0; w < count; ++w) windows[std::size_t(w)].t_begin_s = t0 + double(w) * window_s;
+  for (const Frame& f : stream.frames) windows[std::size_t(window_of(f.t_s))].frames_in += 1;
+  // The run-time statistic of every candidate, fed with each kept frame's divergence in order.
+  const auto& candidates = profiles::window_statistic_candidates();
+  std::vector<policies::RunningStatistic> running;
+  for (std::size_t m = 0; m < measures.size(); ++m) {
+    for (const auto& spec : candidates) running.emplace_back(spec);
+  }
+  std::vector<std::int64_t> first(std::size_t(count), -1), last(std::size_t(count), -1);
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    const Frame& frame = stream.frames[kept[k].position];
+    profiles::WindowRecord& win = windows[std::size_t(window_of(frame.t_s))];
+    const std::size_t w = std::size_t(window_of(frame.t_s));
+    win.kept += 1;
+    if (kept[k].lost) win.lost += 1;
+    if (frame.T_world_cam_gt) {
+      if (first[w] < 0) first[w] = std::int64_t(k);
+      last[w] = std::int64_t(k);
+    }
+    if (k == 0) continue;  // the first kept frame has nothing to be compared with
+    std::size_t r = 0;
+    for (std::size_t m = 0; m < measures.size(); ++m) {
+      for (const auto& spec : candidates) {
+        const double s = running[r++].push(kept_divergence[m][k - 1]);
+        if (std::isnan(s)) continue;
+        double& slot = win.statistic[measures[m] + "/" + spec.name()];
+        slot = std::isnan(slot) ? s : std::max(slot, s);
+      }
+    }
+  }
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    profiles::WindowRecord& win = windows[w];
+    // Every key present, NaN where the statistic took no value.
+    for (const std::string& m : measures) {
+      for (const auto& spec : candidates) win.statistic.try_emplace(m + "/" + spec.name(), kNaN);
+    }
+    if (first[w] < 0 || first[w] == last[w]) continue;
+    const KeptFrame& a = kept[std::size_t(first[w])];
+    const KeptFrame& b = kept[std::size_t(last[w])];
+    const auto [rpe_m, rpe_deg] = relative_error(*stream.frames[a.position].T_world_cam_gt,
+                                                 *stream.frames[b.position].T_world_cam_gt,
+                                                 a.T_world_cam, b.T_world_cam);
+    win.rpe_m = rpe_m;
+    win.rpe_deg = rpe_deg;
+  }
+  // A last window shorter than half the length is not a window of that length.
+  if (windows.size() > 1 && t_end - windows.back().t_begin_s < 0.5 * window_s) windows.pop_back();
+  return windows;
 }
 
 }  // namespace
@@ -50,6 +191,10 @@ void SampleRunOptions::validate() const {
   if (!(max_lost_fraction >= 0.0 && max_lost_fraction <= 1.0)) {
     throw std::invalid_argument("dse: max_lost_fraction must be in [0, 1]");
   }
+  if (!(window_s > 0.0) || !std::isfinite(window_s)) {
+    throw std::invalid_argument("dse: window_s must be a finite number > 0");
+  }
+  if (!gate.empty()) check_budget_gate_spec(gate);
   divergence.validate();
 }
 
@@ -105,37 +250,10 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     return record;
   };
   if (point.keep_every < 1) return finish("keep_every must be >= 1");
-  std::vector<std::size_t> kept;
-  for (std::size_t i = 0; i < stream.frames.size(); i += std::size_t(point.keep_every)) {
-    kept.push_back(i);
-  }
+  const bool gated = !options.gate.empty();
+  if (gated) record.keep_fraction = 1.0 / double(point.keep_every);
 
-  // MS parameters of the stream SLAM gets: divergence between consecutive kept frames.
-  try {
-    const DivergenceEngine engine(options.divergence);
-    const std::vector<std::string> names = dse_measure_names(options.divergence);
-    std::vector<Measure> measures;
-    for (const std::string& n : names) measures.push_back(*parse_measure(n));
-    std::vector<std::vector<double>> values(measures.size());
-    FrameSignature reference, current;
-    for (std::size_t k = 0; k < kept.size(); ++k) {
-      (void)engine.compute_signature(stream.frames[kept[k]], current);
-      if (k > 0) {
-        const Divergence d = engine.divergence(current, reference);
-        for (std::size_t m = 0; m < measures.size(); ++m) {
-          if (const std::optional<double> v = d.value(measures[m])) values[m].push_back(*v);
-        }
-      }
-      std::swap(reference, current);
-    }
-    for (std::size_t m = 0; m < measures.size(); ++m) {
-      record.divergence[names[m]] = profiles::summarize(values[m]);
-    }
-  } catch (const std::exception& e) {
-    return finish(std::string("divergence failed: ") + e.what());
-  }
-
-  // The SLAM run.
+  // The SLAM run: fixed-rate dropping (frames 0, k, 2k, ...) or the runtime's budget gate.
   // Hand memory freed by earlier samples of this worker back to the kernel first, so that the
   // baseline is not inflated by it and the sample's peak is not hidden in it (glibc).
   malloc_trim(0);
@@ -144,30 +262,40 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
   const double cpu_start = cpu_seconds();
   double slam_ms = 0.0;
   double slam_cpu_ms = 0.0;
-  slam::Trajectory gt, est;
+  std::vector<KeptFrame> kept;
+  kept.reserve(stream.frames.size());
   std::string error;
   try {
-    std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
-    const Frame& first = stream.frames[kept.front()];
-    pipeline->start(point.params, first.T_world_cam_gt.value_or(Eigen::Isometry3d::Identity()));
-    for (std::size_t i : kept) {
-      const Frame& frame = stream.frames[i];
-      const auto t0 = Clock::now();
-      const double c0 = cpu_seconds();
-      const slam::TrackResult result = pipeline->process(frame);
-      slam_cpu_ms += (cpu_seconds() - c0) * 1e3;
-      slam_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      ++record.frames_processed;
-      if (result.status == slam::TrackingStatus::kLost) ++record.frames_lost;
-      est.push_back(slam::StampedPose::from_isometry(frame.t_s, result.T_world_cam));
-      if (frame.T_world_cam_gt) {
-        gt.push_back(slam::StampedPose::from_isometry(frame.t_s, *frame.T_world_cam_gt));
+    if (gated) {
+      error = run_through_gate(stream, point, options, kept, slam_ms, slam_cpu_ms);
+    } else {
+      std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
+      const Frame& first = stream.frames.front();
+      pipeline->start(point.params, first.T_world_cam_gt.value_or(Eigen::Isometry3d::Identity()));
+      for (std::size_t i = 0; i < stream.frames.size(); i += std::size_t(point.keep_every)) {
+        const Frame& frame = stream.frames[i];
+        const auto t0 = Clock::now();
+        const double c0 = cpu_seconds();
+        const slam::TrackResult result = pipeline->process(frame);
+        slam_cpu_ms += (cpu_seconds() - c0) * 1e3;
+        slam_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        kept.push_back({i, result.T_world_cam, result.status == slam::TrackingStatus::kLost});
       }
     }
   } catch (const slam::ParamError& e) {
     error = std::string("invalid parameters: ") + e.what();
   } catch (const std::exception& e) {
-    error = "SLAM failed at frame " + std::to_string(record.frames_processed) + ": " + e.what();
+    error = "SLAM failed at frame " + std::to_string(kept.size()) + ": " + e.what();
+  }
+  slam::Trajectory gt, est;
+  for (const KeptFrame& k : kept) {
+    const Frame& frame = stream.frames[k.position];
+    ++record.frames_processed;
+    if (k.lost) ++record.frames_lost;
+    est.push_back(slam::StampedPose::from_isometry(frame.t_s, k.T_world_cam));
+    if (frame.T_world_cam_gt) {
+      gt.push_back(slam::StampedPose::from_isometry(frame.t_s, *frame.T_world_cam_gt));
+    }
   }
   record.cpu_s = cpu_seconds() - cpu_start;
   if (peak_reset) {
@@ -182,6 +310,36 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     record.wall_per_frame_ms = slam_ms / double(record.frames_processed);
   }
   record.energy_j_per_frame = record.cpu_s * options.cpu_power_w / double(record.frames_in);
+
+  // MS parameters of the stream SLAM got: divergence between consecutive kept frames (the
+  // switcher's input, stride kept), then the windows.
+  try {
+    const DivergenceEngine engine(options.divergence);
+    const std::vector<std::string> names = dse_measure_names(options.divergence);
+    std::vector<Measure> measures;
+    for (const std::string& n : names) measures.push_back(*parse_measure(n));
+    std::vector<std::vector<double>> values(measures.size());     // finite values only
+    std::vector<std::vector<double>> per_kept(measures.size());   // one per kept frame after the first
+    FrameSignature reference, current;
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      (void)engine.compute_signature(stream.frames[kept[k].position], current);
+      if (k > 0) {
+        const Divergence d = engine.divergence(current, reference);
+        for (std::size_t m = 0; m < measures.size(); ++m) {
+          const std::optional<double> v = d.value(measures[m]);
+          per_kept[m].push_back(v.value_or(kNaN));
+          if (v) values[m].push_back(*v);
+        }
+      }
+      std::swap(reference, current);
+    }
+    for (std::size_t m = 0; m < measures.size(); ++m) {
+      record.divergence[names[m]] = profiles::summarize(values[m]);
+    }
+    record.windows = measure_windows(stream, kept, names, per_kept, options.window_s);
+  } catch (const std::exception& e) {
+    if (error.empty()) error = std::string("divergence failed: ") + e.what();
+  }
   if (!error.empty()) return finish(error);
 
   try {

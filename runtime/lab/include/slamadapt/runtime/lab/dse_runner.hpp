@@ -4,10 +4,21 @@
 // file formats are in slamadapt/profiles/dse.hpp; this is the part that needs frames and SLAM.
 //
 // What one sample measures (run_sample):
-// - the stream SLAM gets: frames 0, k, 2k, ... of the loaded frames (k = keep_every);
+// - the stream SLAM gets: frames 0, k, 2k, ... of the loaded frames (k = keep_every; `gate`
+//   empty), or the frames the runtime's budget gate keeps at keep fraction 1/k (`gate` a budget
+//   spec: the gate in the loop — a real offline Runtime with that gate, switching off, one profile
+//   with the sample's parameters, a full battery, the backlog terms at 0 as in gate-eval);
 // - MS parameters: statistics (max, mean, variance, p50, p95, p99) of the divergence between
 //   consecutive frames of that stream, for every divergence measure (DESIGN.md: "The max is
 //   fragile" — the quantiles are recorded beside the max);
+// - windows (bounds from windows, DESIGN.md "Profile switching"): the stream cut into windows of
+//   `window_s` of stream time; per window its input, kept and lost frames, its relative pose error
+//   (estimated vs true motion from its first to its last kept frame: m and deg), and for every
+//   measure and every statistic of profiles::window_statistic_candidates() the largest value the
+//   run-time statistic (policies::RunningStatistic, the switcher's own code, fed with each kept
+//   frame's divergence against the previous kept frame from the start of the run) took at the
+//   window's kept frames. A profile's bound is then a quantile of that over the windows it tracked
+//   (profiles::window_bound);
 // - ATE: RMSE after rigid alignment (slam::compute_ate) of the poses of the frames SLAM got against
 //   their ground truth; the pipeline starts at the ground-truth pose of the first frame;
 // - time per frame: mean time of Pipeline::process per frame SLAM got, as CPU time of the process
@@ -31,6 +42,7 @@
 #include <vector>
 
 #include "slamadapt/profiles/dse.hpp"
+#include "slamadapt/profiles/dse_front.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
@@ -62,6 +74,14 @@ struct SampleRunOptions {
   double max_lost_fraction = 0.5;
   /// The divergence measures recorded as MS parameters: all of them by default.
   DivergenceOptions divergence = all_divergence_measures();
+  /// Empty: fixed-rate dropping. A budget gate spec (check_budget_gate_spec, e.g.
+  /// "budget:photometric"): the runtime's gate at keep fraction 1/keep_every picks the frames.
+  std::string gate;
+  /// Window length for window bounds, seconds of stream time (> 0). Default 1 s: 30 input frames
+  /// at 30 Hz, 10-30 kept ones at budgets 1/3-1, several windows per sample even on a 240-frame
+  /// stream (8 s), and short enough that one exposure step or fast swing is one window's event
+  /// (docs/dse.md "Bounds from windows").
+  double window_s = 1.0;
 
   [[nodiscard]] static DivergenceOptions all_divergence_measures();
   /// Throws std::invalid_argument naming the field.
@@ -136,5 +156,12 @@ void plot_ate_vs_divergence(const std::vector<profiles::SampleRecord>& records,
 [[nodiscard]] std::string dse_report(const std::vector<profiles::SampleRecord>& records,
                                      const std::vector<profiles::Objective>& objectives,
                                      const std::vector<std::string>& measures);
+
+/// Markdown: "Bounds from windows" — the windows measured and tracked, and per measure and
+/// statistic (profiles::window_rank_correlations) the Spearman correlation with the windows' RPE
+/// (translation, rotation) and with "not tracked", best first by translation.
+[[nodiscard]] std::string dse_window_report(const std::vector<profiles::SampleRecord>& records,
+                                            const std::vector<std::string>& measures,
+                                            const profiles::WindowTarget& target, double window_s);
 
 }  // namespace slamadapt::runtime
