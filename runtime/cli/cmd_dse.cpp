@@ -37,6 +37,7 @@ struct OutputArgs {
   std::string objectives = "ate,time";
   std::string bound_statistic = "window";
   std::string window_statistic = policies::StatisticSpec{}.name();
+  std::string window_stride = "kept";
   double bound_quantile = 0.9;
   double window_s = 1.0;
   double window_target_m = profiles::WindowTarget{}.max_rpe_m;
@@ -103,6 +104,14 @@ policies::StatisticSpec window_spec(const OutputArgs& args) {
   return *spec;
 }
 
+policies::DivergenceStride window_stride(const OutputArgs& args) {
+  const auto stride = policies::parse_divergence_stride(args.window_stride);
+  if (!stride) {
+    throw DseError("--window-stride '" + args.window_stride + "': expected kept or consecutive");
+  }
+  return *stride;
+}
+
 profiles::WindowTarget window_target(const OutputArgs& args) {
   return profiles::WindowTarget{args.window_target_m, args.window_target_deg};
 }
@@ -139,6 +148,7 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   front.intensity_measure = args.bound_intensity;
   front.depth_measure = args.bound_depth;
   front.window_statistic = window_spec(args);
+  front.stride = window_stride(args);
   front.bound_quantile = args.bound_quantile;
   front.window_s = args.window_s;
   front.target = window_target(args);
@@ -170,7 +180,8 @@ std::string canonical_command(const DseArgs& a) {
   c << " --bound-statistic " << a.output.bound_statistic << " --bound-intensity "
     << a.output.bound_intensity;
   if (a.output.bound_statistic == "window") {
-    c << " --window-statistic " << a.output.window_statistic << " --bound-quantile "
+    c << " --window-statistic " << a.output.window_statistic << " --window-stride "
+      << a.output.window_stride << " --bound-quantile "
       << a.output.bound_quantile << " --window-target-m " << a.output.window_target_m
       << " --window-target-deg " << a.output.window_target_deg;
   }
@@ -213,6 +224,7 @@ void run_dse_command(const DseArgs& a) {
   probe.pipeline = a.output.pipeline;
   probe.statistic = a.output.bound_statistic;
   probe.window_statistic = window_spec(a.output);
+  probe.stride = window_stride(a.output);
   probe.bound_quantile = a.output.bound_quantile;
   probe.window_s = a.output.window_s;
   probe.target = window_target(a.output);
@@ -279,7 +291,7 @@ void run_dse_command(const DseArgs& a) {
     method << "from " << a.output.window_s << " s windows: the " << a.output.bound_quantile
            << " quantile over the windows tracked (RPE <= " << a.output.window_target_m
            << " m and " << a.output.window_target_deg << " deg, no loss) of the largest "
-           << a.output.window_statistic << " statistic";
+           << a.output.window_statistic << " statistic at stride " << a.output.window_stride;
   } else {
     method << a.output.bound_statistic;
   }
@@ -302,6 +314,11 @@ void add_output_options(CLI::App* cmd, OutputArgs& o) {
                   "window bounds: the run-time statistic, raw or qQwN (must be the run's "
                   "--switch-statistic/--switch-quantile/--switch-window)")
       ->default_val(o.window_statistic);
+  cmd->add_option("--window-stride", o.window_stride,
+                  "window bounds: kept (each kept frame against the previous kept one) or "
+                  "consecutive (against the input frame before it); must be the run's "
+                  "--switch-stride")
+      ->default_val(o.window_stride);
   add_number(cmd, "--bound-quantile", o.bound_quantile, NumberRule{0.0, 1.0, true},
              "window bounds: quantile over the tracked windows");
   add_number(cmd, "--window-s", o.window_s, NumberRule::positive(),

@@ -107,6 +107,7 @@ struct RunArgs {
   std::optional<int> switch_window;
   std::optional<double> switch_quantile;
   std::string switch_stride;
+  std::string switch_cost;
   std::optional<double> min_dwell_s, down_dwell_s, down_margin;
   std::string initial_profile;
   std::string intensity_measure;
@@ -178,6 +179,13 @@ RuntimeOptions make_options(const RunArgs& a) {
   }
   if (a.switch_window) o.switcher.window_frames = *a.switch_window;
   if (a.switch_quantile) o.switcher.quantile = *a.switch_quantile;
+  if (a.switch_cost == "energy") {
+    o.switcher.cost = policies::CostMetric::kEnergyPerFrame;
+  } else if (a.switch_cost == "time" || a.switch_cost.empty()) {
+    o.switcher.cost = policies::CostMetric::kTimePerFrame;
+  } else {
+    throw std::invalid_argument("--switch-cost '" + a.switch_cost + "': expected time or energy");
+  }
   if (!a.switch_stride.empty()) {
     const auto stride = policies::parse_divergence_stride(a.switch_stride);
     if (!stride) {
@@ -313,7 +321,7 @@ void run(RunArgs a) {
   if (a.max_frames > 0) so.max_frames = a.max_frames;
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
   if (source->info().nominal_rate_hz > 0.0) a.stream_fps = source->info().nominal_rate_hz;
-  const RuntimeOptions options = make_options(a);
+  RuntimeOptions options = make_options(a);
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   profiles::LoadedProfiles loaded = profiles::load_profiles(
@@ -322,7 +330,19 @@ void run(RunArgs a) {
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
-  // The bounds mean something only in the measure, stride and statistic they were measured in.
+  // The bounds mean something only in the measure, stride and statistic they were measured in: a
+  // run takes the file's stride and statistic unless told otherwise, and is refused when told
+  // otherwise (or when its intensity measure is not the file's).
+  if (const auto spec = loaded.divergence.statistic_spec()) {
+    if (a.statistic.empty()) options.switcher.statistic = spec->statistic;
+    if (!a.switch_window) options.switcher.window_frames = spec->window_frames;
+    if (!a.switch_quantile) options.switcher.quantile = spec->quantile;
+    if (a.switch_stride.empty()) {
+      if (const auto stride = policies::parse_divergence_stride(loaded.divergence.stride)) {
+        options.switcher_stride = *stride;
+      }
+    }
+  }
   if (const std::string mismatch = profiles::divergence_mismatch(
           loaded.divergence, runtime::run_divergence(options), loaded.from);
       !mismatch.empty()) {
@@ -550,6 +570,10 @@ void add_run_command(CLI::App& app) {
   add_number(cmd, "--switch-quantile", args->switch_quantile, NumberRule{0.0, 1.0, true},
              "Quantile of the statistic (nearest rank), in (0, 1]")
       ->default_str(format_number(defaults.switcher.quantile));
+  cmd->add_option("--switch-cost", args->switch_cost,
+                  "What makes a profile cheaper: time (time_per_frame_ms, per processed frame) | "
+                  "energy (energy_j_per_frame, per input frame: counts a profile's keep_fraction)")
+      ->default_str("time");
   cmd->add_option("--switch-stride", args->switch_stride,
                   "What a kept frame's divergence is taken against: kept (the previous kept "
                   "frame) | consecutive (the previous input frame)")

@@ -64,9 +64,9 @@ bool window_tracked(const WindowRecord& w, const WindowTarget& target) {
 }
 
 double window_bound(const SampleRecord& r, const std::string& measure,
-                    const policies::StatisticSpec& spec, double bound_quantile,
-                    const WindowTarget& target) {
-  const std::string key = measure + "/" + spec.name();
+                    policies::DivergenceStride stride, const policies::StatisticSpec& spec,
+                    double bound_quantile, const WindowTarget& target) {
+  const std::string key = window_statistic_key(measure, stride, spec);
   std::vector<double> values;
   for (const WindowRecord& w : r.windows) {
     if (!window_tracked(w, target)) continue;
@@ -84,12 +84,14 @@ std::vector<WindowCorrelation> window_rank_correlations(std::span<const SampleRe
                                                         const std::vector<std::string>& measures,
                                                         const WindowTarget& target) {
   std::vector<WindowCorrelation> out;
+  for (const auto stride : window_strides()) {
   for (const std::string& m : measures) {
     for (const policies::StatisticSpec& spec : window_statistic_candidates()) {
       WindowCorrelation c;
       c.measure = m;
+      c.stride = stride;
       c.statistic = spec.name();
-      const std::string key = m + "/" + c.statistic;
+      const std::string key = window_statistic_key(m, stride, spec);
       std::vector<double> x, e_m, e_deg, untracked;
       for (const SampleRecord& r : records) {
         if (!r.ok) continue;
@@ -108,6 +110,7 @@ std::vector<WindowCorrelation> window_rank_correlations(std::span<const SampleRe
       c.rho_untracked = spearman(x, untracked);
       out.push_back(std::move(c));
     }
+  }
   }
   return out;
 }
@@ -132,7 +135,7 @@ ProfileFile front_profile_file(std::span<const SampleRecord> records, const Fron
   if (windows) {
     file.divergence = DivergenceInfo::for_window_bounds(options.intensity_measure,
                                                         options.depth_measure,
-                                                        policies::DivergenceStride::kKept,
+                                                        options.stride,
                                                         options.window_statistic);
     file.divergence.bound_window_s = options.window_s;
     file.divergence.bound_quantile = options.bound_quantile;
@@ -150,7 +153,7 @@ ProfileFile front_profile_file(std::span<const SampleRecord> records, const Fron
     if (windows) {
       // A sample that tracked no window gets bound 0: it covers nothing beyond a still camera.
       const auto bound = [&](const std::string& measure) {
-        const double b = window_bound(r, measure, options.window_statistic,
+        const double b = window_bound(r, measure, options.stride, options.window_statistic,
                                       options.bound_quantile, options.target);
         return std::isfinite(b) ? b : 0.0;
       };

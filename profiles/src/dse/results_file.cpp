@@ -105,6 +105,11 @@ std::int64_t parse_int(const std::string& text, const std::string& column) {
 
 std::string window_column() {
   std::string c = "windows:";
+  for (std::size_t i = 0; i < window_strides().size(); ++i) {
+    if (i > 0) c += '+';
+    c += policies::to_string(window_strides()[i]);
+  }
+  c += ':';
   bool first = true;
   for (const policies::StatisticSpec& spec : window_statistic_candidates()) {
     if (!first) c += '|';
@@ -144,8 +149,28 @@ std::string window_number(double x) {
   return std::string(buffer, result.ptr);
 }
 
+// The strides and statistics of a windows column "windows:kept+consecutive:raw|q0.5w3|...".
+void window_layout(const std::string& column, std::vector<policies::DivergenceStride>& strides,
+                   std::vector<policies::StatisticSpec>& stats) {
+  const std::vector<std::string> parts = split_on(column, ':');
+  if (parts.size() != 3) throw DseError("column " + column + ": expected windows:STRIDES:STATS");
+  for (const std::string& t : split_on(parts[1], '+')) {
+    const auto stride = policies::parse_divergence_stride(t);
+    if (!stride) throw DseError("column " + column + ": unknown stride '" + t + "'");
+    strides.push_back(*stride);
+  }
+  for (const std::string& t : split_on(parts[2], '|')) {
+    const auto spec = policies::StatisticSpec::parse(t);
+    if (!spec) throw DseError("column " + column + ": unknown statistic '" + t + "'");
+    stats.push_back(*spec);
+  }
+}
+
 std::string format_windows(const SampleRecord& r, const std::vector<std::string>& measures,
-                           const std::vector<std::string>& stats) {
+                           const std::string& column) {
+  std::vector<policies::DivergenceStride> strides;
+  std::vector<policies::StatisticSpec> stats;
+  window_layout(column, strides, stats);
   std::string out;
   for (std::size_t w = 0; w < r.windows.size(); ++w) {
     const WindowRecord& win = r.windows[w];
@@ -153,11 +178,13 @@ std::string format_windows(const SampleRecord& r, const std::vector<std::string>
     out.append(window_number(win.t_begin_s)).append(" ").append(std::to_string(win.frames_in));
     out.append(" ").append(std::to_string(win.kept)).append(" ").append(std::to_string(win.lost));
     out.append(" ").append(window_number(win.rpe_m)).append(" ").append(window_number(win.rpe_deg));
-    for (const std::string& m : measures) {
-      for (const std::string& st : stats) {
-        const auto it = win.statistic.find(m + "/" + st);
-        out.append(" ").append(window_number(it == win.statistic.end() ? WindowRecord::kNaN
-                                                                         : it->second));
+    for (const auto stride : strides) {
+      for (const std::string& m : measures) {
+        for (const auto& st : stats) {
+          const auto it = win.statistic.find(window_statistic_key(m, stride, st));
+          out.append(" ").append(window_number(it == win.statistic.end() ? WindowRecord::kNaN
+                                                                           : it->second));
+        }
       }
     }
   }
@@ -168,8 +195,10 @@ std::vector<WindowRecord> parse_windows(const std::string& text, const std::stri
                                         const std::vector<std::string>& measures) {
   std::vector<WindowRecord> windows;
   if (text.empty()) return windows;
-  const std::vector<std::string> stats = split_on(column.substr(column.find(':') + 1), '|');
-  const std::size_t expected = 6 + measures.size() * stats.size();
+  std::vector<policies::DivergenceStride> strides;
+  std::vector<policies::StatisticSpec> stats;
+  window_layout(column, strides, stats);
+  const std::size_t expected = 6 + strides.size() * measures.size() * stats.size();
   for (const std::string& part : split_on(text, ';')) {
     std::vector<std::string> tokens;
     for (const std::string& t : split_on(part, ' ')) tokens.push_back(t);
@@ -188,8 +217,12 @@ std::vector<WindowRecord> parse_windows(const std::string& text, const std::stri
     w.rpe_m = number(tokens[4]);
     w.rpe_deg = number(tokens[5]);
     std::size_t k = 6;
-    for (const std::string& m : measures) {
-      for (const std::string& st : stats) w.statistic[m + "/" + st] = number(tokens[k++]);
+    for (const auto stride : strides) {
+      for (const std::string& m : measures) {
+        for (const auto& st : stats) {
+          w.statistic[window_statistic_key(m, stride, st)] = number(tokens[k++]);
+        }
+      }
     }
     windows.push_back(std::move(w));
   }
@@ -272,6 +305,19 @@ std::vector<std::string> read_lines(const std::filesystem::path& path, std::stri
 
 }  // namespace
 
+std::string window_statistic_key(const std::string& measure, policies::DivergenceStride stride,
+                                 const policies::StatisticSpec& spec) {
+  std::string key = measure;
+  if (stride != policies::DivergenceStride::kKept) key.append("@").append(policies::to_string(stride));
+  return key.append("/").append(spec.name());
+}
+
+const std::vector<policies::DivergenceStride>& window_strides() {
+  static const std::vector<policies::DivergenceStride> strides = {
+      policies::DivergenceStride::kKept, policies::DivergenceStride::kConsecutive};
+  return strides;
+}
+
 const std::vector<policies::StatisticSpec>& window_statistic_candidates() {
   static const std::vector<policies::StatisticSpec> candidates = [] {
     using policies::DivergenceStatistic;
@@ -322,7 +368,7 @@ std::string format_results_row(const SampleRecord& r, const std::vector<std::str
     else if (c == "wall_s") f = format_double(r.wall_s);
     else if (c == "keep_fraction") f = format_double(r.keep_fraction);
     else if (c.rfind("windows:", 0) == 0) {
-      f = format_windows(r, header_measures(header), split_on(c.substr(c.find(':') + 1), '|'));
+      f = format_windows(r, header_measures(header), c);
     } else if (c.rfind("param.", 0) == 0) {
       const auto it = r.point.params.find(c.substr(6));
       if (it != r.point.params.end()) f = format_value(it->second);

@@ -211,7 +211,7 @@ TEST(DseRunner, GatedSampleRunsTheRuntimesBudgetGateAndMeasuresWindows) {
   for (const auto& w : r.windows) {
     in += w.frames_in;
     kept += w.kept;
-    EXPECT_EQ(w.statistic.size(), 5 * profiles::window_statistic_candidates().size());
+    EXPECT_EQ(w.statistic.size(), 2 * 5 * profiles::window_statistic_candidates().size());
     const double v = w.statistic.at("intensity_kl/raw");
     if (std::isfinite(v)) raw_max = std::max(raw_max, v);
     if (w.kept >= 2) {

@@ -203,7 +203,8 @@ TEST(DseResults, WindowsAndKeepFractionRoundTrip) {
     EXPECT_EQ(b.lost, a.lost);
     EXPECT_EQ(b.rpe_m, a.rpe_m);
     // Every measure x candidate is a column; the ones not set read back as NaN.
-    EXPECT_EQ(b.statistic.size(), kMeasures.size() * window_statistic_candidates().size());
+    EXPECT_EQ(b.statistic.size(),
+              window_strides().size() * kMeasures.size() * window_statistic_candidates().size());
     for (const auto& [key, value] : a.statistic) {
       if (std::isnan(value)) {
         EXPECT_TRUE(std::isnan(b.statistic.at(key))) << key;
@@ -220,9 +221,10 @@ TEST(DseFront, WindowBoundIsAQuantileOverTrackedWindowsOnly) {
   EXPECT_TRUE(window_tracked(r.windows[0], target));
   EXPECT_FALSE(window_tracked(r.windows[1], target));  // lost, and its RPE is over the target
   // The untracked window's larger statistic does not count.
-  EXPECT_EQ(window_bound(r, "intensity_kl", policies::StatisticSpec{}, 1.0, target), 0.4);
+  EXPECT_EQ(window_bound(r, "intensity_kl", policies::DivergenceStride::kKept, policies::StatisticSpec{}, 1.0, target), 0.4);
   // Not recorded in that statistic: NaN.
-  EXPECT_TRUE(std::isnan(window_bound(r, "intensity_kl", {policies::DivergenceStatistic::kRaw, 1, 1.0},
+  EXPECT_TRUE(std::isnan(window_bound(r, "intensity_kl", policies::DivergenceStride::kKept,
+                                      {policies::DivergenceStatistic::kRaw, 1, 1.0},
                                       1.0, target)));
   // Nearest rank over 4 tracked windows 0.1..0.4: q 0.5 -> 2nd, q 0.9 -> 4th.
   SampleRecord many = r;
@@ -232,8 +234,8 @@ TEST(DseFront, WindowBoundIsAQuantileOverTrackedWindowsOnly) {
     w.statistic["intensity_kl/" + policies::StatisticSpec{}.name()] = v;
     many.windows.push_back(w);
   }
-  EXPECT_EQ(window_bound(many, "intensity_kl", policies::StatisticSpec{}, 0.5, target), 0.2);
-  EXPECT_EQ(window_bound(many, "intensity_kl", policies::StatisticSpec{}, 0.9, target), 0.4);
+  EXPECT_EQ(window_bound(many, "intensity_kl", policies::DivergenceStride::kKept, policies::StatisticSpec{}, 0.5, target), 0.2);
+  EXPECT_EQ(window_bound(many, "intensity_kl", policies::DivergenceStride::kKept, policies::StatisticSpec{}, 0.9, target), 0.4);
 }
 
 TEST(DseFront, WindowFrontRecordsMeasureStrideStatisticAndKeepFractions) {
@@ -275,7 +277,7 @@ TEST(DseFront, WindowCorrelationRanksAStatisticThatOrdersTheErrors) {
     r.windows.push_back(w);
   }
   const auto rows = window_rank_correlations(std::vector<SampleRecord>{r}, {"intensity_kl"}, {});
-  ASSERT_EQ(rows.size(), window_statistic_candidates().size());
+  ASSERT_EQ(rows.size(), window_strides().size() * window_statistic_candidates().size());
   EXPECT_EQ(rows[0].statistic, "raw");
   EXPECT_EQ(rows[0].windows, 10u);
   EXPECT_NEAR(rows[0].rho_rpe_m, 1.0, 1e-12);

@@ -117,12 +117,20 @@ struct WindowRecord {
   /// than 2 such frames.
   double rpe_m = kNaN;
   double rpe_deg = kNaN;
-  /// Per "<measure>/<statistic>" (statistic: policies::StatisticSpec::name() of one of
+  /// Per window_statistic_key(measure, stride, statistic) (statistic: one of
   /// window_statistic_candidates()): the largest value the run-time statistic took at the
-  /// window's kept frames (NaN when it took none), fed with every kept frame's divergence
-  /// against the previous kept frame from the start of the run (what the switcher would have seen).
+  /// window's kept frames (NaN when it took none), fed with every kept frame's divergence at that
+  /// stride (against the previous kept frame, or the previous input frame) from the start of the
+  /// run: what the switcher would have seen.
   std::map<std::string, double> statistic;
 };
+
+/// "intensity_kl/q0.75w5" (stride kept) or "intensity_kl@consecutive/q0.75w5".
+[[nodiscard]] std::string window_statistic_key(const std::string& measure,
+                                               policies::DivergenceStride stride,
+                                               const policies::StatisticSpec& spec);
+/// The strides recorded per window: kept, consecutive.
+[[nodiscard]] const std::vector<policies::DivergenceStride>& window_strides();
 
 /// The statistics recorded per window (for the rank-correlation table and for bounds in any of
 /// them): raw, and window quantiles q0.5/q0.75/q1 of 3, 5 and 9 kept frames.
@@ -228,9 +236,10 @@ struct Shard {
 /// The column names of a results file for this pipeline and these divergence measures.
 /// Fixed columns, then "param.<name>" per described parameter, then
 /// "ms.<measure>.<stat>" for stat in max, mean, variance, p50, p95, p99, then "keep_fraction" and
-/// "windows:<stat>|<stat>|..." (the window_statistic_candidates() names). The windows field holds
-/// the windows separated by ';', each "t_begin frames_in kept lost rpe_m rpe_deg" followed by the
-/// value of every measure (in header order) x statistic (in the column's order), "nan" for NaN.
+/// "windows:<stride>+<stride>:<stat>|<stat>|..." (window_strides(), the
+/// window_statistic_candidates() names). The windows field holds the windows separated by ';',
+/// each "t_begin frames_in kept lost rpe_m rpe_deg" followed by the value of every stride x
+/// measure (in header order) x statistic (in the column's order), "nan" for NaN.
 [[nodiscard]] std::vector<std::string> results_header(
     const std::vector<slam::ParamDescription>& descriptions,
     const std::vector<std::string>& measures);

@@ -30,6 +30,7 @@ struct WindowTarget {
 /// nearest-rank `bound_quantile` of the windows' statistic over the windows it tracked. NaN when it
 /// tracked none (or the statistic was not recorded).
 [[nodiscard]] double window_bound(const SampleRecord& record, const std::string& measure,
+                                  policies::DivergenceStride stride,
                                   const policies::StatisticSpec& spec, double bound_quantile,
                                   const WindowTarget& target);
 
@@ -37,6 +38,7 @@ struct WindowTarget {
 /// statistic value and an error) of the successful records.
 struct WindowCorrelation {
   std::string measure;
+  policies::DivergenceStride stride = policies::DivergenceStride::kKept;
   std::string statistic;     ///< StatisticSpec::name()
   std::size_t windows = 0;   ///< pairs used (rpe_m)
   double rho_rpe_m = std::numeric_limits<double>::quiet_NaN();
@@ -44,7 +46,7 @@ struct WindowCorrelation {
   /// Spearman with "not tracked" (1) vs tracked (0): does the statistic rank the failures high?
   double rho_untracked = std::numeric_limits<double>::quiet_NaN();
 };
-/// One row per measure x window_statistic_candidates(), in that order.
+/// One row per window_strides() x measure x window_statistic_candidates(), in that order.
 [[nodiscard]] std::vector<WindowCorrelation> window_rank_correlations(
     std::span<const SampleRecord> records, const std::vector<std::string>& measures,
     const WindowTarget& target);
@@ -60,6 +62,7 @@ struct FrontOptions {
   /// measure, stride kept, `window_statistic`, `window_s` and `bound_quantile`.
   std::string statistic = "max";
   policies::StatisticSpec window_statistic;  ///< "window": one of window_statistic_candidates()
+  policies::DivergenceStride stride = policies::DivergenceStride::kKept;  ///< "window"
   double bound_quantile = 0.9;               ///< "window": in (0, 1]
   double window_s = 1.0;                     ///< "window": the window length the records used
   WindowTarget target;                       ///< "window": when a window counts as tracked

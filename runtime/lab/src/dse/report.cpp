@@ -186,8 +186,8 @@ std::string dse_window_report(const std::vector<profiles::SampleRecord>& records
   out << line;
   out << "Spearman rank correlation over those windows of each measure's run-time statistic "
          "(largest value in the window) with the window's error, best first by translation:\n\n"
-         "| measure | statistic | windows | rho vs RPE (m) | rho vs RPE (deg) | rho vs not tracked |\n"
-         "|---|---|---|---|---|---|\n";
+         "| measure | stride | statistic | windows | rho vs RPE (m) | rho vs RPE (deg) | rho vs not tracked |\n"
+         "|---|---|---|---|---|---|---|\n";
   std::vector<profiles::WindowCorrelation> rows =
       profiles::window_rank_correlations(records, measures, target);
   std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
@@ -196,8 +196,9 @@ std::string dse_window_report(const std::vector<profiles::SampleRecord>& records
     return x > y;
   });
   for (const auto& c : rows) {
-    std::snprintf(line, sizeof line, "| %s | %s | %zu | %.3f | %.3f | %.3f |\n", c.measure.c_str(),
-                  c.statistic.c_str(), c.windows, c.rho_rpe_m, c.rho_rpe_deg, c.rho_untracked);
+    std::snprintf(line, sizeof line, "| %s | %s | %s | %zu | %.3f | %.3f | %.3f |\n",
+                  c.measure.c_str(), policies::to_string(c.stride), c.statistic.c_str(), c.windows,
+                  c.rho_rpe_m, c.rho_rpe_deg, c.rho_untracked);
     out << line;
   }
   return out.str();

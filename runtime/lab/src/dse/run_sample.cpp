@@ -116,7 +116,8 @@ std::pair<double, double> relative_error(const Eigen::Isometry3d& gt_a, const Ei
 std::vector<profiles::WindowRecord> measure_windows(
     const LoadedStream& stream, const std::vector<KeptFrame>& kept,
     const std::vector<std::string>& measures,
-    const std::vector<std::vector<double>>& kept_divergence, double window_s) {
+    const std::vector<std::vector<double>>& kept_divergence,
+    const std::vector<std::vector<double>>& consecutive_divergence, double window_s) {
   std::vector<profiles::WindowRecord> windows;
   if (stream.frames.empty() || kept.empty()) return windows;
   const double t0 = stream.frames.front().t_s;
@@ -128,8 +129,9 @@ std::vector<profiles::WindowRecord> measure_windows(
   for (const Frame& f : stream.frames) windows[std::size_t(window_of(f.t_s))].frames_in += 1;
   // The run-time statistic of every candidate, fed with each kept frame's divergence in order.
   const auto& candidates = profiles::window_statistic_candidates();
+  const auto& strides = profiles::window_strides();
   std::vector<policies::RunningStatistic> running;
-  for (std::size_t m = 0; m < measures.size(); ++m) {
+  for (std::size_t i = 0; i < strides.size() * measures.size(); ++i) {
     for (const auto& spec : candidates) running.emplace_back(spec);
   }
   std::vector<std::int64_t> first(std::size_t(count), -1), last(std::size_t(count), -1);
@@ -145,20 +147,29 @@ std::vector<profiles::WindowRecord> measure_windows(
     }
     if (k == 0) continue;  // the first kept frame has nothing to be compared with
     std::size_t r = 0;
-    for (std::size_t m = 0; m < measures.size(); ++m) {
-      for (const auto& spec : candidates) {
-        const double s = running[r++].push(kept_divergence[m][k - 1]);
-        if (std::isnan(s)) continue;
-        double& slot = win.statistic[measures[m] + "/" + spec.name()];
-        slot = std::isnan(slot) ? s : std::max(slot, s);
+    for (const auto stride : strides) {
+      const auto& series =
+          stride == policies::DivergenceStride::kKept ? kept_divergence : consecutive_divergence;
+      for (std::size_t m = 0; m < measures.size(); ++m) {
+        for (const auto& spec : candidates) {
+          const double s = running[r++].push(series[m][k - 1]);
+          if (std::isnan(s)) continue;
+          const auto [slot, inserted] =
+              win.statistic.try_emplace(profiles::window_statistic_key(measures[m], stride, spec), s);
+          if (!inserted) slot->second = std::isnan(slot->second) ? s : std::max(slot->second, s);
+        }
       }
     }
   }
   for (std::size_t w = 0; w < windows.size(); ++w) {
     profiles::WindowRecord& win = windows[w];
     // Every key present, NaN where the statistic took no value.
-    for (const std::string& m : measures) {
-      for (const auto& spec : candidates) win.statistic.try_emplace(m + "/" + spec.name(), kNaN);
+    for (const auto stride : strides) {
+      for (const std::string& m : measures) {
+        for (const auto& spec : candidates) {
+          win.statistic.try_emplace(profiles::window_statistic_key(m, stride, spec), kNaN);
+        }
+      }
     }
     if (first[w] < 0 || first[w] == last[w]) continue;
     const KeptFrame& a = kept[std::size_t(first[w])];
@@ -319,16 +330,23 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     std::vector<Measure> measures;
     for (const std::string& n : names) measures.push_back(*parse_measure(n));
     std::vector<std::vector<double>> values(measures.size());     // finite values only
-    std::vector<std::vector<double>> per_kept(measures.size());   // one per kept frame after the first
-    FrameSignature reference, current;
+    // One per kept frame after the first: against the previous kept frame (stride kept) and
+    // against the input frame before it (stride consecutive).
+    std::vector<std::vector<double>> per_kept(measures.size());
+    std::vector<std::vector<double>> per_consecutive(measures.size());
+    FrameSignature reference, current, previous_input;
     for (std::size_t k = 0; k < kept.size(); ++k) {
-      (void)engine.compute_signature(stream.frames[kept[k].position], current);
+      const std::size_t position = kept[k].position;
+      (void)engine.compute_signature(stream.frames[position], current);
       if (k > 0) {
         const Divergence d = engine.divergence(current, reference);
+        (void)engine.compute_signature(stream.frames[position - 1], previous_input);
+        const Divergence c = engine.divergence(current, previous_input);
         for (std::size_t m = 0; m < measures.size(); ++m) {
           const std::optional<double> v = d.value(measures[m]);
           per_kept[m].push_back(v.value_or(kNaN));
           if (v) values[m].push_back(*v);
+          per_consecutive[m].push_back(c.value(measures[m]).value_or(kNaN));
         }
       }
       std::swap(reference, current);
@@ -336,7 +354,8 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
     for (std::size_t m = 0; m < measures.size(); ++m) {
       record.divergence[names[m]] = profiles::summarize(values[m]);
     }
-    record.windows = measure_windows(stream, kept, names, per_kept, options.window_s);
+    record.windows =
+        measure_windows(stream, kept, names, per_kept, per_consecutive, options.window_s);
   } catch (const std::exception& e) {
     if (error.empty()) error = std::string("divergence failed: ") + e.what();
   }
