@@ -1,87 +1,27 @@
 format: slamadapt-profiles/1
 pipeline: "kinfu"
 provenance:
-  dataset: "tum:/work/shared/data/tum_fr1_rpy (TUM RGB-D folder /work/shared/data/tum_fr1_rpy, 240 frames (240 colour, 240 depth listed), 640x480, ground truth for 240)"
-  method: "slamadapt dse: sampler refine, budget 24 (shard 0/1), seed 1, drop rates keep_every [1, 2, 3, 4, 6, 8], objectives ate,energy (time = cpu time per frame), MS bound max of intensity_kl/depth_kl, energy modelled as CPU-seconds x 2 W"
-  date: "2026-12-13T02:10:01Z"
-  command: "slamadapt dse --space tum_space.yaml --source tum:/work/shared/data/tum_fr1_rpy --budget 24 --sampler refine --seed 1 --objectives ate,energy --workers 2 --shard 0/1 --bound-statistic max --bound-intensity intensity_kl --cpu-power-w 2 --time-clock cpu --out tum_refine_e"
+  dataset: "tum:../shared/data/tum_fr1_rpy (TUM RGB-D folder ../shared/data/tum_fr1_rpy, 240 frames (240 colour, 240 depth listed), 640x480, ground truth for 240)"
+  method: "slamadapt dse: sampler random, budget 32 (shard 0/1), seed 1, drop rates keep_every [2, 3], the runtime's gate budget at keep fraction 1/k, objectives ate,energy (time = cpu time per frame), MS bound from 1 s windows: the 0.9 quantile over the windows tracked (RPE <= 0.05 m and 5 deg, no loss) of the largest raw statistic at stride kept of intensity_kl/depth_kl, energy modelled as CPU-seconds x 2 W"
+  date: "2026-12-17T13:50:48Z"
+  command: "slamadapt dse --space profiles/shipped/spaces/tum_fr1_rpy_gated.yaml --source tum:../shared/data/tum_fr1_rpy --budget 32 --sampler random --seed 1 --objectives ate,energy --workers 1 --shard 0/1 --bound-statistic window --bound-intensity intensity_kl --window-statistic raw --window-stride kept --bound-quantile 0.9 --window-target-m 0.05 --window-target-deg 5 --window-s 1 --cpu-power-w 2 --time-clock cpu --out /tmp/hb/tum_gated2"
 divergence:
   intensity: "intensity_kl"
   depth: "depth_kl"
-  statistic: "max"
+  stride: "kept"
+  statistic: "raw"
+  bound: {window_s: 1.0, quantile: 0.9}
 objectives: ["ate_m", "energy_j_per_frame"]
 profiles:
-  - name: "dse20-k4"
+  - name: "dse6-k3"
     params:
       bilateral_filter: true
       compute_size_ratio: 4
       degraded_inlier_ratio: 0.3
       depth_cutoff: 4.0
       icp_distance_threshold: 0.1
-      icp_iterations_l0: 10
-      icp_iterations_l1: 4
-      icp_iterations_l2: 3
-      icp_rgb_weight: 10.0
-      icp_threshold: 1e-05
-      integration_rate: 1
-      lost_frames_before_restart: 5
-      lost_inlier_ratio: 0.1
-      max_pose_jump: 0.15
-      max_pose_jump_deg: 20.0
-      max_weight: 64
-      mu: 0.04
-      photometric: false
-      threads: 1
-      tracking_rate: 1
-      volume_resolution: 64
-      volume_shift: true
-      volume_size: 4.0
-    ms_bound: {intensity: 1.3512604545817126, depth: 0.2675091624977748}
-    metrics:
-      ate_m: 0.04091672997540843
-      time_per_frame_ms: 10.68338396666467
-      memory_mb: 3.27734375
-      energy_j_per_frame: 0.005348607625000075
-  - name: "dse22-k4"
-    params:
-      bilateral_filter: true
-      compute_size_ratio: 4
-      degraded_inlier_ratio: 0.3
-      depth_cutoff: 4.0
-      icp_distance_threshold: 0.1
-      icp_iterations_l0: 9
-      icp_iterations_l1: 4
-      icp_iterations_l2: 3
-      icp_rgb_weight: 10.0
-      icp_threshold: 1e-05
-      integration_rate: 1
-      lost_frames_before_restart: 5
-      lost_inlier_ratio: 0.1
-      max_pose_jump: 0.15
-      max_pose_jump_deg: 20.0
-      max_weight: 64
-      mu: 0.04
-      photometric: false
-      threads: 1
-      tracking_rate: 1
-      volume_resolution: 64
-      volume_shift: true
-      volume_size: 4.0
-    ms_bound: {intensity: 1.3512604545817126, depth: 0.2675091624977748}
-    metrics:
-      ate_m: 0.040883873526866246
-      time_per_frame_ms: 12.154767783332924
-      memory_mb: 3.28125
-      energy_j_per_frame: 0.006086841066666556
-  - name: "dse23-k1"
-    params:
-      bilateral_filter: true
-      compute_size_ratio: 4
-      degraded_inlier_ratio: 0.3
-      depth_cutoff: 4.0
-      icp_distance_threshold: 0.1
-      icp_iterations_l0: 8
-      icp_iterations_l1: 4
+      icp_iterations_l0: 3
+      icp_iterations_l1: 1
       icp_iterations_l2: 4
       icp_rgb_weight: 10.0
       icp_threshold: 1e-05
@@ -91,28 +31,125 @@ profiles:
       max_pose_jump: 0.15
       max_pose_jump_deg: 20.0
       max_weight: 64
-      mu: 0.024571678605201038
+      mu: 0.024434283742803875
       photometric: true
       threads: 1
       tracking_rate: 1
-      volume_resolution: 256
+      volume_resolution: 64
       volume_shift: true
       volume_size: 4.0
-    ms_bound: {intensity: 1.2684551548943181, depth: 0.03413647613156412}
+    keep_fraction: 0.3333333333333333
+    ms_bound: {intensity: 0.24220229912619384, depth: 0.04525853895114329}
     metrics:
-      ate_m: 0.026300692834467336
-      time_per_frame_ms: 31.168926966666486
-      memory_mb: 66.1328125
-      energy_j_per_frame: 0.06302497169166668
-  - name: "dse14-k1"
+      ate_m: 0.1302360092636345
+      time_per_frame_ms: 9.131849487179485
+      memory_mb: 18.3125
+      energy_j_per_frame: 0.009042988383333277
+  - name: "dse3-k2"
     params:
       bilateral_filter: true
       compute_size_ratio: 4
       degraded_inlier_ratio: 0.3
       depth_cutoff: 4.0
       icp_distance_threshold: 0.1
-      icp_iterations_l0: 10
+      icp_iterations_l0: 9
+      icp_iterations_l1: 3
+      icp_iterations_l2: 4
+      icp_rgb_weight: 10.0
+      icp_threshold: 1e-05
+      integration_rate: 3
+      lost_frames_before_restart: 5
+      lost_inlier_ratio: 0.1
+      max_pose_jump: 0.15
+      max_pose_jump_deg: 20.0
+      max_weight: 64
+      mu: 0.061548278639636037
+      photometric: true
+      threads: 1
+      tracking_rate: 1
+      volume_resolution: 64
+      volume_shift: true
+      volume_size: 4.0
+    keep_fraction: 0.5
+    ms_bound: {intensity: 0.23498044180322086, depth: 0.03624363271207098}
+    metrics:
+      ate_m: 0.02928940780520766
+      time_per_frame_ms: 13.90923385714286
+      memory_mb: 18.1875
+      energy_j_per_frame: 0.02183532517499997
+  - name: "dse22-k3"
+    params:
+      bilateral_filter: true
+      compute_size_ratio: 4
+      degraded_inlier_ratio: 0.3
+      depth_cutoff: 4.0
+      icp_distance_threshold: 0.1
+      icp_iterations_l0: 7
       icp_iterations_l1: 4
+      icp_iterations_l2: 4
+      icp_rgb_weight: 10.0
+      icp_threshold: 1e-05
+      integration_rate: 3
+      lost_frames_before_restart: 5
+      lost_inlier_ratio: 0.1
+      max_pose_jump: 0.15
+      max_pose_jump_deg: 20.0
+      max_weight: 64
+      mu: 0.03751990852454913
+      photometric: false
+      threads: 1
+      tracking_rate: 1
+      volume_resolution: 64
+      volume_shift: true
+      volume_size: 4.0
+    keep_fraction: 0.3333333333333333
+    ms_bound: {intensity: 1.0983818006956314, depth: 0.12339026299705447}
+    metrics:
+      ate_m: 0.08190210625549683
+      time_per_frame_ms: 15.042501884615385
+      memory_mb: 17.9921875
+      energy_j_per_frame: 0.014861047258333334
+  - name: "dse19-k3"
+    params:
+      bilateral_filter: true
+      compute_size_ratio: 4
+      degraded_inlier_ratio: 0.3
+      depth_cutoff: 4.0
+      icp_distance_threshold: 0.1
+      icp_iterations_l0: 6
+      icp_iterations_l1: 2
+      icp_iterations_l2: 3
+      icp_rgb_weight: 10.0
+      icp_threshold: 1e-05
+      integration_rate: 3
+      lost_frames_before_restart: 5
+      lost_inlier_ratio: 0.1
+      max_pose_jump: 0.15
+      max_pose_jump_deg: 20.0
+      max_weight: 64
+      mu: 0.0857334455855324
+      photometric: false
+      threads: 1
+      tracking_rate: 1
+      volume_resolution: 128
+      volume_shift: true
+      volume_size: 4.0
+    keep_fraction: 0.3333333333333333
+    ms_bound: {intensity: 0.24220229912619384, depth: 0.04525853895114329}
+    metrics:
+      ate_m: 0.050575321345685306
+      time_per_frame_ms: 15.808762653846152
+      memory_mb: 18.3203125
+      energy_j_per_frame: 0.016079087699999897
+  - name: "dse11-k3"
+    params:
+      bilateral_filter: true
+      compute_size_ratio: 4
+      degraded_inlier_ratio: 0.3
+      depth_cutoff: 4.0
+      icp_distance_threshold: 0.1
+      icp_iterations_l0: 8
+      icp_iterations_l1: 2
       icp_iterations_l2: 4
       icp_rgb_weight: 10.0
       icp_threshold: 1e-05
@@ -122,47 +159,49 @@ profiles:
       max_pose_jump: 0.15
       max_pose_jump_deg: 20.0
       max_weight: 64
-      mu: 0.04
-      photometric: true
+      mu: 0.026033789739737367
+      photometric: false
       threads: 1
       tracking_rate: 1
-      volume_resolution: 256
+      volume_resolution: 64
       volume_shift: true
       volume_size: 4.0
-    ms_bound: {intensity: 1.2684551548943181, depth: 0.03413647613156412}
+    keep_fraction: 0.3333333333333333
+    ms_bound: {intensity: 0.45758237505077926, depth: 0.06714075405671327}
     metrics:
-      ate_m: 0.025789944868211578
-      time_per_frame_ms: 47.00578687083339
-      memory_mb: 66.13671875
-      energy_j_per_frame: 0.09431096010833334
-  - name: "dse0-k1"
+      ate_m: 0.038952672014429306
+      time_per_frame_ms: 16.246798846153844
+      memory_mb: 21.3125
+      energy_j_per_frame: 0.01842056139999997
+  - name: "dse14-k2"
     params:
       bilateral_filter: true
       compute_size_ratio: 2
       degraded_inlier_ratio: 0.3
       depth_cutoff: 4.0
       icp_distance_threshold: 0.1
-      icp_iterations_l0: 10
+      icp_iterations_l0: 8
       icp_iterations_l1: 5
-      icp_iterations_l2: 4
+      icp_iterations_l2: 3
       icp_rgb_weight: 10.0
       icp_threshold: 1e-05
-      integration_rate: 1
+      integration_rate: 3
       lost_frames_before_restart: 5
       lost_inlier_ratio: 0.1
       max_pose_jump: 0.15
       max_pose_jump_deg: 20.0
       max_weight: 64
-      mu: 0.04
+      mu: 0.028379435178167538
       photometric: true
       threads: 1
       tracking_rate: 1
-      volume_resolution: 256
+      volume_resolution: 64
       volume_shift: true
       volume_size: 4.0
-    ms_bound: {intensity: 1.2684551548943181, depth: 0.03413647613156412}
+    keep_fraction: 0.5
+    ms_bound: {intensity: 0.23498044180322086, depth: 0.03624363271207098}
     metrics:
-      ate_m: 0.024142592153477468
-      time_per_frame_ms: 104.21775083749999
-      memory_mb: 73.17578125
-      energy_j_per_frame: 0.20929699969166665
+      ate_m: 0.026315052472071682
+      time_per_frame_ms: 76.58939834453781
+      memory_mb: 27.97265625
+      energy_j_per_frame: 0.10146824014166664

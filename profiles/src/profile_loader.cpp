@@ -24,7 +24,10 @@ std::vector<fs::path> shipped_profile_dirs() {
   return dirs;
 }
 
-int provenance_match(const std::string& dataset, const std::string& source) {
+int provenance_match(const std::string& dataset, const std::string& source_text) {
+  // A playlist matches as its first part does ("concat:tum:A,tum:B" as "tum:A").
+  std::string source = source_text;
+  if (source.rfind("concat:", 0) == 0) source = source.substr(7, source.find(',') - 7);
   const std::string scheme = source.substr(0, source.find(':') + 1);
   if (scheme.empty() || dataset.compare(0, scheme.size(), scheme) != 0) return 0;
   const std::string target = source.substr(0, source.find_first_of("?/", scheme.size()));

@@ -36,7 +36,8 @@ using profiles::DseError;
 struct OutputArgs {
   std::string objectives = "ate,time";
   std::string bound_statistic = "window";
-  std::string window_statistic = policies::StatisticSpec{}.name();
+  // Chosen by measurement: raw ranks window error best on fr1_rpy (docs/results-switching.md).
+  std::string window_statistic = "raw";
   std::string window_stride = "kept";
   double bound_quantile = 0.9;
   double window_s = 1.0;
@@ -390,6 +391,7 @@ void add_dse_command(CLI::App& app) {
     std::string results;
     std::string out;
     std::string dataset = "unknown";
+    std::string made_by;
     OutputArgs output;
   };
   auto r = std::make_shared<ReportArgs>();
@@ -398,6 +400,9 @@ void add_dse_command(CLI::App& app) {
   report->add_option("--results", r->results, "results file (samples.csv or a merge)")->required();
   report->add_option("-o,--out", r->out, "output folder")->required();
   report->add_option("--dataset", r->dataset, "dataset description for the provenance");
+  report->add_option("--made-by", r->made_by,
+                     "how the results file was made (e.g. the slamadapt dse command), for the "
+                     "provenance");
   add_output_options(report, r->output);
   report->callback([r] {
     const auto pipeline = slam::make_pipeline(r->output.pipeline);
@@ -407,11 +412,15 @@ void add_dse_command(CLI::App& app) {
     profiles::Provenance provenance;
     provenance.dataset = r->dataset;
     provenance.method = "slamadapt dse-report of " + r->results + " (" +
-                        std::to_string(records.size()) + " samples)";
+                        std::to_string(records.size()) + " samples" +
+                        (r->made_by.empty() ? std::string() : ", made by: " + r->made_by) + ")";
     provenance.date = utc_now();
     provenance.command = "slamadapt dse-report --results " + r->results + " --out " + r->out +
                          " --objectives " + r->output.objectives + " --bound-statistic " +
-                         r->output.bound_statistic + " --dataset '" + r->dataset + "'";
+                         r->output.bound_statistic + " --bound-intensity " +
+                         r->output.bound_intensity + " --window-statistic " +
+                         r->output.window_statistic + " --window-stride " +
+                         r->output.window_stride + " --dataset '" + r->dataset + "'";
     write_outputs(records, r->output, provenance, r->out, descriptions);
   });
 

@@ -184,6 +184,25 @@ profiles:
                                          file.string()};
   const Result ok = run_program(base, dir);
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  // A file in another statistic and stride is taken as it is when the run does not say otherwise.
+  {
+    std::string raw = slurp(file);
+    const std::string window = "stride: kept, statistic: window_quantile,\n             window_frames: 5, quantile: 0.75,";
+    ASSERT_NE(raw.find(window), std::string::npos);
+    raw.replace(raw.find(window), window.size(), "stride: consecutive, statistic: raw,");
+    std::ofstream(dir / "raw-bounds.yaml") << raw;
+    std::vector<std::string> args = base;
+    args.back() = (dir / "raw-bounds.yaml").string();
+    const Result adopted = run_program(args, dir);
+    EXPECT_EQ(adopted.exit_code, 0) << adopted.err;
+    args.insert(args.end(), {"--switch-stride", "kept"});
+    const Result told = run_program(args, dir);
+    EXPECT_NE(told.exit_code, 0);
+    EXPECT_NE(told.err.find("stride consecutive, statistic raw; this run compares "
+                            "intensity_kl/depth_kl, stride kept, statistic raw (stride differ)"),
+              std::string::npos)
+        << told.err;
+  }
   struct Case {
     std::vector<std::string> extra;
     std::string run_side;

@@ -152,7 +152,9 @@ std::string window_number(double x) {
 // The strides and statistics of a windows column "windows:kept+consecutive:raw|q0.5w3|...".
 void window_layout(const std::string& column, std::vector<policies::DivergenceStride>& strides,
                    std::vector<policies::StatisticSpec>& stats) {
-  const std::vector<std::string> parts = split_on(column, ':');
+  std::vector<std::string> parts = split_on(column, ':');
+  // "windows:STATS" (results written before the stride was recorded) holds stride kept only.
+  if (parts.size() == 2) parts.insert(parts.begin() + 1, "kept");
   if (parts.size() != 3) throw DseError("column " + column + ": expected windows:STRIDES:STATS");
   for (const std::string& t : split_on(parts[1], '+')) {
     const auto stride = policies::parse_divergence_stride(t);

@@ -356,6 +356,7 @@ std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
   j["time"] = {{"stream_s", s.stream_duration_s},
                {"wall_s", s.wall_duration_s},
                {"slam_ms_per_frame", stats_json(s.slam_ms)},
+               {"slam_cpu_ms_per_frame", stats_json(s.slam_cpu_ms)},
                {"gate_work_ms", stats_json(s.gate_work_ms)},
                {"decision_latency_ms", stats_json(s.decision_latency_ms)},
                {"pose_latency_ms", stats_json(s.pose_latency_ms)}};

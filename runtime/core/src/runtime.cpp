@@ -235,6 +235,7 @@ class Runtime::Impl {
     s.stream_duration_s = gate_.have_frames() ? gate_.last_t_s() - gate_.first_t_s() : 0.0;
     s.wall_duration_s = detail::ms_between(start_wall_ns_, detail::steady_ns()) * 1e-3;
     s.slam_ms = slam_.slam_ms();
+    s.slam_cpu_ms = slam_.slam_cpu_ms();
     s.gate_work_ms = gate_.gate_work_ms();
     s.decision_latency_ms = gate_.decision_latency_ms();
     s.pose_latency_ms = slam_.pose_latency_ms();

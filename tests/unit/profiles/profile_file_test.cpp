@@ -527,3 +527,24 @@ TEST(DivergenceMismatch, NamesBothWhenMeasureStrideOrStatisticDiffer) {
 
 }  // namespace
 }  // namespace slamadapt::profiles
+
+#include "slamadapt/profiles/profile_loader.hpp"
+
+namespace slamadapt::profiles {
+namespace {
+
+TEST(ProfileLoader, APlaylistMatchesAsItsFirstPart) {
+  const std::string tum = "tum:/work/shared/data/tum_fr1_rpy (TUM RGB-D folder ...)";
+  for (const std::string first : {"tum:/work/shared/data/tum_fr1_rpy", "synthetic:handheld"}) {
+    std::string playlist = "concat:";
+    playlist.append(first).append(",tum:/x/tum_fr1_rpy_b");
+    EXPECT_EQ(provenance_match(tum, playlist),
+              provenance_match(tum, first))
+        << first;
+  }
+  EXPECT_GT(provenance_match(tum, "concat:tum:/a,tum:/b"), 0);
+  EXPECT_EQ(provenance_match("synthetic:handheld", "concat:tum:/a,tum:/b"), 0);
+}
+
+}  // namespace
+}  // namespace slamadapt::profiles

@@ -33,7 +33,8 @@ struct LoadedProfiles {
 [[nodiscard]] std::vector<std::filesystem::path> shipped_profile_dirs();
 
 /// 2 when a profile file measured on `dataset` suits `source` exactly ("synthetic:handheld" for
-/// "synthetic:handheld?frames=90"), 1 for the same scheme ("tum:"), 0 otherwise.
+/// "synthetic:handheld?frames=90"), 1 for the same scheme ("tum:"), 0 otherwise. A playlist
+/// ("concat:tum:A,tum:B") matches as its first part.
 [[nodiscard]] int provenance_match(const std::string& dataset, const std::string& source);
 
 /// `spec`: "none" (no profiles), a profile file (loaded or ProfileFileError with every problem),

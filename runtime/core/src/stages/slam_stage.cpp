@@ -237,6 +237,7 @@ void SlamStage::process_one(const SlamEntry& entry) {
     p.T_world_cam_gt = *frame.T_world_cam_gt;
   }
   slam_hist_->add(p.slam_ms);
+  slam_cpu_hist_->add(p.slam_cpu_ms);
   pose_hist_->add(p.pose_latency_ms);
 
   const policies::ProfileMetrics& m = profiles_.profiles[current].metrics;

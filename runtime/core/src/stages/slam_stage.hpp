@@ -75,6 +75,7 @@ class SlamStage {
     return frames_per_profile_;
   }
   [[nodiscard]] LatencyStats slam_ms() const { return slam_hist_->stats(); }
+  [[nodiscard]] LatencyStats slam_cpu_ms() const { return slam_cpu_hist_->stats(); }
   [[nodiscard]] LatencyStats pose_latency_ms() const { return pose_hist_->stats(); }
 
  private:
@@ -108,6 +109,7 @@ class SlamStage {
   std::atomic<bool> run_stopped_{false};
   std::vector<std::uint64_t> frames_per_profile_;
   std::unique_ptr<LatencyHistogram> slam_hist_, pose_hist_;
+  std::unique_ptr<LatencyHistogram> slam_cpu_hist_ = std::make_unique<LatencyHistogram>();
 
   // SLAM thread -> gate thread.
   std::mutex energy_mutex_;

@@ -204,6 +204,7 @@ struct RunSummary {
   double stream_duration_s = 0.0;   ///< last minus first frame time
   double wall_duration_s = 0.0;     ///< start() to stop()
   LatencyStats slam_ms;             ///< Pipeline::process per processed frame
+  LatencyStats slam_cpu_ms;         ///< the SLAM thread's CPU time in it (FramePose::slam_cpu_ms)
   LatencyStats gate_work_ms;        ///< divergence + decision per gated frame (the runtime's work)
   LatencyStats decision_latency_ms; ///< push() to decision
   LatencyStats pose_latency_ms;     ///< push() to pose, processed frames
