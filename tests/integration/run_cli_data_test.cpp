@@ -64,6 +64,11 @@ TEST(RunCli, ShippedProfilesMeasuredOnTheSameKindOfDataAreChosen) {
             std::string::npos);
   EXPECT_NE(profiles_file("synthetic:handheld?frames=3", "syn").find("kinfu-synthetic-handheld.yaml"),
             std::string::npos);
+  // A playlist of the two fr1_rpy folders is matched as its first part (issue 14's stream).
+  std::string playlist = "concat:tum:";
+  playlist.append(slamadapt::test::data_path("tum_fr1_rpy").string()).append(",tum:");
+  playlist.append(slamadapt::test::data_path("tum_fr1_rpy").string());
+  EXPECT_NE(profiles_file(playlist, "concat").find("kinfu-tum-fr1_rpy.yaml"), std::string::npos);
 }
 
 TEST(RunCli, WritesConsistentOutputsOnRealFrames) {
