@@ -36,7 +36,14 @@ using profiles::DseError;
 
 struct OutputArgs {
   std::string objectives = "ate,time";
-  std::string bound_statistic = "max";
+  std::string bound_statistic = "window";
+  // Chosen by measurement: raw ranks window error best on fr1_rpy (docs/results-switching.md).
+  std::string window_statistic = "raw";
+  std::string window_stride = "kept";
+  double bound_quantile = 0.9;
+  double window_s = 1.0;
+  double window_target_m = profiles::WindowTarget{}.max_rpe_m;
+  double window_target_deg = profiles::WindowTarget{}.max_rpe_deg;
   std::string bound_intensity = "intensity_kl";
   std::string bound_depth = "depth_kl";
   std::string pipeline = std::string(slam::kDefaultPipeline);
@@ -90,6 +97,27 @@ std::vector<std::string> measures_in(const std::vector<profiles::SampleRecord>& 
 }
 
 /// Front (profile file), plots and report from the records.
+policies::StatisticSpec window_spec(const OutputArgs& args) {
+  const auto spec = policies::StatisticSpec::parse(args.window_statistic);
+  if (!spec) {
+    throw DseError("--window-statistic '" + args.window_statistic +
+                   "': expected raw or qQwN (quantile Q of the last N kept frames), e.g. q0.75w5");
+  }
+  return *spec;
+}
+
+policies::DivergenceStride window_stride(const OutputArgs& args) {
+  const auto stride = policies::parse_divergence_stride(args.window_stride);
+  if (!stride) {
+    throw DseError("--window-stride '" + args.window_stride + "': expected kept or consecutive");
+  }
+  return *stride;
+}
+
+profiles::WindowTarget window_target(const OutputArgs& args) {
+  return profiles::WindowTarget{args.window_target_m, args.window_target_deg};
+}
+
 void write_outputs(const std::vector<profiles::SampleRecord>& records, const OutputArgs& args,
                    const profiles::Provenance& provenance, const fs::path& out,
                    const std::vector<slam::ParamDescription>& descriptions) {
@@ -100,7 +128,9 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   std::erase_if(measures, [&](const std::string& m) {
     return std::find(present.begin(), present.end(), m) == present.end();
   });
-  const std::string report = runtime::dse_report(records, objectives, measures);
+  const std::string report = runtime::dse_report(records, objectives, measures) +
+                             runtime::dse_window_report(records, measures, window_target(args),
+                                                        args.window_s);
   write_text(out / "report.md", report);
   std::cout << report;
   runtime::plot_ate_vs_time(records, objectives, (out / "fig6_ate_vs_time.png").string(),
@@ -119,6 +149,11 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   front.statistic = args.bound_statistic;
   front.intensity_measure = args.bound_intensity;
   front.depth_measure = args.bound_depth;
+  front.window_statistic = window_spec(args);
+  front.stride = window_stride(args);
+  front.bound_quantile = args.bound_quantile;
+  front.window_s = args.window_s;
+  front.target = window_target(args);
   front.provenance = provenance;
   bool any_ok = false;
   for (const auto& r : records) any_ok = any_ok || r.ok;
@@ -145,7 +180,14 @@ std::string canonical_command(const DseArgs& a) {
     << a.output.objectives << " --workers " << a.workers << " --shard " << a.shard;
   if (a.max_frames > 0) c << " --max-frames " << a.max_frames;
   c << " --bound-statistic " << a.output.bound_statistic << " --bound-intensity "
-    << a.output.bound_intensity << " --cpu-power-w " << a.cpu_power_w << " --time-clock "
+    << a.output.bound_intensity;
+  if (a.output.bound_statistic == "window") {
+    c << " --window-statistic " << a.output.window_statistic << " --window-stride "
+      << a.output.window_stride << " --bound-quantile "
+      << a.output.bound_quantile << " --window-target-m " << a.output.window_target_m
+      << " --window-target-deg " << a.output.window_target_deg;
+  }
+  c << " --window-s " << a.output.window_s << " --cpu-power-w " << a.cpu_power_w << " --time-clock "
     << a.time_clock << " --out " << a.out;
   return c.str();
 }
@@ -183,6 +225,11 @@ void run_dse_command(const DseArgs& a) {
   profiles::FrontOptions probe;
   probe.pipeline = a.output.pipeline;
   probe.statistic = a.output.bound_statistic;
+  probe.window_statistic = window_spec(a.output);
+  probe.stride = window_stride(a.output);
+  probe.bound_quantile = a.output.bound_quantile;
+  probe.window_s = a.output.window_s;
+  probe.target = window_target(a.output);
   probe.validate();
   const std::vector<std::string> measures = runtime::dse_measure_names(options.run.divergence);
   for (const std::string& m : {a.output.bound_intensity, a.output.bound_depth}) {
@@ -194,6 +241,9 @@ void run_dse_command(const DseArgs& a) {
   const auto descriptions = pipeline->describe_params();
   const profiles::ParamSpace space =
       profiles::load_param_space(a.space, descriptions, pipeline->name());
+  options.run.gate = space.gate;
+  options.run.window_s = a.output.window_s;
+  options.validate();
   // The dataset must open and give a frame (with ground truth when ATE is an objective).
   runtime::SourceOptions source_options;
   source_options.load_colour = false;
@@ -234,10 +284,20 @@ void run_dse_command(const DseArgs& a) {
   for (std::size_t i = 0; i < space.keep_every.size(); ++i) {
     method << (i ? ", " : "") << space.keep_every[i];
   }
-  method << "], objectives " << a.output.objectives << " (time = " << a.time_clock
-         << " time per frame)" << ", MS bound " << a.output.bound_statistic
-         << " of " << a.output.bound_intensity << "/" << a.output.bound_depth
-         << ", energy ";
+  method << "], "
+         << (space.gate.empty() ? std::string("fixed-rate dropping")
+                                : "the runtime's gate " + space.gate + " at keep fraction 1/k")
+         << ", objectives " << a.output.objectives << " (time = " << a.time_clock
+         << " time per frame)" << ", MS bound ";
+  if (a.output.bound_statistic == "window") {
+    method << "from " << a.output.window_s << " s windows: the " << a.output.bound_quantile
+           << " quantile over the windows tracked (RPE <= " << a.output.window_target_m
+           << " m and " << a.output.window_target_deg << " deg, no loss) of the largest "
+           << a.output.window_statistic << " statistic at stride " << a.output.window_stride;
+  } else {
+    method << a.output.bound_statistic;
+  }
+  method << " of " << a.output.bound_intensity << "/" << a.output.bound_depth << ", energy ";
   // The workers run on this machine: what this process can read, they can.
   std::string why_modelled;
   const bool rapl = runtime::RaplEnergyMeter::open(runtime::kPowercapRoot, &why_modelled) != nullptr;
@@ -258,8 +318,27 @@ void add_output_options(CLI::App* cmd, OutputArgs& o) {
   cmd->add_option("--objectives", o.objectives, "minimised: any of ate,time,memory,energy")
       ->default_val("ate,time");
   cmd->add_option("--bound-statistic", o.bound_statistic,
-                  "statistic of the stream's divergence used as MS bound: max|mean|p50|p95|p99")
-      ->default_val("max");
+                  "MS bound: window (a quantile over the short windows a sample tracked, in the "
+                  "switcher's statistic) or a whole-stream max|mean|p50|p95|p99")
+      ->default_val("window");
+  cmd->add_option("--window-statistic", o.window_statistic,
+                  "window bounds: the run-time statistic, raw or qQwN (must be the run's "
+                  "--switch-statistic/--switch-quantile/--switch-window)")
+      ->default_val(o.window_statistic);
+  cmd->add_option("--window-stride", o.window_stride,
+                  "window bounds: kept (each kept frame against the previous kept one) or "
+                  "consecutive (against the input frame before it); must be the run's "
+                  "--switch-stride")
+      ->default_val(o.window_stride);
+  add_number(cmd, "--bound-quantile", o.bound_quantile, NumberRule{0.0, 1.0, true},
+             "window bounds: quantile over the tracked windows");
+  add_number(cmd, "--window-s", o.window_s, NumberRule::positive(),
+             "window length, s of stream time (dse: how the samples are cut; dse-report: what "
+             "they were cut at)");
+  add_number(cmd, "--window-target-m", o.window_target_m, NumberRule::positive(),
+             "a window is tracked when no frame is lost and its RPE is within this (m)...");
+  add_number(cmd, "--window-target-deg", o.window_target_deg, NumberRule::positive(),
+             "...and this (deg)");
   cmd->add_option("--bound-intensity", o.bound_intensity,
                   "intensity measure of the MS bound: intensity_kl|emd|windowed|exposure")
       ->default_val("intensity_kl");
@@ -322,6 +401,7 @@ void add_dse_command(CLI::App& app) {
     std::string results;
     std::string out;
     std::string dataset = "unknown";
+    std::string made_by;
     OutputArgs output;
   };
   auto r = std::make_shared<ReportArgs>();
@@ -330,6 +410,9 @@ void add_dse_command(CLI::App& app) {
   report->add_option("--results", r->results, "results file (samples.csv or a merge)")->required();
   report->add_option("-o,--out", r->out, "output folder")->required();
   report->add_option("--dataset", r->dataset, "dataset description for the provenance");
+  report->add_option("--made-by", r->made_by,
+                     "how the results file was made (e.g. the slamadapt dse command), for the "
+                     "provenance");
   add_output_options(report, r->output);
   report->callback([r] {
     const auto pipeline = slam::make_pipeline(r->output.pipeline);
@@ -339,11 +422,15 @@ void add_dse_command(CLI::App& app) {
     profiles::Provenance provenance;
     provenance.dataset = r->dataset;
     provenance.method = "slamadapt dse-report of " + r->results + " (" +
-                        std::to_string(records.size()) + " samples)";
+                        std::to_string(records.size()) + " samples" +
+                        (r->made_by.empty() ? std::string() : ", made by: " + r->made_by) + ")";
     provenance.date = utc_now();
     provenance.command = "slamadapt dse-report --results " + r->results + " --out " + r->out +
                          " --objectives " + r->output.objectives + " --bound-statistic " +
-                         r->output.bound_statistic + " --dataset '" + r->dataset + "'";
+                         r->output.bound_statistic + " --bound-intensity " +
+                         r->output.bound_intensity + " --window-statistic " +
+                         r->output.window_statistic + " --window-stride " +
+                         r->output.window_stride + " --dataset '" + r->dataset + "'";
     write_outputs(records, r->output, provenance, r->out, descriptions);
   });
 
@@ -392,6 +479,8 @@ void add_dse_command(CLI::App& app) {
     double cpu_power_w = 2.0;
     double max_lost_fraction = 0.5;
     std::string time_clock = "cpu";
+    std::string gate;
+    double window_s = 1.0;
   };
   auto w = std::make_shared<WorkerArgs>();
   CLI::App* worker = app.add_subcommand("dse-worker", "internal: one DSE worker process");
@@ -402,6 +491,8 @@ void add_dse_command(CLI::App& app) {
   worker->add_option("--cpu-power-w", w->cpu_power_w);
   worker->add_option("--max-lost-fraction", w->max_lost_fraction);
   worker->add_option("--time-clock", w->time_clock);
+  worker->add_option("--gate", w->gate);
+  worker->add_option("--window-s", w->window_s);
   worker->callback([w] {
     runtime::SampleRunOptions options;
     options.pipeline = w->pipeline;
@@ -409,6 +500,8 @@ void add_dse_command(CLI::App& app) {
     options.max_lost_fraction = w->max_lost_fraction;
     options.time_clock = w->time_clock == "wall" ? runtime::SampleRunOptions::Clock::kWall
                                                  : runtime::SampleRunOptions::Clock::kCpu;
+    options.gate = w->gate;
+    options.window_s = w->window_s;
     std::optional<std::int64_t> max_frames;
     if (w->max_frames > 0) max_frames = w->max_frames;
     const int code = runtime::run_dse_worker(w->source, max_frames, options);

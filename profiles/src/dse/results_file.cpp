@@ -103,6 +103,134 @@ std::int64_t parse_int(const std::string& text, const std::string& column) {
   return v;
 }
 
+std::string window_column() {
+  std::string c = "windows:";
+  for (std::size_t i = 0; i < window_strides().size(); ++i) {
+    if (i > 0) c += '+';
+    c += policies::to_string(window_strides()[i]);
+  }
+  c += ':';
+  bool first = true;
+  for (const policies::StatisticSpec& spec : window_statistic_candidates()) {
+    if (!first) c += '|';
+    c += spec.name();
+    first = false;
+  }
+  return c;
+}
+
+// The measures of a header, in order (from its ms.<measure>.max columns).
+std::vector<std::string> header_measures(const std::vector<std::string>& header) {
+  std::vector<std::string> measures;
+  for (const std::string& c : header) {
+    if (c.rfind("ms.", 0) == 0 && c.size() > 7 && c.compare(c.size() - 4, 4, ".max") == 0) {
+      measures.push_back(c.substr(3, c.size() - 7));
+    }
+  }
+  return measures;
+}
+
+std::vector<std::string> split_on(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = text.find(separator, start);
+    parts.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return parts;
+}
+
+std::string window_number(double x) {
+  if (std::isnan(x)) return "nan";
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, result.ptr);
+}
+
+// The strides and statistics of a windows column "windows:kept+consecutive:raw|q0.5w3|...".
+void window_layout(const std::string& column, std::vector<policies::DivergenceStride>& strides,
+                   std::vector<policies::StatisticSpec>& stats) {
+  std::vector<std::string> parts = split_on(column, ':');
+  // "windows:STATS" (results written before the stride was recorded) holds stride kept only.
+  if (parts.size() == 2) parts.insert(parts.begin() + 1, "kept");
+  if (parts.size() != 3) throw DseError("column " + column + ": expected windows:STRIDES:STATS");
+  for (const std::string& t : split_on(parts[1], '+')) {
+    const auto stride = policies::parse_divergence_stride(t);
+    if (!stride) throw DseError("column " + column + ": unknown stride '" + t + "'");
+    strides.push_back(*stride);
+  }
+  for (const std::string& t : split_on(parts[2], '|')) {
+    const auto spec = policies::StatisticSpec::parse(t);
+    if (!spec) throw DseError("column " + column + ": unknown statistic '" + t + "'");
+    stats.push_back(*spec);
+  }
+}
+
+std::string format_windows(const SampleRecord& r, const std::vector<std::string>& measures,
+                           const std::string& column) {
+  std::vector<policies::DivergenceStride> strides;
+  std::vector<policies::StatisticSpec> stats;
+  window_layout(column, strides, stats);
+  std::string out;
+  for (std::size_t w = 0; w < r.windows.size(); ++w) {
+    const WindowRecord& win = r.windows[w];
+    if (w > 0) out += ';';
+    out.append(window_number(win.t_begin_s)).append(" ").append(std::to_string(win.frames_in));
+    out.append(" ").append(std::to_string(win.kept)).append(" ").append(std::to_string(win.lost));
+    out.append(" ").append(window_number(win.rpe_m)).append(" ").append(window_number(win.rpe_deg));
+    for (const auto stride : strides) {
+      for (const std::string& m : measures) {
+        for (const auto& st : stats) {
+          const auto it = win.statistic.find(window_statistic_key(m, stride, st));
+          out.append(" ").append(window_number(it == win.statistic.end() ? WindowRecord::kNaN
+                                                                           : it->second));
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<WindowRecord> parse_windows(const std::string& text, const std::string& column,
+                                        const std::vector<std::string>& measures) {
+  std::vector<WindowRecord> windows;
+  if (text.empty()) return windows;
+  std::vector<policies::DivergenceStride> strides;
+  std::vector<policies::StatisticSpec> stats;
+  window_layout(column, strides, stats);
+  const std::size_t expected = 6 + strides.size() * measures.size() * stats.size();
+  for (const std::string& part : split_on(text, ';')) {
+    std::vector<std::string> tokens;
+    for (const std::string& t : split_on(part, ' ')) tokens.push_back(t);
+    if (tokens.size() != expected) {
+      throw DseError("column " + column + ": a window has " + std::to_string(tokens.size()) +
+                     " numbers, expected " + std::to_string(expected));
+    }
+    auto number = [&](const std::string& t) {
+      return t == "nan" ? WindowRecord::kNaN : parse_double(t, column);
+    };
+    WindowRecord w;
+    w.t_begin_s = number(tokens[0]);
+    w.frames_in = parse_int(tokens[1], column);
+    w.kept = parse_int(tokens[2], column);
+    w.lost = parse_int(tokens[3], column);
+    w.rpe_m = number(tokens[4]);
+    w.rpe_deg = number(tokens[5]);
+    std::size_t k = 6;
+    for (const auto stride : strides) {
+      for (const std::string& m : measures) {
+        for (const auto& st : stats) {
+          w.statistic[window_statistic_key(m, stride, st)] = number(tokens[k++]);
+        }
+      }
+    }
+    windows.push_back(std::move(w));
+  }
+  return windows;
+}
+
 SampleRecord parse_row(const std::vector<std::string>& fields,
                        const std::vector<std::string>& header,
                        const std::vector<slam::ParamDescription>& descriptions) {
@@ -130,6 +258,8 @@ SampleRecord parse_row(const std::vector<std::string>& fields,
     else if (c == "frames_processed") r.frames_processed = parse_int(f, c);
     else if (c == "frames_lost") r.frames_lost = parse_int(f, c);
     else if (c == "wall_s") r.wall_s = parse_double(f, c);
+    else if (c == "keep_fraction") r.keep_fraction = parse_double(f, c);
+    else if (c.rfind("windows:", 0) == 0) r.windows = parse_windows(f, c, header_measures(header));
     else if (c.rfind("param.", 0) == 0) {
       const std::string name = c.substr(6);
       const auto d = std::find_if(descriptions.begin(), descriptions.end(),
@@ -177,6 +307,34 @@ std::vector<std::string> read_lines(const std::filesystem::path& path, std::stri
 
 }  // namespace
 
+std::string window_statistic_key(const std::string& measure, policies::DivergenceStride stride,
+                                 const policies::StatisticSpec& spec) {
+  std::string key = measure;
+  if (stride != policies::DivergenceStride::kKept) key.append("@").append(policies::to_string(stride));
+  return key.append("/").append(spec.name());
+}
+
+const std::vector<policies::DivergenceStride>& window_strides() {
+  static const std::vector<policies::DivergenceStride> strides = {
+      policies::DivergenceStride::kKept, policies::DivergenceStride::kConsecutive};
+  return strides;
+}
+
+const std::vector<policies::StatisticSpec>& window_statistic_candidates() {
+  static const std::vector<policies::StatisticSpec> candidates = [] {
+    using policies::DivergenceStatistic;
+    std::vector<policies::StatisticSpec> c;
+    c.push_back({DivergenceStatistic::kRaw, 1, 1.0});
+    for (const int w : {3, 5, 9}) {
+      for (const double q : {0.5, 0.75, 1.0}) {
+        c.push_back({DivergenceStatistic::kWindowQuantile, w, q});
+      }
+    }
+    return c;
+  }();
+  return candidates;
+}
+
 std::vector<std::string> results_header(const std::vector<slam::ParamDescription>& descriptions,
                                         const std::vector<std::string>& measures) {
   std::vector<std::string> header = fixed_columns();
@@ -184,6 +342,8 @@ std::vector<std::string> results_header(const std::vector<slam::ParamDescription
   for (const std::string& m : measures) {
     for (const std::string& s : ms_stats()) header.push_back("ms." + m + "." + s);
   }
+  header.emplace_back("keep_fraction");
+  header.push_back(window_column());
   return header;
 }
 
@@ -208,7 +368,10 @@ std::string format_results_row(const SampleRecord& r, const std::vector<std::str
     else if (c == "frames_processed") f = std::to_string(r.frames_processed);
     else if (c == "frames_lost") f = std::to_string(r.frames_lost);
     else if (c == "wall_s") f = format_double(r.wall_s);
-    else if (c.rfind("param.", 0) == 0) {
+    else if (c == "keep_fraction") f = format_double(r.keep_fraction);
+    else if (c.rfind("windows:", 0) == 0) {
+      f = format_windows(r, header_measures(header), c);
+    } else if (c.rfind("param.", 0) == 0) {
       const auto it = r.point.params.find(c.substr(6));
       if (it != r.point.params.end()) f = format_value(it->second);
     } else if (c.rfind("ms.", 0) == 0) {

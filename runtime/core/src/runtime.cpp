@@ -89,6 +89,15 @@ policies::GateOptions default_gate_options() {
   return o;
 }
 
+profiles::RunDivergence run_divergence(const RuntimeOptions& options) {
+  profiles::RunDivergence run;
+  run.intensity = std::string(to_string(options.intensity_measure));
+  run.depth = std::string(to_string(Measure::kDepthKl));
+  run.stride = options.switcher_stride;
+  run.statistic = options.switcher.statistic_spec();
+  return run;
+}
+
 void RuntimeOptions::validate() const {
   std::ostringstream problems;
   auto rule = [&](bool ok, const char* what) {
@@ -244,6 +253,7 @@ class Runtime::Impl {
     s.stream_duration_s = gate_.have_frames() ? gate_.last_t_s() - gate_.first_t_s() : 0.0;
     s.wall_duration_s = detail::ms_between(start_wall_ns_, detail::steady_ns()) * 1e-3;
     s.slam_ms = slam_.slam_ms();
+    s.slam_cpu_ms = slam_.slam_cpu_ms();
     s.gate_work_ms = gate_.gate_work_ms();
     s.decision_latency_ms = gate_.decision_latency_ms();
     s.pose_latency_ms = slam_.pose_latency_ms();
