@@ -38,7 +38,7 @@ case "$mode" in
       test_dds_bridge test_run_dds
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     ctest --preset asan-unit -j "$jobs" --timeout 300 \
-      -E '^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)$|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/)'
+      -E '^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)$|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/|BudgetGate\.PathSpendsTheBudgetWhereTheCameraMoves$)'
     ctest --preset asan -j "$jobs" --timeout 300 -L integration -R '^(RuntimeFaultsCli|DdsBridge|RunDds)[./]'
     ;;
   asan-all)

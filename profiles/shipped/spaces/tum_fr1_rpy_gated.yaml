@@ -14,4 +14,6 @@ params:
 fixed:
   threads: 1
 keep_every: [2, 3]
-gate: budget
+# budget:photometric is what `gate: budget` meant when the shipped file was made (the runtime's
+# default budget gate became budget:align@path later the same day; docs/results-gate.md).
+gate: budget:photometric
