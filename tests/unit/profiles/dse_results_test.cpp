@@ -245,7 +245,7 @@ TEST(DseFront, WindowFrontRecordsMeasureStrideStatisticAndKeepFractions) {
   FrontOptions options;
   options.pipeline = "kinfu";
   options.statistic = "window";
-  options.provenance = {"tum:fr1_rpy", "dse", "2026-12-17", "slamadapt dse ..."};
+  options.provenance = {"tum:fr1_rpy", "dse", "2026-12-17", "slamadapt dse ...", "modelled"};
   const ProfileFile file = front_profile_file(records, options);
   ASSERT_EQ(file.profiles.size(), 2u);
   EXPECT_EQ(file.profiles[0].ms_bound.intensity, 0.4);
