@@ -155,6 +155,8 @@ RuntimeOptions make_options(const RunArgs& a) {
                                 "budget[:MEASURES]), not '" + a.gate + "'");
   }
   if (a.keep_fraction) o.gate.budget.keep_fraction = *a.keep_fraction;
+  // A budget the user states wins over the profiles' own keep fractions.
+  if (budget_given) o.profile_keep_fractions = false;
   if (a.max_slam_fps) {
     if (a.keep_fraction) {
       throw std::invalid_argument("give --keep-fraction or --max-slam-fps, not both");
@@ -340,8 +342,17 @@ void run(RunArgs a) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
   // The bounds mean something only in the measure, stride and statistic they were measured in: a
-  // run takes the file's stride and statistic unless told otherwise, and is refused when told
-  // otherwise (or when its intensity measure is not the file's).
+  // run takes the file's intensity measure, stride and statistic unless told otherwise, and is
+  // refused when told otherwise.
+  if (a.intensity_measure.empty()) {
+    // The file's intensity measure, when it names one of ours, unless --intensity-measure says
+    // otherwise (e.g. the alternating scene's shipped file is in `align`).
+    const auto m = runtime::parse_measure(loaded.divergence.intensity);
+    if (m && *m != runtime::Measure::kDepthKl) {
+      options.intensity_measure = *m;
+      options.divergence.measures.add(*m);
+    }
+  }
   if (const auto spec = loaded.divergence.statistic_spec()) {
     if (a.statistic.empty()) options.switcher.statistic = spec->statistic;
     if (!a.switch_window) options.switcher.window_frames = spec->window_frames;
@@ -526,8 +537,8 @@ void run(RunArgs a) {
     runtime::PlotOptions po;
     po.title = a.source;
     po.events_jsonl = recorder->paths().events_jsonl;
-    if (!a.intensity_measure.empty() && a.intensity_measure != "intensity_kl") {
-      po.intensity_label = "delta_I: measure '" + a.intensity_measure +
+    if (const runtime::Measure m = rt.options().intensity_measure; m != runtime::Measure::kIntensityKl) {
+      po.intensity_label = "delta_I: measure '" + std::string(runtime::to_string(m)) +
                            "' against the last kept frame (its own units)";
     }
     write_errors = write_final_outputs(

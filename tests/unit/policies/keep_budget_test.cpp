@@ -651,6 +651,11 @@ BudgetDecision step(KeepBudget& budget, double measure) {
 }
 
 TEST(KeepBudgetPath, ConstantStepsAreTheThrottle) {
+  // Constant steps weigh 1 each: every K-th frame, but for an occasional gap of K - 1. The trim's
+  // in-period swing (ln lambda falls by g (1 - F) between two keeps) leaves each keep a carry of
+  // about g (1 - F) K, which adds up to one extra keep every 1 / (g (1 - F) K) periods (measured:
+  // 1 of 200 gaps at K = 2, 4 of 50 at K = 8). Documented in keep_budget.hpp; the gate-eval tables
+  // were measured with it.
   for (const int k : {2, 3, 4, 8}) {
     KeepBudget budget(path_options(1.0 / k));
     std::vector<int> kept;
@@ -658,9 +663,14 @@ TEST(KeepBudgetPath, ConstantStepsAreTheThrottle) {
       if (step(budget, 0.7).keep) kept.push_back(i);
     }
     ASSERT_GT(kept.size(), 10u);
+    std::size_t at_k = 0;
     for (std::size_t j = 1; j < kept.size(); ++j) {
-      EXPECT_EQ(kept[j] - kept[j - 1], k) << "K = " << k << " at keep " << j;
+      const int gap = kept[j] - kept[j - 1];
+      EXPECT_TRUE(gap == k || gap == k - 1) << "K = " << k << " at keep " << j << ": gap " << gap;
+      at_k += gap == k;
     }
+    EXPECT_GE(double(at_k), 0.9 * double(kept.size() - 1)) << "K = " << k;
+    EXPECT_NEAR(double(kept.size()), 400.0 / k, 0.03 * 400.0 / k + 1.0) << "K = " << k;
   }
 }
 

@@ -104,7 +104,8 @@ struct RuntimeOptions {
   policies::SwitcherOptions switcher;
   /// GateMode::kBudget: a profile's keep_fraction (the budget it was measured at) is the gate's
   /// budget while it is active; gate.budget.keep_fraction is used for profiles without one. false:
-  /// gate.budget.keep_fraction always.
+  /// gate.budget.keep_fraction always (`slamadapt run` sets false when --keep-fraction or
+  /// --max-slam-fps is given: a budget the user states wins).
   bool profile_keep_fractions = true;
   policies::ApplicationTargets targets;
   /// Profile to start with (by name); empty: the switcher's choice (the cheapest eligible one).
