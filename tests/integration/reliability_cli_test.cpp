@@ -40,38 +40,10 @@ pid_t spawn(std::vector<std::string> args, const fs::path& dir) {
   return slamadapt::test::spawn_program(kProgram, args, dir);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::vector<std::string> lines_of(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(50ms);
-  }
-  return done();
-}
-
-/// The child's exit code, or -1 (and the child killed) when it did not end within `timeout`.
-int wait_exit_within(pid_t pid, std::chrono::milliseconds timeout) {
-  int status = 0;
-  const bool ended = wait_until([&] { return waitpid(pid, &status, WNOHANG) == pid; }, timeout);
-  if (!ended) {
-    kill(pid, SIGKILL);
-    waitpid(pid, &status, 0);
-    return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+using slamadapt::test::lines_of;
+using slamadapt::test::slurp;
+using slamadapt::test::wait_exit_within;
+using slamadapt::test::wait_until;
 
 /// Every file of a run folder parses: trajectories have 8 numbers a line, frames.csv rows have the
 /// header's column count, events.jsonl lines are JSON. Returns the last frames.csv row's t_s.

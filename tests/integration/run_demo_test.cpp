@@ -24,10 +24,7 @@ namespace fs = std::filesystem;
 
 const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using slamadapt::test::slurp;
 
 struct Switch {
   double t_s = 0.0;
