@@ -32,8 +32,10 @@ std::string data_dir() {
   return SLAMADAPT_DEFAULT_DATA_DIR;
 }
 
-// Arg 0: frames; arg 1: 0 = the paper's divergence gate, 1 = the budget gate on the default motion
-// measure (photometric) at 1/3, 2 = the budget gate on all four motion measures.
+// Arg 0: frames; arg 1: which gate, at 1/3 where it has a budget: 0 = the paper's divergence gate,
+// 1 = the default budget gate (`budget` = budget:align@path), 2 = the budget gate on all four motion
+// measures (threshold rule), 3 = budget:photometric (threshold rule, the default before the path
+// rule), 4 = the throttle fixed:3 (the reference: signatures and the log, no measure compared).
 void BM_RuntimeGateWork(benchmark::State& state) {
   const std::string tum = data_dir() + "/tum_fr1_rpy";
   if (!std::filesystem::exists(tum)) {
@@ -54,6 +56,8 @@ void BM_RuntimeGateWork(benchmark::State& state) {
     o.block_when_full = true;
     if (state.range(1) == 1) rt::apply_gate_spec("budget", o);
     if (state.range(1) == 2) rt::apply_gate_spec("budget:photometric+geometric+flow+align", o);
+    if (state.range(1) == 3) rt::apply_gate_spec("budget:photometric", o);
+    if (state.range(1) == 4) rt::apply_gate_spec("fixed:3", o);
     o.gate.budget.keep_fraction = 1.0 / 3.0;
     rt::Runtime runtime(o, std::make_unique<slamadapt::test::QuietPipeline>(), {}, rt::make_fixed_battery(0.7));
     runtime.start();
@@ -87,6 +91,8 @@ BENCHMARK(BM_RuntimeGateWork)
     ->Args({600, 0})
     ->Args({600, 1})
     ->Args({600, 2})
+    ->Args({600, 3})
+    ->Args({600, 4})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

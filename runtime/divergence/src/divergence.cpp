@@ -221,6 +221,13 @@ Divergence DivergenceEngine::divergence(const FrameSignature& c, const FrameSign
 Divergence DivergenceEngine::divergence(const FrameSignature& c,
                                         const FrameSignature& r,
                                         const MotionHint& hint) const {
+  return divergence(c, r, hint, options_.measures);
+}
+
+Divergence DivergenceEngine::divergence(const FrameSignature& c,
+                                        const FrameSignature& r,
+                                        const MotionHint& hint,
+                                        MeasureSet only) const {
   Divergence d;
   if (!c.ok() || !r.ok()) {
     d.status = !c.ok() ? c.status() : r.status();
@@ -238,7 +245,7 @@ Divergence DivergenceEngine::divergence(const FrameSignature& c,
     d.status = DivergenceStatus::kFrameSizeMismatch;
     return d;
   }
-  const MeasureSet m = m_requested;
+  const MeasureSet m = m_requested & only;
   d.status = DivergenceStatus::kOk;
   d.computed = m;
   if (m.has(Measure::kIntensityKl)) {
@@ -266,15 +273,15 @@ Divergence DivergenceEngine::divergence(const FrameSignature& c,
   if (m.has(Measure::kIntensityExposureKl)) {
     d.intensity_exposure = detail::kl(c.exposure_.p, c.exposure_.neg_entropy, r.exposure_.log_p);
   }
-  if (m.any_motion()) motion_divergence(c, r, hint, d);
+  if (m.any_motion()) motion_divergence(c, r, hint, m, d);
   return d;
 }
 
 void DivergenceEngine::motion_divergence(const FrameSignature& c,
                                          const FrameSignature& r,
                                          const MotionHint& hint,
+                                         MeasureSet m,
                                          Divergence& d) const {
-  const MeasureSet m = options_.measures;
   const int min_pixels = options_.motion_min_valid_pixels;
   auto drop = [&d](Measure measure) { d.computed.bits &= ~(1u << unsigned(measure)); };
   if (m.has(Measure::kPhotometric)) {

@@ -248,6 +248,33 @@ TEST(MotionMeasures, AGyroRateGivesTheFlowOfItsRotation) {
   EXPECT_NEAR(run(current, reference, gyro).flow, run(current, current, gyro).flow, 1e-9);
 }
 
+TEST(MotionMeasures, AMeasureSubsetComputesOnlyItsMeasuresWithTheSameValues) {
+  DivergenceOptions o = motion_options();
+  o.measures.add(Measure::kIntensityKl).add(Measure::kDepthKl);
+  const DivergenceEngine engine(o);
+  FrameSignature c, r;
+  ASSERT_EQ(engine.compute_signature(plane_view(translation(0.05, 0.0, 0.0)), c), DivergenceStatus::kOk);
+  ASSERT_EQ(engine.compute_signature(plane_view(Eigen::Isometry3d::Identity()), r), DivergenceStatus::kOk);
+  const MotionHint hint = hint_of(translation(0.04, 0.0, 0.0));
+  const Divergence all = engine.divergence(c, r, hint);
+  ASSERT_TRUE(all.ok());
+  // What the gate logs against the reference it does not judge by: one histogram measure and depth.
+  const Divergence some = engine.divergence(c, r, hint, {Measure::kIntensityKl, Measure::kDepthKl});
+  ASSERT_TRUE(some.ok());
+  EXPECT_EQ(some.computed, (MeasureSet{Measure::kIntensityKl, Measure::kDepthKl}));
+  EXPECT_EQ(some.intensity, all.intensity);
+  EXPECT_EQ(some.depth, all.depth);
+  for (Measure m : {Measure::kPhotometric, Measure::kGeometric, Measure::kFlow, Measure::kAlign}) {
+    EXPECT_FALSE(some.value(m).has_value()) << to_string(m);
+  }
+  // A subset of motion measures gives the values of the whole set; measures the engine was not
+  // built with are not computed even when asked for.
+  const Divergence align = engine.divergence(c, r, hint, {Measure::kAlign, Measure::kIntensityEmd});
+  EXPECT_EQ(align.computed, MeasureSet{Measure::kAlign});
+  EXPECT_EQ(align.align, all.align);
+  EXPECT_EQ(engine.divergence(c, r, hint, MeasureSet{}).computed, MeasureSet{});
+}
+
 TEST(MotionMeasures, WithoutAHintFlowIsNotComputed) {
   const Frame f = plane_view(Eigen::Isometry3d::Identity());
   const Divergence d = run(f, f);

@@ -512,9 +512,15 @@ void GateStage::gate_frame(const InputEntry& entry) {
     double measure = kNotComputed;
     Divergence dv;
     const bool path = budget_mode_ && options_.gate.budget.rule == policies::BudgetRule::kPath;
+    // Each measure once: the budget's measures against the reference they are judged against (the
+    // frame before on the path rule, the last kept frame otherwise); against the other one only
+    // what the log and the switcher read (the intensity measure and depth).
+    const MeasureSet logged{options_.intensity_measure, Measure::kDepthKl};
+    const MeasureSet all = engine_.options().measures;
     if (ref_ >= 0) {
       const FrameSignature& ref = signatures_[ref_];
-      dv = budget_mode_ ? engine_.divergence(sig, ref, predicted_motion(ref.t_s(), frame.t_s))
+      dv = budget_mode_ ? engine_.divergence(sig, ref, predicted_motion(ref.t_s(), frame.t_s),
+                                             path ? logged : all)
                         : engine_.divergence(sig, ref);
       if (dv.ok()) {
         if (budget_mode_ && !path) measure = budget_measure(dv);
@@ -529,8 +535,9 @@ void GateStage::gate_frame(const InputEntry& entry) {
     policies::Divergence consecutive{kNotComputed, kNotComputed};
     if (prev_ >= 0) {
       const FrameSignature& prev = signatures_[prev_];
-      const Divergence dc = path ? engine_.divergence(sig, prev, predicted_motion(prev.t_s(), frame.t_s))
-                                 : engine_.divergence(sig, prev);
+      const Divergence dc =
+          path ? engine_.divergence(sig, prev, predicted_motion(prev.t_s(), frame.t_s))
+               : engine_.divergence(sig, prev, MotionHint{}, budget_mode_ ? logged : all);
       if (dc.ok()) {
         d.delta_I_consecutive = dc.value(options_.intensity_measure).value_or(kNotComputed);
         d.delta_D_consecutive = dc.depth_valid ? dc.depth : kNotComputed;

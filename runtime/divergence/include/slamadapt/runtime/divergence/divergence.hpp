@@ -98,6 +98,15 @@ struct MeasureSet {
             ((1u << unsigned(Measure::kPhotometric)) | (1u << unsigned(Measure::kGeometric)) |
              (1u << unsigned(Measure::kFlow)) | (1u << unsigned(Measure::kAlign)))) != 0;
   }
+  /// The measures in both sets.
+  [[nodiscard]] friend MeasureSet operator&(MeasureSet a, MeasureSet b) {
+    a.bits &= b.bits;
+    return a;
+  }
+  [[nodiscard]] friend MeasureSet operator|(MeasureSet a, MeasureSet b) {
+    a.bits |= b.bits;
+    return a;
+  }
   friend bool operator==(const MeasureSet&, const MeasureSet&) = default;
 };
 
@@ -381,6 +390,12 @@ class DivergenceEngine {
   [[nodiscard]] Divergence divergence(const FrameSignature& current,
                                       const FrameSignature& reference,
                                       const MotionHint& hint) const;
+  /// The same for the engine's measures that are also in `only` (a caller that compares a frame
+  /// with two references and needs different measures from each does each measure once).
+  [[nodiscard]] Divergence divergence(const FrameSignature& current,
+                                      const FrameSignature& reference,
+                                      const MotionHint& hint,
+                                      MeasureSet only) const;
 
   /// Adds the soft weights of one unit normal to `histogram` (size bins().size()) using the lookup
   /// table; equal to the brute-force loop over all bins up to summation order.
@@ -399,6 +414,7 @@ class DivergenceEngine {
   void motion_divergence(const FrameSignature& c,
                          const FrameSignature& r,
                          const MotionHint& hint,
+                         MeasureSet m,
                          Divergence& d) const;
 
   DivergenceOptions options_;
