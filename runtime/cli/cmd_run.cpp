@@ -514,7 +514,7 @@ void run(RunArgs a) {
                             {"profiles_file", loaded.from},
                             {"default_profile", default_profile},
                             {"realtime", a.realtime},
-                            {"gate", a.gate},
+                            {"gate", runtime::gate_spec(options)},  // as run, defaults resolved
                             {"switching", !a.no_switching},
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},

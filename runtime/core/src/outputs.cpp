@@ -367,6 +367,7 @@ std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
                {"slam_ms_per_frame", stats_json(s.slam_ms)},
                {"slam_cpu_ms_per_frame", stats_json(s.slam_cpu_ms)},
                {"gate_work_ms", stats_json(s.gate_work_ms)},
+               {"gate_cpu_ms", stats_json(s.gate_cpu_ms)},
                {"decision_latency_ms", stats_json(s.decision_latency_ms)},
                {"pose_latency_ms", stats_json(s.pose_latency_ms)}};
   const double used = std::isfinite(s.energy_used_j) ? s.energy_used_j : s.frame_energy_j;

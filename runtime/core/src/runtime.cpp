@@ -255,6 +255,7 @@ class Runtime::Impl {
     s.slam_ms = slam_.slam_ms();
     s.slam_cpu_ms = slam_.slam_cpu_ms();
     s.gate_work_ms = gate_.gate_work_ms();
+    s.gate_cpu_ms = gate_.gate_cpu_ms();
     s.decision_latency_ms = gate_.decision_latency_ms();
     s.pose_latency_ms = slam_.pose_latency_ms();
     s.energy_used_j = battery_->energy_used_j();

@@ -95,6 +95,12 @@ TEST(Runtime, EveryFrameIsAccountedForAndObserversSeeEveryDecision) {
   for (const auto& d : h.recorder->decisions) EXPECT_GT(d.decision_latency_ms, 0.0);
   for (const auto& p : h.recorder->poses) EXPECT_GT(p.pose_latency_ms, 0.0);
   EXPECT_EQ(s.decision_latency_ms.count, 90u);
+  // The gate's work per frame, as wall time and as the gate thread's CPU time (never more than
+  // the wall time it took, up to the clocks' resolution and the histogram's 1 % bins).
+  EXPECT_EQ(s.gate_work_ms.count, 90u);
+  EXPECT_EQ(s.gate_cpu_ms.count, 90u);
+  EXPECT_GT(s.gate_cpu_ms.total_ms, 0.0);
+  EXPECT_LE(s.gate_cpu_ms.total_ms, s.gate_work_ms.total_ms * 1.02 + 0.1);
   EXPECT_EQ(s.pose_latency_ms.count, s.counters.processed);
   for (const auto& p : h.recorder->poses) {
     for (const auto& d : h.recorder->decisions) {

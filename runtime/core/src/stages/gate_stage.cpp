@@ -57,6 +57,7 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
       gate_(options.gate),
       stamps_(options.max_stamp_step_s),
       gate_work_hist_(std::make_unique<LatencyHistogram>()),
+      gate_cpu_hist_(std::make_unique<LatencyHistogram>()),
       decision_hist_(std::make_unique<LatencyHistogram>()) {
   std::optional<std::size_t> initial;
   if (!options_.initial_profile.empty()) {
@@ -468,6 +469,7 @@ void GateStage::hold_profile_budget() {
 
 void GateStage::gate_frame(const InputEntry& entry) {
   const std::int64_t t0 = steady_ns();
+  const double cpu0_ms = thread_cpu_ms();
   const Frame& frame = pool_[entry.slot];
   if (!screen_stamp(entry, frame)) return;
   if (!have_first_t_) {
@@ -604,6 +606,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
   d.decision_latency_ms = ms_between(entry.arrival_ns, t1);
   d.wall_ns = wall_ns();
   gate_work_hist_->add(d.gate_work_ms);
+  gate_cpu_hist_->add(thread_cpu_ms() - cpu0_ms);
   decision_hist_->add(d.decision_latency_ms);
   sink_.post_notice(std::move(n));
 

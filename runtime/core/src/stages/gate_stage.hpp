@@ -61,6 +61,7 @@ class GateStage {
   [[nodiscard]] double last_soc() const { return last_soc_; }
   [[nodiscard]] double frame_energy_total_j() const { return frame_energy_total_; }
   [[nodiscard]] LatencyStats gate_work_ms() const { return gate_work_hist_->stats(); }
+  [[nodiscard]] LatencyStats gate_cpu_ms() const { return gate_cpu_hist_->stats(); }
   [[nodiscard]] LatencyStats decision_latency_ms() const { return decision_hist_->stats(); }
   /// Publishes the state now (gate thread, or the caller after join()).
   void publish_state(bool force, bool running = true);
@@ -122,7 +123,7 @@ class GateStage {
   policies::Thresholds last_tau_{kNotComputed, kNotComputed};
   std::int64_t last_state_ns_ = 0;
   double frame_energy_total_ = 0.0;
-  std::unique_ptr<LatencyHistogram> gate_work_hist_, decision_hist_;
+  std::unique_ptr<LatencyHistogram> gate_work_hist_, gate_cpu_hist_, decision_hist_;
 
   // Budget mode: the motion model from SLAM's last two good poses, and each measure's typical
   // value at a keep (to combine measures of different units).

@@ -178,15 +178,6 @@ bool SlamStage::prepare_pipeline(const SlamEntry& entry) {
   return true;
 }
 
-namespace {
-// CPU time of the calling thread (the SLAM thread), ms.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
-}
-}  // namespace
-
 void SlamStage::process_one(const SlamEntry& entry) {
   if (!prepare_pipeline(entry)) return;
   const Frame& frame = pool_[entry.slot];

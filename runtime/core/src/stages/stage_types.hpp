@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <string>
 
 #include "slamadapt/runtime/core/events.hpp"
@@ -23,6 +24,12 @@ inline std::int64_t wall_ns() {
 }
 inline double ms_between(std::int64_t from_ns, std::int64_t to_ns) {
   return static_cast<double>(to_ns - from_ns) * 1e-6;
+}
+/// CPU time of the calling thread, ms: a stage's own work, without the time it was preempted.
+inline double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 /// A pushed frame waiting for the gate: its pool slot and its place in the stream.

@@ -215,6 +215,8 @@ struct RunSummary {
   LatencyStats slam_ms;             ///< Pipeline::process per processed frame
   LatencyStats slam_cpu_ms;         ///< the SLAM thread's CPU time in it (FramePose::slam_cpu_ms)
   LatencyStats gate_work_ms;        ///< divergence + decision per gated frame (the runtime's work)
+  /// The gate thread's CPU time for the same (gate_work_ms without the time it was preempted).
+  LatencyStats gate_cpu_ms;
   LatencyStats decision_latency_ms; ///< push() to decision
   LatencyStats pose_latency_ms;     ///< push() to pose, processed frames
   double energy_used_j = 0.0;       ///< the battery model's (NaN when the reader does not know)
