@@ -11,6 +11,7 @@
 #include <thread>
 #include <utility>
 
+#include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 #include "stages/event_sink.hpp"
@@ -178,10 +179,7 @@ class Runtime::Impl {
       if (profiles_.default_profile) {
         why << " (no profile given: the pipeline's default parameters)";
       }
-      why << "; battery " << battery_->describe() << "; gate "
-          << (options_.gate.mode == policies::GateMode::kDivergence   ? "divergence"
-              : options_.gate.mode == policies::GateMode::kEveryFrame ? "every_frame"
-                                                                      : "fixed_rate")
+      why << "; battery " << battery_->describe() << "; gate " << gate_spec(options_)
           << "; switching " << (options_.switching ? "on" : "off");
       e.reason = why.str();
       sink_.post_event(std::move(e));

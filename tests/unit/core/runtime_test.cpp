@@ -11,6 +11,7 @@
 
 #include "recording_observer.hpp"
 #include "runtime_test_fakes.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 
 namespace slamadapt::runtime {
@@ -117,6 +118,23 @@ TEST(Runtime, EveryFrameIsAccountedForAndObserversSeeEveryDecision) {
   EXPECT_EQ(h.recorder->events.front().kind, EventKind::kStarted);
   EXPECT_EQ(h.recorder->events.back().kind, EventKind::kStopped);
   EXPECT_FALSE(h.recorder->states.back().running);
+}
+
+TEST(Runtime, TheStartedEventNamesTheGateAsRun) {
+  for (const char* spec : {"divergence", "every", "fixed:3:1", "budget:photometric", "budget"}) {
+    RuntimeOptions o = offline_options();
+    apply_gate_spec(spec, o);
+    Harness h(o);
+    (void)h.runtime->stop();
+    ASSERT_FALSE(h.recorder->events.empty());
+    const AdaptationEvent& started = h.recorder->events.front();
+    ASSERT_EQ(started.kind, EventKind::kStarted);
+    EXPECT_NE(started.reason.find("; gate " + gate_spec(o) + ";"), std::string::npos)
+        << spec << ": " << started.reason;
+  }
+  RuntimeOptions o = offline_options();
+  apply_gate_spec("budget", o);
+  EXPECT_EQ(gate_spec(o), "budget:align@path");  // the default budget gate, spelled out
 }
 
 TEST(Runtime, LivePushNeverWaitsForASlowPipeline) {
