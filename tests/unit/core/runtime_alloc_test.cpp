@@ -2,17 +2,20 @@
 // switcher, notices), the SLAM thread around Pipeline::process, and the notifier thread. This binary
 // replaces the global operator new (tests/support/alloc_counter.hpp) and counts every allocation of
 // every thread during a window of 200 frames of 640x480 after a warm-up (the frame pool and the
-// signatures are sized by then).
+// signatures are sized by then), for each kind of gate.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cctype>
 #include <chrono>
+#include <string>
 #include <thread>
 
 #include "alloc_counter.hpp"
 #include "runtime_test_fakes.hpp"
-#include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
 
 using slamadapt::test::g_allocations;
 using slamadapt::test::g_counting;
@@ -26,8 +29,14 @@ struct CountingObserver final : RuntimeObserver {
   void on_pose(const FramePose&) override { poses.fetch_add(1); }
 };
 
-TEST(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
+class RuntimeAllocation : public ::testing::TestWithParam<const char*> {};
+
+// For the paper's divergence gate (the run's default) and the budget gate (its default,
+// budget:align@path, and the threshold rule on the photometric residual).
+TEST_P(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
   RuntimeOptions o;
+  apply_gate_spec(GetParam(), o);
+  o.gate.budget.keep_fraction = 1.0 / 3.0;
   o.block_when_full = true;  // deterministic: no frame is lost while counting
   profiles::Profile a, b;
   a.name = "fast";
@@ -74,6 +83,16 @@ TEST(RuntimeAllocation, SteadyStateAllocatesNothingOnAnyThread) {
   EXPECT_GT(s.counters.dropped_below_threshold, 20u);  // ...and dropped ones
   EXPECT_EQ(observer->decisions.load(), 260);
 }
+
+INSTANTIATE_TEST_SUITE_P(Gates, RuntimeAllocation,
+                         ::testing::Values("divergence", "budget", "budget:photometric"),
+                         [](const ::testing::TestParamInfo<const char*>& p) {
+                           std::string name = p.param;
+                           for (char& c : name) {
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           }
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace slamadapt::runtime
