@@ -145,6 +145,17 @@ std::string write_profile_text(const ProfileFile& file) {
     }
     out << YAML::EndMap;
   }
+  const SwitchingInfo& sw = file.switching;
+  if (!sw.empty()) {
+    out << YAML::Key << "switching" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (sw.down_margin) {
+      out << YAML::Key << "down_margin" << YAML::Value << format_double(*sw.down_margin);
+    }
+    if (sw.down_dwell_s) {
+      out << YAML::Key << "down_dwell_s" << YAML::Value << format_double(*sw.down_dwell_s);
+    }
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "objectives" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (const auto& o : file.objectives) out << YAML::DoubleQuoted << o;
   out << YAML::EndSeq;

@@ -209,7 +209,9 @@ class Parser {
       return;
     }
     std::vector<std::pair<std::string, YAML::Node>> fields;
-    if (!read_map(root, "", {"format", "pipeline", "provenance", "divergence", "objectives", "profiles"},
+    if (!read_map(root, "",
+                  {"format", "pipeline", "provenance", "divergence", "switching", "objectives",
+                   "profiles"},
                   fields)) {
       return;
     }
@@ -232,6 +234,7 @@ class Parser {
     }
     if (const YAML::Node* f = require(fields, root, "", "provenance")) parse_provenance(*f, out.provenance);
     if (const YAML::Node* f = field(fields, "divergence")) parse_divergence(*f, out.divergence);
+    if (const YAML::Node* f = field(fields, "switching")) parse_switching(*f, out.switching);
     std::vector<YAML::Node> objective_nodes;
     if (const YAML::Node* f = require(fields, root, "", "objectives")) {
       parse_objectives(*f, out.objectives, objective_nodes);
@@ -268,6 +271,18 @@ class Parser {
         error(*f, "provenance.energy_source",
               "'" + out.energy_source + "': expected rapl or modelled");
       }
+    }
+  }
+
+  void parse_switching(const YAML::Node& node, SwitchingInfo& out) {
+    std::vector<std::pair<std::string, YAML::Node>> fields;
+    if (!read_map(node, "switching", {"down_margin", "down_dwell_s"}, fields)) return;
+    double v = 0.0;
+    if (const YAML::Node* f = field(fields, "down_margin")) {
+      if (read_number(*f, "switching.down_margin", v, unit_interval)) out.down_margin = v;
+    }
+    if (const YAML::Node* f = field(fields, "down_dwell_s")) {
+      if (read_number(*f, "switching.down_dwell_s", v, non_negative)) out.down_dwell_s = v;
     }
   }
 

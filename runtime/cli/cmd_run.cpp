@@ -363,6 +363,13 @@ void run(RunArgs a) {
       }
     }
   }
+  // The switch settings chosen with the file's bounds, unless --down-margin / --down-dwell say.
+  if (!a.down_margin && loaded.switching.down_margin) {
+    options.switcher.down_margin = *loaded.switching.down_margin;
+  }
+  if (!a.down_dwell_s && loaded.switching.down_dwell_s) {
+    options.switcher.down_dwell_s = *loaded.switching.down_dwell_s;
+  }
   if (const std::string mismatch = profiles::divergence_mismatch(
           loaded.divergence, runtime::run_divergence(options), loaded.from);
       !mismatch.empty()) {
@@ -516,6 +523,9 @@ void run(RunArgs a) {
                             {"realtime", a.realtime},
                             {"gate", runtime::gate_spec(options)},  // as run, defaults resolved
                             {"switching", !a.no_switching},
+                            {"switcher", {{"down_margin", options.switcher.down_margin},
+                                          {"down_dwell_s", options.switcher.down_dwell_s},
+                                          {"min_dwell_s", options.switcher.min_dwell_s}}},
                             {"interrupted", g_interrupted.load()},
                             {"source_untaken", source->counters().untaken},
                             {"source_gaps_skipped", source->counters().gaps_skipped},
@@ -674,11 +684,11 @@ void add_run_command(CLI::App& app) {
   add_number(cmd, "--down-dwell", args->down_dwell_s, NumberRule::non_negative(),
              "Calm time before switching down, s")
       ->default_str(format_number(defaults.switcher.down_dwell_s) +
-                    "; demo: " + format_number(kDemoDownDwellS));
+                    "; demo: " + format_number(kDemoDownDwellS) + "; or the profile file's");
   add_number(cmd, "--down-margin", args->down_margin, NumberRule{0.0, 1.0, true},
              "Calm means s <= margin * cheaper bound")
       ->default_str(format_number(defaults.switcher.down_margin) +
-                    "; demo: " + format_number(kDemoDownMargin));
+                    "; demo: " + format_number(kDemoDownMargin) + "; or the profile file's");
   cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with")
       ->default_str("the cheapest eligible");
   cmd->add_option("--intensity-measure", args->intensity_measure,

@@ -227,4 +227,41 @@ profiles:
   }
 }
 
+// A profile file's switch settings are the run's unless --down-margin / --down-dwell say; the
+// summary says which were used.
+TEST(CliGrammar, RunTakesTheProfileFilesSwitchSettingsUnlessTold) {
+  const fs::path dir = slamadapt::test::scratch_dir("switch-settings");
+  const fs::path file = dir / "switching.yaml";
+  std::ofstream(file) << R"(format: slamadapt-profiles/1
+pipeline: kinfu
+provenance: {dataset: "synthetic:handheld", method: hand-written for a test, date: 2026-12-24}
+switching: {down_margin: 0.7, down_dwell_s: 1.5}
+objectives: [ate_m, time_per_frame_ms]
+profiles:
+  - name: small
+    params: {volume_resolution: 32, compute_size_ratio: 2}
+    ms_bound: {intensity: 0.5, depth: 0.5}
+    metrics: {ate_m: 0.01, time_per_frame_ms: 5}
+)";
+  const auto switcher = [&](std::vector<std::string> extra, const std::string& out,
+                            const std::string& profiles) {
+    std::vector<std::string> args = {"run", "--source", "synthetic:handheld?width=64&frames=3",
+                                     "--battery", "fixed:1", "--quiet", "--no-plot", "--profiles",
+                                     profiles, "-o", (dir / out).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Result r = run_program(args, dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(slurp(dir / out / "summary.json"))["switcher"];
+  };
+  const nlohmann::json from_file = switcher({}, "file", file.string());
+  EXPECT_EQ(from_file["down_margin"].get<double>(), 0.7);
+  EXPECT_EQ(from_file["down_dwell_s"].get<double>(), 1.5);
+  const nlohmann::json told = switcher({"--down-margin", "0.6"}, "told", file.string());
+  EXPECT_EQ(told["down_margin"].get<double>(), 0.6);
+  EXPECT_EQ(told["down_dwell_s"].get<double>(), 1.5);
+  const nlohmann::json none = switcher({"--set", "volume_resolution=32"}, "none", "none");
+  EXPECT_EQ(none["down_margin"].get<double>(), 0.5);
+  EXPECT_EQ(none["down_dwell_s"].get<double>(), 3.0);
+}
+
 }  // namespace
