@@ -130,7 +130,12 @@ INSTANTIATE_TEST_SUITE_P(ReliabilityCli, StopSignal, ::testing::Values(SIGINT, S
 TEST(ReliabilityCli, SigkillLosesAtMostAboutASecondAndEveryFileParses) {
   const fs::path dir = slamadapt::test::scratch_dir("run");
   const fs::path out = dir / "out";
-  const pid_t pid = spawn({"run", "--realtime", "--out", out.string()}, dir);
+  // A small scene and volume, so that the run keeps up with real time even under a sanitizer (the
+  // demo's 320x240 scene and kinfu under ASan + UBSan reached 0.6 s of stream in 3.6 s).
+  const pid_t pid = spawn({"run", "--source", "synthetic:handheld?width=64&frames=3000", "--battery",
+                           "fixed:1", "--set", "volume_resolution=32", "--set", "compute_size_ratio=2",
+                           "--realtime", "--out", out.string()},
+                          dir);
   ASSERT_TRUE(wait_until([&] { return lines_of(out / "frames.csv").size() > 5; }, 60s))
       << slurp(dir / "stderr.txt");
   const double t_seen = expect_every_file_parses(out);
