@@ -12,6 +12,10 @@ function(slamadapt_target_defaults target)
                                              -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=${SLAMADAPT_SANITIZERS})
   endif()
+  if(SLAMADAPT_SANITIZERS STREQUAL "thread")
+    # TBB runs one thread under ThreadSanitizer (slam/src/tsan_serial_tbb.cpp says why).
+    target_compile_definitions(${target} PRIVATE SLAMADAPT_TSAN=1)
+  endif()
   if(SLAMADAPT_LIBFUZZER)
     # Coverage feedback from every library, not only from the fuzz target's own file.
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)

@@ -2,13 +2,14 @@
 # One entry point for a fresh Debian 12 machine: installs the missing Debian packages, builds, then
 #   run   -> runs the main job: `slamadapt run` on the built-in synthetic scene   (Release build)
 #   test  -> runs the whole test suite with warnings as errors                      (Release build)
-#   asan  -> runs the unit tests and fuzz replays (but the long numeric ones) and the fault / DDS
-#            integration tests under AddressSanitizer + UndefinedBehaviorSanitizer (what CI runs)
-#   asan-all -> the same build with everything: labels unit, fuzz, integration, and the data tests of
-#            bad input and the CLI (CTest presets asan, asan-data); by hand, not yet timed for CI
-#   tsan  -> runs the tests of code with threads (sources, core, dds, integration) under
-#            ThreadSanitizer, with tests/support/tsan.supp for uninstrumented Cyclone DDS; by hand,
-#            not yet run to the end here
+#   asan  -> under AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g1): the unit tests, fuzz
+#            replays, integration tests (DDS, CLI, faults: real processes and participants) and
+#            the data tests of bad input and the CLI, but five long numeric runs of code the other
+#            tests cover (they run in the Release stage; list below). What CI runs.
+#   asan-all -> the same build and every one of those tests, the five included
+#   tsan  -> under ThreadSanitizer (-O1 -g1): the tests of code with threads (sources, core, dds,
+#            integration), TBB on one thread, tests/support/tsan.supp for uninstrumented
+#            libraries (each entry says why). What CI runs.
 #   fuzz  -> scripts/fuzz.sh: clang + libFuzzer, each fuzzer for SLAMADAPT_FUZZ_SECONDS (60)
 # Usage: scripts/build.sh run|test|asan|asan-all|tsan|fuzz   (as root, or as a user who can sudo apt-get)
 set -euo pipefail
@@ -17,6 +18,12 @@ mode=${1:-run}
 jobs=${SLAMADAPT_JOBS:-$(nproc)}
 
 scripts/install-deps.sh
+
+# Long numeric runs left to the Release stage by the sanitizer stages (docs/fuzzing.md, "CI time"):
+# two gate evaluations, the budget gate on real frames (parameterised, and the path rule), the demo
+# run and the calibration run: 720 of the 1,300 test-seconds under ASan, code that shorter tests
+# run under the sanitizers too.
+long='^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/.*|BudgetGate\.PathSpendsTheBudgetWhereTheCameraMoves|DemoRun\..*|RunCalibration\.MillimetreFolderWithItsCalibrationMatchesTheTumConversion)$'
 
 case "$mode" in
   run)
@@ -29,30 +36,22 @@ case "$mode" in
     cmake --build build/ci -j "$jobs"
     ctest --preset ci -j "$jobs"
     ;;
-  asan)
-    # What CI runs (docs/fuzzing.md, "CI time"): the unit tests and fuzz replays but the long numeric
-    # ones (they run in the Release stage; under ASan they were 222 of 738 test-seconds), and the
-    # integration tests of faults, DDS peers and the DDS bridge (real processes, participants).
-    cmake --preset asan >/dev/null
-    cmake --build build/asan -j "$jobs" --target slamadapt_unit_tests test_runtime_faults_cli \
-      test_dds_bridge test_run_dds
-    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    ctest --preset asan-unit -j "$jobs" --timeout 300 \
-      -E '^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)$|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/|BudgetGate\.PathSpendsTheBudgetWhereTheCameraMoves$)'
-    ctest --preset asan -j "$jobs" --timeout 300 -L integration -R '^(RuntimeFaultsCli|DdsBridge|RunDds)[./]'
-    ;;
-  asan-all)
+  asan|asan-all)
     cmake --preset asan >/dev/null
     cmake --build build/asan -j "$jobs"
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    ctest --preset asan -j "$jobs"
-    ctest --preset asan-data -j "$jobs"
+    if [ "$mode" = asan-all ]; then skip='^$'; else skip="$long"; fi
+    ctest --preset asan -j "$jobs" --timeout 600 -E "$skip"
+    ctest --preset asan-data -j "$jobs" --timeout 600
     ;;
   tsan)
     cmake --preset tsan >/dev/null
     cmake --build build/tsan -j "$jobs"
+    # Also left to the other stages: a live DDS run whose assertions are on throughput and ATE
+    # (SLAM under TSan is too slow for the camera's rate: 33 of 40 frames, 0.052 m).
     TSAN_OPTIONS="suppressions=$PWD/tests/support/tsan.supp:halt_on_error=1:second_deadlock_stack=1" \
-      ctest --preset tsan -j "$jobs"
+      ctest --preset tsan -j "$jobs" --timeout 600 \
+      -E "$long|^DdsCameraInfo\.ADdsSourceWithCameraInfoRunsSlam\$"
     ;;
   fuzz)
     scripts/fuzz.sh "${SLAMADAPT_FUZZ_SECONDS:-60}"

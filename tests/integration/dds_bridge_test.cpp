@@ -420,25 +420,27 @@ void expect_battery_moves_gate(int domain, const char* layout) {
                                  {"DDS_LAYOUT", layout},
                                  {"DDS_VALUES", "0.95,0.15,57"},
                                  {"DDS_STEP_FILE", step_file}});
+  // Waits are upper bounds (10 s): under ThreadSanitizer on a loaded 2-core machine a sample can take
+  // more than 3 s to match and arrive.
   slamadapt::policies::GateOptions gate_options;
   const slamadapt::policies::MsBound bound{1.0, 1.0};
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.95");
-  ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 3s));
-  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 3s))
+  ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 10s));
+  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 10s))
       << "soc " << bridge.latest_battery()->soc;
   const DdsBatteryReading full = *bridge.latest_battery();
   seen(1);
   const double tau_full =
       slamadapt::policies::compute_thresholds(gate_options, full.soc, 0.0, bound).thresholds.intensity;
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.15");
-  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.15) < 1e-6; }, 3s));
+  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.15) < 1e-6; }, 10s));
   const double tau_low = slamadapt::policies::compute_thresholds(gate_options,
                                                                  bridge.latest_battery()->soc, 0.0,
                                                                  bound).thresholds.intensity;
   EXPECT_GT(tau_low, tau_full) << "a drained battery must raise the gate's threshold";
   seen(2);
   ASSERT_EQ(next_json(child, 10s).value("sent", ""), "57");
-  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_invalid >= 1; }, 3s));
+  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_invalid >= 1; }, 10s));
   EXPECT_NEAR(bridge.latest_battery()->soc, 0.15, 1e-6) << "an invalid sample changed the value";
   EXPECT_NE(bridge.stats().last_battery_problem.find("57"), std::string::npos);
   seen(3);
