@@ -145,9 +145,13 @@ std::string write_profile_text(const ProfileFile& file) {
     }
     out << YAML::EndMap;
   }
-  const SwitchingInfo& sw = file.switching;
+  const RunSettings& sw = file.run;
   if (!sw.empty()) {
-    out << YAML::Key << "switching" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "run" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (!sw.gate.empty()) out << YAML::Key << "gate" << YAML::Value << YAML::DoubleQuoted << sw.gate;
+    if (!sw.switch_cost.empty()) {
+      out << YAML::Key << "switch_cost" << YAML::Value << YAML::DoubleQuoted << sw.switch_cost;
+    }
     if (sw.down_margin) {
       out << YAML::Key << "down_margin" << YAML::Value << format_double(*sw.down_margin);
     }

@@ -46,7 +46,7 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     const ProfileFile f = load_profile_file_or_throw(spec, &pipeline, &out.warnings);
     out.profiles = f.profiles;
     out.divergence = f.divergence;
-    out.switching = f.switching;
+    out.run = f.run;
     out.from = spec;
     return out;
   }
@@ -70,7 +70,7 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
       best_match = match;
       out.profiles = r.file->profiles;
       out.divergence = r.file->divergence;
-      out.switching = r.file->switching;
+      out.run = r.file->run;
       out.warnings.clear();
       for (auto& d : r.diagnostics) out.warnings.push_back(std::move(d));
       out.from = f.string();

@@ -210,7 +210,7 @@ class Parser {
     }
     std::vector<std::pair<std::string, YAML::Node>> fields;
     if (!read_map(root, "",
-                  {"format", "pipeline", "provenance", "divergence", "switching", "objectives",
+                  {"format", "pipeline", "provenance", "divergence", "run", "objectives",
                    "profiles"},
                   fields)) {
       return;
@@ -234,7 +234,7 @@ class Parser {
     }
     if (const YAML::Node* f = require(fields, root, "", "provenance")) parse_provenance(*f, out.provenance);
     if (const YAML::Node* f = field(fields, "divergence")) parse_divergence(*f, out.divergence);
-    if (const YAML::Node* f = field(fields, "switching")) parse_switching(*f, out.switching);
+    if (const YAML::Node* f = field(fields, "run")) parse_run(*f, out.run);
     std::vector<YAML::Node> objective_nodes;
     if (const YAML::Node* f = require(fields, root, "", "objectives")) {
       parse_objectives(*f, out.objectives, objective_nodes);
@@ -274,15 +274,23 @@ class Parser {
     }
   }
 
-  void parse_switching(const YAML::Node& node, SwitchingInfo& out) {
+  // The gate spec is checked by the run that takes it (the spec grammar is the runtime's).
+  void parse_run(const YAML::Node& node, RunSettings& out) {
     std::vector<std::pair<std::string, YAML::Node>> fields;
-    if (!read_map(node, "switching", {"down_margin", "down_dwell_s"}, fields)) return;
+    if (!read_map(node, "run", {"gate", "switch_cost", "down_margin", "down_dwell_s"}, fields)) return;
+    if (const YAML::Node* f = field(fields, "gate")) read_string(*f, "run.gate", out.gate);
+    if (const YAML::Node* f = field(fields, "switch_cost")) {
+      if (read_string(*f, "run.switch_cost", out.switch_cost) && out.switch_cost != "time" &&
+          out.switch_cost != "energy") {
+        error(*f, "run.switch_cost", "'" + out.switch_cost + "': expected time or energy");
+      }
+    }
     double v = 0.0;
     if (const YAML::Node* f = field(fields, "down_margin")) {
-      if (read_number(*f, "switching.down_margin", v, unit_interval)) out.down_margin = v;
+      if (read_number(*f, "run.down_margin", v, unit_interval)) out.down_margin = v;
     }
     if (const YAML::Node* f = field(fields, "down_dwell_s")) {
-      if (read_number(*f, "switching.down_dwell_s", v, non_negative)) out.down_dwell_s = v;
+      if (read_number(*f, "run.down_dwell_s", v, non_negative)) out.down_dwell_s = v;
     }
   }
 

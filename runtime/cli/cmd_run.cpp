@@ -315,6 +315,26 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
+// make_options with what the profile file's `run:` section says for each option the user did not
+// give: the gate its profiles were measured with (unless any gate option was given: --gate,
+// --keep-fraction, --max-slam-fps, --tau-i, --tau-d), the switch cost, the down margin and dwell.
+RuntimeOptions make_options_with_file(RunArgs& a, const profiles::LoadedProfiles& loaded) {
+  const profiles::RunSettings& f = loaded.run;
+  const bool gate_given = !a.gate.empty() || a.keep_fraction || a.max_slam_fps ||
+                          !a.tau_i.empty() || !a.tau_d.empty();
+  const bool take_gate = !gate_given && !f.gate.empty();
+  if (take_gate) a.gate = f.gate;
+  if (a.switch_cost.empty()) a.switch_cost = f.switch_cost;
+  if (!a.down_margin) a.down_margin = f.down_margin;
+  if (!a.down_dwell_s) a.down_dwell_s = f.down_dwell_s;
+  if (!take_gate) return make_options(a);
+  try {
+    return make_options(a);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(loaded.from + ": run.gate '" + f.gate + "': " + e.what());
+  }
+}
+
 void run(RunArgs a) {
   if (a.source.empty()) {  // the demo (run_demo.hpp)
     std::printf("slamadapt run: no --source: the demo, i.e. %s\n",
@@ -332,7 +352,6 @@ void run(RunArgs a) {
   if (a.max_frames > 0) so.max_frames = a.max_frames;
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
   if (source->info().nominal_rate_hz > 0.0) a.stream_fps = source->info().nominal_rate_hz;
-  RuntimeOptions options = make_options(a);
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   profiles::LoadedProfiles loaded = profiles::load_profiles(
@@ -341,6 +360,7 @@ void run(RunArgs a) {
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
+  RuntimeOptions options = make_options_with_file(a, loaded);
   // The bounds mean something only in the measure, stride and statistic they were measured in: a
   // run takes the file's intensity measure, stride and statistic unless told otherwise, and is
   // refused when told otherwise.
@@ -362,13 +382,6 @@ void run(RunArgs a) {
         options.switcher_stride = *stride;
       }
     }
-  }
-  // The switch settings chosen with the file's bounds, unless --down-margin / --down-dwell say.
-  if (!a.down_margin && loaded.switching.down_margin) {
-    options.switcher.down_margin = *loaded.switching.down_margin;
-  }
-  if (!a.down_dwell_s && loaded.switching.down_dwell_s) {
-    options.switcher.down_dwell_s = *loaded.switching.down_dwell_s;
   }
   if (const std::string mismatch = profiles::divergence_mismatch(
           loaded.divergence, runtime::run_divergence(options), loaded.from);
@@ -523,7 +536,8 @@ void run(RunArgs a) {
                             {"realtime", a.realtime},
                             {"gate", runtime::gate_spec(options)},  // as run, defaults resolved
                             {"switching", !a.no_switching},
-                            {"switcher", {{"down_margin", options.switcher.down_margin},
+                            {"switcher", {{"cost", a.switch_cost.empty() ? "time" : a.switch_cost},
+                                          {"down_margin", options.switcher.down_margin},
                                           {"down_dwell_s", options.switcher.down_dwell_s},
                                           {"min_dwell_s", options.switcher.min_dwell_s}}},
                             {"interrupted", g_interrupted.load()},
@@ -631,7 +645,8 @@ void add_run_command(CLI::App& app) {
                   "budget[:M1+M2][@path][@guard] (hold --keep-fraction with motion measures; "
                   "budget alone = budget:align@path; @path: measures frame to frame, added up; "
                   "@guard: SLAM's tracking quality forces keeps)")
-      ->default_str(std::string("divergence, or budget with --keep-fraction / --max-slam-fps; demo: ") +
+      ->default_str(std::string("divergence, or budget with --keep-fraction / --max-slam-fps, or the "
+                                "profile file's run: gate; demo: ") +
                     kDemoGate);
   add_number(cmd, "--keep-fraction", args->keep_fraction, NumberRule{0.0, 1.0, true},
              "Budget gate: keep this fraction of the frames (implies --gate budget)")
@@ -673,7 +688,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--switch-cost", args->switch_cost,
                   "What makes a profile cheaper: time (time_per_frame_ms, per processed frame) | "
                   "energy (energy_j_per_frame, per input frame: counts a profile's keep_fraction)")
-      ->default_str("time");
+      ->default_str("time, or the profile file's run: switch_cost");
   cmd->add_option("--switch-stride", args->switch_stride,
                   "What a kept frame's divergence is taken against: kept (the previous kept "
                   "frame) | consecutive (the previous input frame)")
@@ -684,11 +699,11 @@ void add_run_command(CLI::App& app) {
   add_number(cmd, "--down-dwell", args->down_dwell_s, NumberRule::non_negative(),
              "Calm time before switching down, s")
       ->default_str(format_number(defaults.switcher.down_dwell_s) +
-                    "; demo: " + format_number(kDemoDownDwellS) + "; or the profile file's");
+                    "; demo: " + format_number(kDemoDownDwellS) + "; or the profile file's run:");
   add_number(cmd, "--down-margin", args->down_margin, NumberRule{0.0, 1.0, true},
              "Calm means s <= margin * cheaper bound")
       ->default_str(format_number(defaults.switcher.down_margin) +
-                    "; demo: " + format_number(kDemoDownMargin) + "; or the profile file's");
+                    "; demo: " + format_number(kDemoDownMargin) + "; or the profile file's run:");
   cmd->add_option("--initial-profile", args->initial_profile, "Profile to start with")
       ->default_str("the cheapest eligible");
   cmd->add_option("--intensity-measure", args->intensity_measure,

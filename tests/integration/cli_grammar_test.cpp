@@ -227,41 +227,65 @@ profiles:
   }
 }
 
-// A profile file's switch settings are the run's unless --down-margin / --down-dwell say; the
-// summary says which were used.
-TEST(CliGrammar, RunTakesTheProfileFilesSwitchSettingsUnlessTold) {
-  const fs::path dir = slamadapt::test::scratch_dir("switch-settings");
-  const fs::path file = dir / "switching.yaml";
+// A profile file's run settings (the gate its profiles were measured with, the switch cost and
+// settings) are the run's unless the command line says; the summary says which were used.
+TEST(CliGrammar, RunTakesTheProfileFilesRunSettingsUnlessTold) {
+  const fs::path dir = slamadapt::test::scratch_dir("run-settings");
+  const fs::path file = dir / "run-settings.yaml";
   std::ofstream(file) << R"(format: slamadapt-profiles/1
 pipeline: kinfu
 provenance: {dataset: "synthetic:handheld", method: hand-written for a test, date: 2026-12-24}
-switching: {down_margin: 0.7, down_dwell_s: 1.5}
+run: {gate: "budget:photometric", switch_cost: energy, down_margin: 0.7, down_dwell_s: 1.5}
 objectives: [ate_m, time_per_frame_ms]
 profiles:
   - name: small
     params: {volume_resolution: 32, compute_size_ratio: 2}
+    keep_fraction: 0.5
     ms_bound: {intensity: 0.5, depth: 0.5}
-    metrics: {ate_m: 0.01, time_per_frame_ms: 5}
+    metrics: {ate_m: 0.01, time_per_frame_ms: 5, energy_j_per_frame: 0.01}
 )";
-  const auto switcher = [&](std::vector<std::string> extra, const std::string& out,
-                            const std::string& profiles) {
+  const auto summary = [&](std::vector<std::string> extra, const std::string& out,
+                           const std::string& profiles) {
     std::vector<std::string> args = {"run", "--source", "synthetic:handheld?width=64&frames=3",
                                      "--battery", "fixed:1", "--quiet", "--no-plot", "--profiles",
                                      profiles, "-o", (dir / out).string()};
     args.insert(args.end(), extra.begin(), extra.end());
     const Result r = run_program(args, dir);
     EXPECT_EQ(r.exit_code, 0) << r.err;
-    return nlohmann::json::parse(slurp(dir / out / "summary.json"))["switcher"];
+    return nlohmann::json::parse(slurp(dir / out / "summary.json"));
   };
-  const nlohmann::json from_file = switcher({}, "file", file.string());
-  EXPECT_EQ(from_file["down_margin"].get<double>(), 0.7);
-  EXPECT_EQ(from_file["down_dwell_s"].get<double>(), 1.5);
-  const nlohmann::json told = switcher({"--down-margin", "0.6"}, "told", file.string());
-  EXPECT_EQ(told["down_margin"].get<double>(), 0.6);
-  EXPECT_EQ(told["down_dwell_s"].get<double>(), 1.5);
-  const nlohmann::json none = switcher({"--set", "volume_resolution=32"}, "none", "none");
-  EXPECT_EQ(none["down_margin"].get<double>(), 0.5);
-  EXPECT_EQ(none["down_dwell_s"].get<double>(), 3.0);
+  const nlohmann::json from_file = summary({}, "file", file.string());
+  EXPECT_EQ(from_file["gate"].get<std::string>(), "budget:photometric");
+  EXPECT_EQ(from_file["switcher"]["cost"].get<std::string>(), "energy");
+  EXPECT_EQ(from_file["switcher"]["down_margin"].get<double>(), 0.7);
+  EXPECT_EQ(from_file["switcher"]["down_dwell_s"].get<double>(), 1.5);
+  const nlohmann::json told =
+      summary({"--down-margin", "0.6", "--switch-cost", "time", "--gate", "every"}, "told", file.string());
+  EXPECT_EQ(told["gate"].get<std::string>(), "every");
+  EXPECT_EQ(told["switcher"]["cost"].get<std::string>(), "time");
+  EXPECT_EQ(told["switcher"]["down_margin"].get<double>(), 0.6);
+  EXPECT_EQ(told["switcher"]["down_dwell_s"].get<double>(), 1.5);
+  // Any gate option is a gate choice: --tau-i means the divergence gate, --keep-fraction the
+  // default budget gate.
+  EXPECT_EQ(summary({"--tau-i", "0.05"}, "tau", file.string())["gate"].get<std::string>(), "divergence");
+  EXPECT_EQ(summary({"--keep-fraction", "0.5"}, "budget", file.string())["gate"].get<std::string>(),
+            "budget:align@path");
+  const nlohmann::json none = summary({"--set", "volume_resolution=32"}, "none", "none");
+  EXPECT_EQ(none["gate"].get<std::string>(), "divergence");
+  EXPECT_EQ(none["switcher"]["down_margin"].get<double>(), 0.5);
+  EXPECT_EQ(none["switcher"]["down_dwell_s"].get<double>(), 3.0);
+  // A gate in the file that is not a gate spec is refused naming the file.
+  {
+    std::string text = slurp(file);
+    text.replace(text.find("budget:photometric"), std::string("budget:photometric").size(), "budget:nope");
+    std::ofstream(dir / "bad-gate.yaml") << text;
+    const Result bad = run_program({"run", "--source", "synthetic:handheld?width=64&frames=3",
+                                    "--battery", "fixed:1", "--quiet", "--profiles",
+                                    (dir / "bad-gate.yaml").string()},
+                                   dir);
+    EXPECT_NE(bad.exit_code, 0);
+    EXPECT_NE(bad.err.find("bad-gate.yaml: run.gate 'budget:nope'"), std::string::npos) << bad.err;
+  }
 }
 
 }  // namespace

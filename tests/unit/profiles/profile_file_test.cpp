@@ -369,8 +369,10 @@ TEST(ProfileFile, RoundTripIsExactForSeededRandomFiles) {
       f.divergence.bound_quantile = 0.9;
     }
     if (trial % 3 == 1) f.provenance.energy_source = trial % 2 ? "rapl" : "modelled";
-    if (trial % 5 == 2) f.switching.down_margin = 0.5 + 0.5 * unit(rng);
-    if (trial % 5 >= 2) f.switching.down_dwell_s = 3.0 * unit(rng);
+    if (trial % 5 == 2) f.run.down_margin = 0.5 + 0.5 * unit(rng);
+    if (trial % 5 >= 2) f.run.down_dwell_s = 3.0 * unit(rng);
+    if (trial % 5 == 3) f.run.gate = std::string("g").append(awkward[rng() % awkward.size()]);
+    if (trial % 5 == 4) f.run.switch_cost = trial % 2 ? "energy" : "time";
     f.objectives = {"ate_m", "time_per_frame_ms"};
     const int n = small(rng);
     for (int i = 0; i < n; ++i) {
@@ -506,32 +508,40 @@ TEST(ProfileFile, ReportsEveryProblemOfAWindowBoundSection) {
   EXPECT_NE(find_diag(k, "profiles[0].keep_fraction", "(0, 1]"), nullptr) << k.report();
 }
 
-TEST(ProfileFile, ReadsAndWritesTheSwitchSettingsChosenForItsBounds) {
+TEST(ProfileFile, ReadsAndWritesHowARunShouldUseItsProfiles) {
   const std::string section = "divergence: {intensity: kl, depth: kl, statistic: p95}";
   const LoadResult none = parse_profile_text(kValid, "none.yaml");
   ASSERT_TRUE(none.ok()) << none.report();
-  EXPECT_TRUE(none.file->switching.empty());
+  EXPECT_TRUE(none.file->run.empty());
   const LoadResult r = parse_profile_text(
-      with_divergence(section + "\nswitching: {down_margin: 0.8, down_dwell_s: 1.0}"), "s.yaml");
+      with_divergence(section + "\nrun: {gate: \"budget:photometric\", switch_cost: energy, "
+                                "down_margin: 0.8, down_dwell_s: 1.0}"),
+      "s.yaml");
   ASSERT_TRUE(r.ok()) << r.report();
-  EXPECT_EQ(r.file->switching.down_margin, 0.8);
-  EXPECT_EQ(r.file->switching.down_dwell_s, 1.0);
+  EXPECT_EQ(r.file->run.gate, "budget:photometric");
+  EXPECT_EQ(r.file->run.switch_cost, "energy");
+  EXPECT_EQ(r.file->run.down_margin, 0.8);
+  EXPECT_EQ(r.file->run.down_dwell_s, 1.0);
   const std::string text = write_profile_text(*r.file);
-  EXPECT_NE(text.find("switching:"), std::string::npos) << text;
+  EXPECT_NE(text.find("run:"), std::string::npos) << text;
   const LoadResult back = parse_profile_text(text, "back.yaml");
   ASSERT_TRUE(back.ok()) << back.report();
   EXPECT_EQ(*back.file, *r.file);
   // One of the two alone is fine; bad values and unknown keys are errors naming the key.
-  const LoadResult one = parse_profile_text(with_divergence(section + "\nswitching: {down_dwell_s: 2}"), "o.yaml");
+  const LoadResult one = parse_profile_text(with_divergence(section + "\nrun: {down_dwell_s: 2}"), "o.yaml");
   ASSERT_TRUE(one.ok()) << one.report();
-  EXPECT_FALSE(one.file->switching.down_margin);
+  EXPECT_FALSE(one.file->run.down_margin);
+  EXPECT_TRUE(one.file->run.gate.empty());
   const LoadResult bad = parse_profile_text(
-      with_divergence(section + "\nswitching: {down_margin: 1.5, down_dwell_s: -1, min_dwell: 2}"),
+      with_divergence(section + "\nrun: {gate: \"\", switch_cost: money, down_margin: 1.5, "
+                                "down_dwell_s: -1, min_dwell: 2}"),
       "bad.yaml");
   EXPECT_FALSE(bad.ok());
-  EXPECT_NE(find_diag(bad, "switching.down_margin", "(0, 1]"), nullptr) << bad.report();
-  EXPECT_NE(find_diag(bad, "switching.down_dwell_s", ">= 0"), nullptr) << bad.report();
-  EXPECT_NE(find_diag(bad, "switching", "min_dwell"), nullptr) << bad.report();
+  EXPECT_NE(find_diag(bad, "run.gate", ""), nullptr) << bad.report();
+  EXPECT_NE(find_diag(bad, "run.switch_cost", "expected time or energy"), nullptr) << bad.report();
+  EXPECT_NE(find_diag(bad, "run.down_margin", "(0, 1]"), nullptr) << bad.report();
+  EXPECT_NE(find_diag(bad, "run.down_dwell_s", ">= 0"), nullptr) << bad.report();
+  EXPECT_NE(find_diag(bad, "run", "min_dwell"), nullptr) << bad.report();
 }
 
 TEST(DivergenceMismatch, NamesBothWhenMeasureStrideOrStatisticDiffer) {

@@ -7,8 +7,8 @@
 //                stride: kept, statistic: window_quantile,    #   measured (what the switcher must
 //                window_frames: 5, quantile: 0.75,            #   compare them with)
 //                bound: {window_s: 1.0, quantile: 0.9}}
-//   switching: {down_margin: 0.8, down_dwell_s: 1.0}          # optional: switch settings chosen
-//                                                             #   for these bounds (a run's default)
+//   run: {gate: "budget:photometric", switch_cost: energy,    # optional: how a run uses these
+//         down_margin: 0.8, down_dwell_s: 1.0}                #   profiles (its defaults)
 //   objectives: [ate_m, time_per_frame_ms]                    # minimised metrics of the front
 //   profiles:
 //     - name: fast
@@ -123,20 +123,24 @@ struct RunDivergence {
 [[nodiscard]] std::string divergence_mismatch(const DivergenceInfo& file, const RunDivergence& run,
                                               const std::string& file_name);
 
-/// Switch settings chosen for the file's bounds (optional section): a run that holds the file uses
-/// them unless told otherwise (`slamadapt run --down-margin / --down-dwell`). Unset when absent.
-struct SwitchingInfo {
+/// How a run should use the file's profiles (optional `run:` section): the gate they were measured
+/// with and the switch settings chosen for their bounds. A run that holds the file takes each one it
+/// was not told otherwise (`slamadapt run --gate / --switch-cost / --down-margin / --down-dwell`).
+/// Empty / unset when absent.
+struct RunSettings {
+  std::string gate;                    ///< a gate spec (`--gate`), e.g. "budget:photometric"
+  std::string switch_cost;             ///< "time" | "energy" (`--switch-cost`)
   std::optional<double> down_margin;   ///< policies::SwitcherOptions::down_margin, in (0, 1]
   std::optional<double> down_dwell_s;  ///< policies::SwitcherOptions::down_dwell_s, >= 0
-  bool operator==(const SwitchingInfo&) const = default;
-  [[nodiscard]] bool empty() const { return *this == SwitchingInfo{}; }
+  bool operator==(const RunSettings&) const = default;
+  [[nodiscard]] bool empty() const { return *this == RunSettings{}; }
 };
 
 struct ProfileFile {
   std::string pipeline;
   Provenance provenance;
   DivergenceInfo divergence;
-  SwitchingInfo switching;
+  RunSettings run;
   std::vector<std::string> objectives;  ///< metric names; the front is minimal in these
   std::vector<Profile> profiles;        ///< at least one
   bool operator==(const ProfileFile&) const = default;

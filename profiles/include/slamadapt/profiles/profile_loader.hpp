@@ -26,7 +26,7 @@ struct LoadedProfiles {
   std::vector<Profile> profiles;      ///< empty: none found, or "none" was asked for
   std::string from;                   ///< the file loaded, or why none was
   DivergenceInfo divergence;          ///< how the file's bounds were measured (empty when none)
-  SwitchingInfo switching;            ///< the file's switch settings (empty when none)
+  RunSettings run;                    ///< the file's run settings (empty when none)
   std::vector<Diagnostic> warnings;   ///< the loaded file's warnings
 };
 
