@@ -327,10 +327,10 @@ RuntimeOptions make_options_with_file(RunArgs& a, const profiles::LoadedProfiles
   if (a.switch_cost.empty()) a.switch_cost = f.switch_cost;
   if (!a.down_margin) a.down_margin = f.down_margin;
   if (!a.down_dwell_s) a.down_dwell_s = f.down_dwell_s;
-  if (!take_gate) return make_options(a);
   try {
     return make_options(a);
   } catch (const std::invalid_argument& e) {
+    if (!take_gate) throw;
     throw std::invalid_argument(loaded.from + ": run.gate '" + f.gate + "': " + e.what());
   }
 }

@@ -74,6 +74,14 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
   switcher_->set_switch_costs(profiles_.costs);
   active_.store(static_cast<std::uint32_t>(switcher_->active()));
   budget_mode_ = options_.gate.mode == policies::GateMode::kBudget;
+  path_rule_ = budget_mode_ && options_.gate.budget.rule == policies::BudgetRule::kPath;
+  // Each measure once per frame: the budget's measures against the frame they are judged against
+  // (the frame before on the path rule, the last kept frame otherwise); against the other one only
+  // what the log and the switcher read (the intensity measure and depth).
+  const MeasureSet all = engine_.options().measures;
+  const MeasureSet logged{options_.intensity_measure, Measure::kDepthKl};
+  ref_measures_ = path_rule_ ? logged : all;
+  prev_measures_ = (budget_mode_ && !path_rule_) ? logged : all;
   measure_scale_.fill(kNotComputed);
 }
 
@@ -513,19 +521,13 @@ void GateStage::gate_frame(const InputEntry& entry) {
     policies::Divergence div{kNotComputed, kNotComputed};
     double measure = kNotComputed;
     Divergence dv;
-    const bool path = budget_mode_ && options_.gate.budget.rule == policies::BudgetRule::kPath;
-    // Each measure once: the budget's measures against the reference they are judged against (the
-    // frame before on the path rule, the last kept frame otherwise); against the other one only
-    // what the log and the switcher read (the intensity measure and depth).
-    const MeasureSet logged{options_.intensity_measure, Measure::kDepthKl};
-    const MeasureSet all = engine_.options().measures;
     if (ref_ >= 0) {
       const FrameSignature& ref = signatures_[ref_];
       dv = budget_mode_ ? engine_.divergence(sig, ref, predicted_motion(ref.t_s(), frame.t_s),
-                                             path ? logged : all)
+                                             ref_measures_)
                         : engine_.divergence(sig, ref);
       if (dv.ok()) {
-        if (budget_mode_ && !path) measure = budget_measure(dv);
+        if (budget_mode_ && !path_rule_) measure = budget_measure(dv);
         div.intensity = dv.value(options_.intensity_measure).value_or(kNotComputed);
         div.depth = dv.depth_valid ? dv.depth : kNotComputed;
       } else {
@@ -537,13 +539,13 @@ void GateStage::gate_frame(const InputEntry& entry) {
     policies::Divergence consecutive{kNotComputed, kNotComputed};
     if (prev_ >= 0) {
       const FrameSignature& prev = signatures_[prev_];
-      const Divergence dc =
-          path ? engine_.divergence(sig, prev, predicted_motion(prev.t_s(), frame.t_s))
-               : engine_.divergence(sig, prev, MotionHint{}, budget_mode_ ? logged : all);
+      const Divergence dc = engine_.divergence(
+          sig, prev, path_rule_ ? predicted_motion(prev.t_s(), frame.t_s) : MotionHint{},
+          prev_measures_);
       if (dc.ok()) {
         d.delta_I_consecutive = dc.value(options_.intensity_measure).value_or(kNotComputed);
         d.delta_D_consecutive = dc.depth_valid ? dc.depth : kNotComputed;
-        if (path) {
+        if (path_rule_) {
           // The step from the frame before; the budget adds the steps up (BudgetRule::kPath).
           learn_measure_scales(dc);
           measure = budget_measure(dc);
@@ -569,7 +571,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
     last_tau_ = gd.thresholds;
     d.tau_I = gd.thresholds.intensity;
     d.tau_D = gd.thresholds.depth;
-    d.gate_measure = path ? gd.budget_level : measure;
+    d.gate_measure = path_rule_ ? gd.budget_level : measure;
     d.gate_tau = gd.budget_tau;
     d.keep_fraction = gd.budget_keep_fraction;
     keep = gd.keep;
@@ -578,7 +580,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
     if (keep) {
       const bool had_reference = ref_ >= 0;
       ref_ = cur;  // the kept frame's signature is the new reference; never recomputed
-      if (budget_mode_ && !path && dv.ok()) learn_measure_scales(dv);
+      if (budget_mode_ && !path_rule_ && dv.ok()) learn_measure_scales(dv);
       if (options_.switching && had_reference) {
         update_switcher(frame, options_.switcher_stride == policies::DivergenceStride::kKept
                                    ? div

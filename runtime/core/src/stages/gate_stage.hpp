@@ -112,6 +112,7 @@ class GateStage {
   std::array<FrameSignature, 3> signatures_;
   StampCheck stamps_;
   std::uint64_t bad_stamps_ = 0;
+  MeasureSet ref_measures_, prev_measures_;  // what each comparison computes (constructor)
   int ref_ = -1;   // signature of the last kept frame (the reference)
   int prev_ = -1;  // signature of the previous gated frame (consecutive divergence)
   double first_t_s_ = 0.0;
@@ -128,6 +129,7 @@ class GateStage {
   // Budget mode: the motion model from SLAM's last two good poses, and each measure's typical
   // value at a keep (to combine measures of different units).
   bool budget_mode_ = false;
+  bool path_rule_ = false;  // budget mode on BudgetRule::kPath
   std::size_t budget_profile_ = static_cast<std::size_t>(-1);  ///< whose budget the gate holds
   std::uint64_t handed_to_slam_ = 0;   // kept frames enqueued for SLAM
   std::uint64_t reports_taken_ = 0;    // SLAM reports consumed

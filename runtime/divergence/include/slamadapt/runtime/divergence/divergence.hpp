@@ -103,10 +103,6 @@ struct MeasureSet {
     a.bits &= b.bits;
     return a;
   }
-  [[nodiscard]] friend MeasureSet operator|(MeasureSet a, MeasureSet b) {
-    a.bits |= b.bits;
-    return a;
-  }
   friend bool operator==(const MeasureSet&, const MeasureSet&) = default;
 };
 
