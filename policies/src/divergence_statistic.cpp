@@ -23,7 +23,7 @@ const char* to_string(DivergenceStatistic statistic) {
 
 std::optional<DivergenceStatistic> parse_divergence_statistic(std::string_view name) {
   if (name == "raw") return DivergenceStatistic::kRaw;
-  if (name == "window_quantile") return DivergenceStatistic::kWindowQuantile;
+  if (name == "window_quantile" || name == "quantile") return DivergenceStatistic::kWindowQuantile;
   return std::nullopt;
 }
 

@@ -118,6 +118,23 @@ FrameGate::FrameGate(GateOptions options)
       budget_(options_.budget),
       guard_(options_.guard) {}
 
+const char* to_string(ThresholdLaw law) {
+  switch (law) {
+    case ThresholdLaw::kPower: return "power";
+    case ThresholdLaw::kLinear: return "linear";
+    case ThresholdLaw::kConstant: return "constant";
+    case ThresholdLaw::kCustom: return "custom";
+  }
+  return "unknown";
+}
+
+std::optional<ThresholdLaw> parse_threshold_law(std::string_view name) {
+  for (const ThresholdLaw law : {ThresholdLaw::kPower, ThresholdLaw::kLinear, ThresholdLaw::kConstant}) {
+    if (name == to_string(law)) return law;
+  }
+  return std::nullopt;
+}
+
 const char* to_string(GateMode mode) {
   switch (mode) {
     case GateMode::kDivergence: return "divergence";

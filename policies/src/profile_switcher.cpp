@@ -43,6 +43,20 @@ const char* to_string(SwitchCost cost) {
   return "unknown";
 }
 
+const char* to_string(CostMetric cost) {
+  switch (cost) {
+    case CostMetric::kTimePerFrame: return "time";
+    case CostMetric::kEnergyPerFrame: return "energy";
+  }
+  return "unknown";
+}
+
+std::optional<CostMetric> parse_cost_metric(std::string_view name) {
+  if (name == "time") return CostMetric::kTimePerFrame;
+  if (name == "energy") return CostMetric::kEnergyPerFrame;
+  return std::nullopt;
+}
+
 const char* to_string(SwitchReason reason) {
   switch (reason) {
     case SwitchReason::kBoundExceeded: return "bound_exceeded";

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "profile_yaml.hpp"
+#include "slamadapt/policies/profile_switcher.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
 
 namespace slamadapt::profiles {
@@ -280,9 +281,10 @@ class Parser {
     if (!read_map(node, "run", {"gate", "switch_cost", "down_margin", "down_dwell_s"}, fields)) return;
     if (const YAML::Node* f = field(fields, "gate")) read_string(*f, "run.gate", out.gate);
     if (const YAML::Node* f = field(fields, "switch_cost")) {
-      if (read_string(*f, "run.switch_cost", out.switch_cost) && out.switch_cost != "time" &&
-          out.switch_cost != "energy") {
-        error(*f, "run.switch_cost", "'" + out.switch_cost + "': expected time or energy");
+      if (read_string(*f, "run.switch_cost", out.switch_cost) &&
+          !policies::parse_cost_metric(out.switch_cost)) {
+        error(*f, "run.switch_cost",
+              "'" + out.switch_cost + "': expected " + policies::kCostMetricNames);
       }
     }
     double v = 0.0;

@@ -13,6 +13,7 @@
 #include "number_option.hpp"
 #include "slamadapt/runtime/lab/difficulty.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 
 namespace slamadapt::cli {
 namespace {
@@ -38,13 +39,6 @@ std::vector<int> parse_skips(const std::string& text) {
   return skips;
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path + ": cannot write");
-}
-
 void run(const DifficultyArgs& args) {
   runtime::DifficultyOptions options;
   options.skips = parse_skips(args.skips);
@@ -58,10 +52,10 @@ void run(const DifficultyArgs& args) {
   if (args.out.empty()) {
     std::cout << runtime::format_difficulty_table(report);
   } else {
-    write_text(args.out, runtime::format_difficulty_table(report));
+    runtime::write_file_atomically(args.out, runtime::format_difficulty_table(report));
   }
-  if (!args.csv.empty()) write_text(args.csv, runtime::format_difficulty_csv(report));
-  if (!args.json.empty()) write_text(args.json, runtime::format_difficulty_json(report));
+  if (!args.csv.empty()) runtime::write_file_atomically(args.csv, runtime::format_difficulty_csv(report));
+  if (!args.json.empty()) runtime::write_file_atomically(args.json, runtime::format_difficulty_json(report));
 }
 
 }  // namespace

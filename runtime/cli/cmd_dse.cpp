@@ -27,6 +27,7 @@
 #include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 
 namespace slamadapt::cli {
 namespace {
@@ -36,6 +37,8 @@ using profiles::DseError;
 
 struct OutputArgs {
   std::string objectives = "ate,time";
+  /// The gate the samples ran under (the space's; dse-report --gate), for the front's run: section.
+  std::string gate;
   std::string bound_statistic = "window";
   // Chosen by measurement: raw ranks window error best on fr1_rpy (docs/results-switching.md).
   std::string window_statistic = "raw";
@@ -77,13 +80,6 @@ std::string utc_now() {
   char buffer[32];
   std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buffer;
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
 }
 
 std::vector<std::string> measures_in(const std::vector<profiles::SampleRecord>& records) {
@@ -131,7 +127,7 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   const std::string report = runtime::dse_report(records, objectives, measures) +
                              runtime::dse_window_report(records, measures, window_target(args),
                                                         args.window_s);
-  write_text(out / "report.md", report);
+  runtime::write_file_atomically((out / "report.md").string(), report);
   std::cout << report;
   runtime::plot_ate_vs_time(records, objectives, (out / "fig6_ate_vs_time.png").string(),
                             "ATE vs time per frame: " + provenance.dataset);
@@ -162,7 +158,12 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
               << "/samples.csv, column error)\n";
     return;
   }
-  const profiles::ProfileFile file = profiles::front_profile_file(records, front);
+  profiles::ProfileFile file = profiles::front_profile_file(records, front);
+  // A front runs as it was measured: with the gate its samples ran under (the space's; for
+  // fixed-rate dropping the budget gate at each profile's keep fraction, the runtime's nearest
+  // equivalent) and the switch cost of its objectives.
+  file.run.gate = args.gate.empty() ? "budget" : args.gate;
+  file.run.switch_cost = args.objectives.find("energy") != std::string::npos ? "energy" : "time";
   // What the runtime will load must load: validate what we write against the pipeline.
   const profiles::PipelineInfo info{args.pipeline, descriptions};
   const profiles::LoadResult check =
@@ -193,6 +194,7 @@ std::string canonical_command(const DseArgs& a) {
 }
 
 void run_dse_command(const DseArgs& a) {
+  OutputArgs output = a.output;
   // Everything that can be wrong is checked before any sample runs.
   const std::vector<profiles::Objective> objectives = profiles::parse_objectives(a.output.objectives);
   runtime::DseOptions options;
@@ -242,6 +244,7 @@ void run_dse_command(const DseArgs& a) {
   const profiles::ParamSpace space =
       profiles::load_param_space(a.space, descriptions, pipeline->name());
   options.run.gate = space.gate;
+  output.gate = space.gate;
   options.run.window_s = a.output.window_s;
   options.validate();
   // The dataset must open and give a frame (with ground truth when ATE is an objective).
@@ -311,7 +314,7 @@ void run_dse_command(const DseArgs& a) {
   provenance.energy_source = rapl ? runtime::kEnergySourceRapl : runtime::kEnergySourceModelled;
   provenance.date = utc_now();
   provenance.command = canonical_command(a);
-  write_outputs(results.records(), a.output, provenance, a.out, descriptions);
+  write_outputs(results.records(), output, provenance, a.out, descriptions);
 }
 
 void add_output_options(CLI::App* cmd, OutputArgs& o) {
@@ -414,6 +417,10 @@ void add_dse_command(CLI::App& app) {
                      "how the results file was made (e.g. the slamadapt dse command), for the "
                      "provenance");
   add_output_options(report, r->output);
+  report->add_option("--gate", r->output.gate,
+                     "the gate the results were measured with (the space's gate:), for the front's "
+                     "run: section")
+      ->default_str("budget (fixed-rate samples)");
   report->callback([r] {
     const auto pipeline = slam::make_pipeline(r->output.pipeline);
     const auto descriptions = pipeline->describe_params();

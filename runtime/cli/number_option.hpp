@@ -89,4 +89,30 @@ CLI::Option* add_number(CLI::App* cmd,
   return option;
 }
 
+/// Adds an option that fills `target` with `parse(text)` (a library parser beside the type's
+/// to_string, returning std::nullopt for a name it does not know); an unknown name is refused as
+/// "--law 'x': expected power, linear or constant" (`expected`: the names the parser takes).
+template <class T, class Parse>
+CLI::Option* add_choice(CLI::App* cmd, const std::string& names, std::optional<T>& target,
+                        Parse parse, const char* expected, const std::string& description) {
+  const std::string what = detail::long_name(names);
+  CLI::Option* option = cmd->add_option_function<std::string>(
+      names,
+      [&target, parse, what, expected](const std::string& text) {
+        const std::optional<T> v = parse(text);
+        if (!v) throw CLI::ValidationError(what + " '" + text + "': expected " + expected);
+        target = *v;
+      },
+      description);
+  option->type_name("NAME");
+  return option;
+}
+
+/// Adds a text option that sets an optional string only when given.
+inline CLI::Option* add_text(CLI::App* cmd, const std::string& names,
+                             std::optional<std::string>& target, const std::string& description) {
+  return cmd->add_option_function<std::string>(
+      names, [&target](const std::string& text) { target = text; }, description);
+}
+
 }  // namespace slamadapt::cli

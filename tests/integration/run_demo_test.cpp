@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "slamadapt/runtime/core/run_traces.hpp"
+#include "slamadapt/runtime/report/run_traces.hpp"
 #include "spawn_program.hpp"
 #include "test_data.hpp"
 

@@ -11,7 +11,8 @@ rules=(
   "profiles;slamadapt/runtime/;profiles/ is below runtime/"
   "runtime/sources;slamadapt/runtime/(divergence|core|dds|lab)/;sources/ is below the other runtime libraries"
   "runtime/divergence;slamadapt/runtime/(sources|core|dds|lab)/;divergence/ takes frames only"
-  "runtime/core;slamadapt/runtime/(dds|lab)/;core/ is below dds/ and lab/"
+  "runtime/core;slamadapt/runtime/(report|dds|lab)/;core/ is below report/, dds/ and lab/"
+  "runtime/report;slamadapt/runtime/(dds|lab)/;report/ writes what a run did; it does not use dds/ or lab/"
   "runtime/lab;slamadapt/runtime/dds/;lab/ runs studies on sources, divergence, core, slam; not dds"
   "runtime/dds;slamadapt/runtime/lab/;dds/ does not use lab/"
 )

@@ -86,6 +86,15 @@ void append_format(std::string& out, const char* format, ...) {
 }
 
 void write_file_atomically(const std::string& path, std::string_view text) {
+  std::error_code status_ec;
+  const auto status = std::filesystem::status(path, status_ec);
+  if (!status_ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    // A device or a FIFO (-o /dev/stdout, /dev/null): written through, never renamed over.
+    OutputFile f(path);
+    f.append(text);
+    if (!f.close()) throw std::runtime_error(f.error());
+    return;
+  }
   const std::string temporary = path + ".tmp";
   {
     OutputFile f(temporary);

@@ -74,6 +74,16 @@ const RuntimeOptions& validated(const RuntimeOptions& o) {
 
 }  // namespace
 
+std::string_view to_string(FaultPolicy policy) {
+  return policy == FaultPolicy::kStop ? "stop" : "restart";
+}
+
+std::optional<FaultPolicy> parse_fault_policy(std::string_view name) {
+  if (name == "restart") return FaultPolicy::kRestartPipeline;
+  if (name == "stop") return FaultPolicy::kStop;
+  return std::nullopt;
+}
+
 std::string_view to_string(StopReason r) {
   switch (r) {
     case StopReason::kRequested: return "requested";

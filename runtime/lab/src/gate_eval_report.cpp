@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/lab/gate_eval.hpp"
+#include "slamadapt/runtime/core/output_file.hpp"
 
 namespace slamadapt::runtime {
 
@@ -70,14 +71,6 @@ std::string range_text(std::int64_t begin, std::int64_t end) {
 
 std::string kept_range(std::uint64_t lo, std::uint64_t hi) {
   return lo == hi ? std::to_string(lo) : std::to_string(lo) + "–" + std::to_string(hi);
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(path + ": write failed");
 }
 
 }  // namespace
@@ -307,7 +300,7 @@ std::string gate_eval_table_markdown(const std::vector<GateEvalRow>& rows,
 void write_gate_eval_table(const std::string& path,
                            const std::vector<GateEvalRow>& rows,
                            const std::string& title) {
-  write_text_file(path, gate_eval_table_markdown(rows, title));
+  write_file_atomically(path, gate_eval_table_markdown(rows, title));
 }
 
 GateEvalPaths GateEvalPaths::in(const std::string& dir) {

@@ -192,6 +192,13 @@ policies::SimulatedBatteryOptions parse_simulated_battery(const std::string& spe
   return options;
 }
 
+std::string to_string(const policies::SimulatedBatteryOptions& options) {
+  return "sim:capacity_j=" + format_number(options.capacity_j) +
+         ",initial=" + format_number(options.initial_state_of_charge) +
+         ",idle_w=" + format_number(options.idle_power_w) +
+         ",processing_w=" + format_number(options.processing_power_w);
+}
+
 std::unique_ptr<BatteryReader> make_battery_reader(const std::string& spec) {
   const auto colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);

@@ -36,7 +36,7 @@ enum class DivergenceStatistic {
   kRaw,             ///< each kept frame's own divergence (the paper's max rule, frame by frame)
   kWindowQuantile,  ///< per component, the `quantile` of the last `window_frames` kept frames
 };
-/// "raw", "window_quantile".
+/// "raw", "window_quantile"; parse also takes "quantile" (`run --switch-statistic`).
 [[nodiscard]] const char* to_string(DivergenceStatistic statistic);
 [[nodiscard]] std::optional<DivergenceStatistic> parse_divergence_statistic(std::string_view name);
 
@@ -48,6 +48,8 @@ enum class DivergenceStride {
 /// "kept", "consecutive".
 [[nodiscard]] const char* to_string(DivergenceStride stride);
 [[nodiscard]] std::optional<DivergenceStride> parse_divergence_stride(std::string_view name);
+inline constexpr const char* kDivergenceStatisticNames = "raw or quantile";
+inline constexpr const char* kDivergenceStrideNames = "kept or consecutive";
 
 /// The largest window RunningStatistic holds.
 inline constexpr int kMaxStatisticWindow = 64;

@@ -29,7 +29,9 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "slamadapt/policies/keep_budget.hpp"
 #include "slamadapt/policies/tracking_guard.hpp"
@@ -45,6 +47,10 @@ enum class ThresholdLaw {
   kConstant,  ///< 0: the battery is ignored (only the backlog raises tau)
   kCustom,    ///< GateOptions::custom_law(b), clamped to [0, 1]
 };
+/// "power", "linear", "constant", "custom"; parse takes the first three (a custom law is code).
+[[nodiscard]] const char* to_string(ThresholdLaw law);
+[[nodiscard]] std::optional<ThresholdLaw> parse_threshold_law(std::string_view name);
+inline constexpr const char* kThresholdLawNames = "power, linear or constant";
 
 /// Which rule keeps frames.
 enum class GateMode {

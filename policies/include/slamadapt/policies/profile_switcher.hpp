@@ -27,6 +27,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "slamadapt/policies/divergence_statistic.hpp"
@@ -75,6 +76,10 @@ enum class CostMetric {
   kTimePerFrame,    ///< time_per_frame_ms
   kEnergyPerFrame,  ///< energy_j_per_frame (profiles without it: time_per_frame_ms ordering after)
 };
+/// "time", "energy" (the names of `run --switch-cost` and a profile file's run.switch_cost).
+[[nodiscard]] const char* to_string(CostMetric cost);
+[[nodiscard]] std::optional<CostMetric> parse_cost_metric(std::string_view name);
+inline constexpr const char* kCostMetricNames = "time or energy";
 
 struct SwitcherOptions {
   /// The statistic s compared with the bounds (divergence_statistic.hpp, the definition the DSE

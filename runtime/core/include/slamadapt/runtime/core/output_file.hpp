@@ -50,7 +50,8 @@ class OutputFile {
 void append_format(std::string& out, const char* format, ...) __attribute__((format(printf, 2, 3)));
 
 /// Writes `text` to a temporary file beside `path`, then renames it over `path`: a reader or a
-/// crash sees the old file or the whole new one, never a part. Throws std::runtime_error naming
+/// crash sees the old file or the whole new one, never a part. A path that is not a regular file
+/// (a device or FIFO: /dev/stdout) is written through instead. Throws std::runtime_error naming
 /// the file when the write, the close or the rename fails.
 void write_file_atomically(const std::string& path, std::string_view text);
 

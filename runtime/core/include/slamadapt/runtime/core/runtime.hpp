@@ -42,6 +42,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "slamadapt/policies/battery.hpp"
@@ -63,6 +64,10 @@ enum class FaultPolicy {
   kRestartPipeline,  ///< Pipeline::start at the last good pose with the active profile; go on
   kStop,             ///< end the run (outputs and summary are still written)
 };
+/// "restart", "stop" (`run --on-fault`).
+[[nodiscard]] std::string_view to_string(FaultPolicy policy);
+[[nodiscard]] std::optional<FaultPolicy> parse_fault_policy(std::string_view name);
+inline constexpr const char* kFaultPolicyNames = "restart or stop";
 
 /// policies::GateOptions{} with the budget's rule the product's default, BudgetRule::kPath (chosen
 /// with budget_measures' default by measurement on tum_fr1_rpy, docs/results-gate.md).

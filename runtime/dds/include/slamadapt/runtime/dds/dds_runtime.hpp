@@ -1,19 +1,23 @@
-// Plugging a DdsBridge into a Runtime: an observer that mirrors decisions, events and state on
-// DDS, a command inbox fed by the bridge's validated commands, and a battery reader fed by the
-// bridge's battery topic.
+// Plugging a DdsBridge into a Runtime — what `slamadapt run --dds` does, in one call:
 //
-//   auto bridge = std::make_shared<DdsBridge>(bridge_options);
-//   Runtime runtime(..., std::make_unique<DdsBatteryReader>(bridge));
-//   runtime.add_observer(std::make_shared<DdsObserver>(bridge));
-//   runtime.add_command_inbox(std::make_shared<DdsCommandInbox>(bridge));
+//   auto bridge = std::make_shared<DdsBridge>(bridge_options);   // topics, QoS, security, commands
+//   Runtime runtime(..., std::make_unique<DdsBatteryReader>(bridge));  // only for a DDS battery
+//   DdsAttachment dds(runtime, bridge);                          // before runtime.start()
 //
-// The observer runs on the runtime's notifier thread (never the frame path); the inbox and the
-// battery reader are polled by the gate thread between frames and never block or allocate.
+// DdsAttachment adds an observer that mirrors decisions, poses, events and state on DDS, a command
+// inbox fed by the bridge's validated commands (answered through the runtime, so the answers reach
+// events.jsonl too), and a watcher thread that reports DDS readers coming and going as dds_peers
+// events; it joins the watcher when destroyed (declare it after the Runtime). The observer runs on
+// the runtime's notifier thread (never the frame path); the inbox and the battery reader are
+// polled by the gate thread between frames and never block or allocate.
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/dds/dds_bridge.hpp"
@@ -78,6 +82,29 @@ class DdsBatteryReader final : public BatteryReader {
  private:
   std::shared_ptr<DdsBridge> bridge_;
   double stale_s_;
+};
+
+/// The bridge attached to a runtime for the attachment's lifetime (see the top of this file).
+class DdsAttachment {
+ public:
+  /// Before runtime.start(). The bridge's profile names should be the runtime's.
+  DdsAttachment(Runtime& runtime, std::shared_ptr<DdsBridge> bridge);
+  /// Joins the peers watcher (stop()).
+  ~DdsAttachment();
+  DdsAttachment(const DdsAttachment&) = delete;
+  DdsAttachment& operator=(const DdsAttachment&) = delete;
+  /// Ends the peers watcher; idempotent. The observer and inbox stay with the runtime.
+  void stop();
+  [[nodiscard]] const std::shared_ptr<DdsBridge>& bridge() const { return bridge_; }
+
+ private:
+  void watch_peers(Runtime& runtime);
+
+  std::shared_ptr<DdsBridge> bridge_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread watcher_;
 };
 
 }  // namespace slamadapt::runtime

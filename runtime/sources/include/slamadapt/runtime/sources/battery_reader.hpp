@@ -92,6 +92,10 @@ struct SysfsBatteryOptions {
 /// defaults for the others), validated. Throws std::invalid_argument naming the spec and the key.
 [[nodiscard]] policies::SimulatedBatteryOptions parse_simulated_battery(const std::string& spec);
 
+/// The spec parse_simulated_battery reads back as `options`, every key given
+/// ("sim:capacity_j=120,initial=1,idle_w=2,processing_w=5").
+[[nodiscard]] std::string to_string(const policies::SimulatedBatteryOptions& options);
+
 /// Builds a reader from a command-line spec:
 ///   "sim" | "sim:capacity_j=36000,initial=1,idle_w=2,processing_w=5" (any subset of the keys)
 ///   "fixed:0.6" | "sysfs" | "sysfs:/sys/class/power_supply/BAT1" | "script:levels.csv"

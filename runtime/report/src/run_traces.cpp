@@ -1,4 +1,4 @@
-#include "slamadapt/runtime/core/run_traces.hpp"
+#include "slamadapt/runtime/report/run_traces.hpp"
 
 #include <cmath>
 #include <cstdio>

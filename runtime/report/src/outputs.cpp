@@ -1,5 +1,6 @@
 // RunRecorder (streams a run's files), accuracy evaluation and the summary JSON.
-#include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/report/outputs.hpp"
+#include "slamadapt/runtime/report/json_forms.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -143,30 +144,10 @@ void RunRecorder::on_pose(const FramePose& p) {
 }
 
 void RunRecorder::on_event(const AdaptationEvent& e) {
-  nlohmann::json j = {{"sequence", e.sequence},
-                      {"kind", std::string(to_string(e.kind))},
-                      {"t_s", number_or_null(e.t_s)},
-                      {"frame_index", e.frame_index},
-                      {"wall_ns", e.wall_ns},
-                      {"reason", e.reason}};
-  if (!e.from_profile.empty()) j["from_profile"] = e.from_profile;
-  if (!e.to_profile.empty()) j["to_profile"] = e.to_profile;
-  if (!std::isnan(e.delta_I) || !std::isnan(e.delta_D)) {
-    j["divergence"] = {{"intensity", number_or_null(e.delta_I)},
-                       {"depth", number_or_null(e.delta_D)}};
-  }
-  if (!std::isnan(e.bound_I) || !std::isnan(e.bound_D)) {
-    j["bound"] = {{"intensity", number_or_null(e.bound_I)}, {"depth", number_or_null(e.bound_D)}};
-  }
-  if (!e.apply_cost.empty()) j["apply_cost"] = e.apply_cost;
-  if (e.kind == EventKind::kCommandAccepted || e.kind == EventKind::kCommandRejected) {
-    j["command"] = std::string(to_string(e.command));
-    j["command_id"] = e.command_id;
-    j["command_origin"] = e.command_origin;
-  }
+  const std::string line = event_json(e);
   std::lock_guard lock(mutex_);
   if (finished_) return;
-  events_->append(j.dump());
+  events_->append(line);
   events_->append("\n");
   (void)events_->flush();  // events are rare; a crash should still leave them on disk
 }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "runtime_test_fakes.hpp"
-#include "slamadapt/runtime/core/outputs.hpp"
+#include "slamadapt/runtime/report/outputs.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/slam/trajectory.hpp"

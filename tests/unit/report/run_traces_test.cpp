@@ -1,6 +1,6 @@
 // frames.csv read back for the summary and the plot: counts of kept vs processed frames, tracking
 // loss spans, thinned battery and budget traces, and bad files named.
-#include "slamadapt/runtime/core/run_traces.hpp"
+#include "slamadapt/runtime/report/run_traces.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "slamadapt/runtime/core/outputs.hpp"
-#include "slamadapt/runtime/core/run_traces.hpp"
+#include "slamadapt/runtime/report/outputs.hpp"
+#include "slamadapt/runtime/report/run_traces.hpp"
 #include "slamadapt/runtime/core/output_file.hpp"
 
 namespace slamadapt::runtime {
