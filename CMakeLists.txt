@@ -46,6 +46,7 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features registra
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OPENNI2 IMPORTED_TARGET libopenni2)
 
+add_subdirectory(base)
 add_subdirectory(policies)
 add_subdirectory(profiles)
 add_subdirectory(idl)

@@ -28,11 +28,13 @@ int main(int argc, char** argv) {
     auto pipeline = slamadapt::slam::make_pipeline("kinfu");
     // Validates the file against the pipeline (every problem at once, with file, line and key).
     slamadapt::profiles::LoadedProfiles loaded = slamadapt::profiles::load_profiles(
-        profiles_spec, {pipeline->name(), pipeline->describe_params()}, source->info().uri);
+        profiles_spec, {pipeline->name(), pipeline->describe_params()}, source->info().uri,
+        rt::camera_of(source->info()));
     for (const auto& w : loaded.warnings) std::printf("warning: %s\n", w.to_string().c_str());
 
     rt::RunRequest request;  // what `slamadapt run` takes as flags; unset: the file's, else default
-    const rt::ResolvedRun run = rt::resolve_run(request, loaded, source->info().nominal_rate_hz);
+    const rt::ResolvedRun run = rt::resolve_run(request, loaded, source->info());
+    for (const auto& w : run.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     for (const auto& taken : run.from_file) std::printf("from the profile file: %s\n", taken.c_str());
 
     rt::Runtime runtime(run.options, std::move(pipeline), loaded.profiles,

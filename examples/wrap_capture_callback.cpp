@@ -28,7 +28,7 @@
 #include "slamadapt/runtime/sources/opencv_frame.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace {
 

@@ -23,7 +23,7 @@ scripts/install-deps.sh
 # two gate evaluations, the budget gate on real frames (parameterised, and the path rule), the demo
 # run and the calibration run: 720 of the 1,300 test-seconds under ASan, code that shorter tests
 # run under the sanitizers too.
-long='^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/.*|BudgetGate\.PathSpendsTheBudgetWhereTheCameraMoves|DemoRun\..*|RunCalibration\.MillimetreFolderWithItsCalibrationMatchesTheTumConversion)$'
+long='^(GateEval\.(OneEvaluationRunsMeasuresAndWritesEveryComparison|SegmentsAreStreamsOfTheirOwn)|Measures/BudgetGate\.HoldsTheKeepFractionOnARealStream/.*|BudgetGate\.PathSpendsTheBudgetWhereTheCameraMoves|DemoRun\..*|LibraryPath\..*|RunCalibration\.MillimetreFolderWithItsCalibrationMatchesTheTumConversion)$'
 
 case "$mode" in
   run)

@@ -24,6 +24,7 @@ target_link_libraries(slamadapt_test_support INTERFACE ${OpenCV_LIBS} nlohmann_j
 # Unit tests live in unit/<library>/ and link that library alone, so the build itself checks that a
 # library's tests (and so the library) need nothing above it. Data tests of slam/ and divergence/
 # also link sources: they read the TUM folders through it. Integration tests link everything.
+set(slamadapt_unit_links_base slamadapt::base)
 set(slamadapt_unit_links_policies slamadapt::policies)
 set(slamadapt_unit_links_profiles slamadapt::profiles)
 set(slamadapt_unit_links_slam slamadapt::slam)
@@ -69,7 +70,7 @@ endfunction()
 if(SLAMADAPT_SANITIZERS STREQUAL "thread")
   set(slamadapt_test_modules sources core report dds)
 else()
-  set(slamadapt_test_modules policies profiles slam sources divergence core report dds lab)
+  set(slamadapt_test_modules base policies profiles slam sources divergence core report dds lab)
 endif()
 
 if(SLAMADAPT_BUILD_TESTS)

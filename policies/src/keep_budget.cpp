@@ -174,63 +174,82 @@ BudgetDecision KeepBudget::decide(const BudgetInput& input) noexcept {
   if (tau_known_) d.tau = std::min(std::exp(log_tau_), cap) * scale;
 
   const bool usable = measured && tau_known_;
+  classify_threshold(input, usable, scale, d);
+  if (usable) throttle_valid_ = false;
+  if (d.charged) charge_threshold(d, cap);
+  commit_threshold(d);
+  return d;
+}
+
+void KeepBudget::classify_threshold(const BudgetInput& input,
+                                    bool usable,
+                                    double scale,
+                                    BudgetDecision& d) noexcept {
   if (!has_kept_) {
     d.keep = true;
     d.reason = BudgetReason::kFirstFrame;
     d.gap_frames = 0;
-  } else {
-    d.gap_frames = gap_frames_ + 1;
-    if (input.force_keep) {
+    return;
+  }
+  d.gap_frames = gap_frames_ + 1;
+  if (input.force_keep) {
+    d.keep = true;
+    d.reason = BudgetReason::kForced;
+    d.charged = options_.charge_forced;
+  } else if (usable) {
+    const double m = input.measure;
+    gap_max_measure_ = std::max(gap_max_measure_, m);
+    d.level = m;
+    if (m >= d.tau) {
       d.keep = true;
-      d.reason = BudgetReason::kForced;
-      d.charged = o.charge_forced;
-    } else if (usable) {
-      gap_max_measure_ = std::max(gap_max_measure_, m);
-      d.level = m;
-      if (m >= d.tau) {
-        d.keep = true;
-        d.reason = BudgetReason::kThreshold;
-      } else if (d.gap_frames >= d.max_gap_frames) {
-        d.keep = true;
-        d.reason = BudgetReason::kMaxGap;
-      } else {
-        d.keep = false;
-        d.reason = BudgetReason::kBelowThreshold;
-      }
-      d.charged = scale == 1.0 || o.charge_forced;
+      d.reason = BudgetReason::kThreshold;
+    } else if (d.gap_frames >= d.max_gap_frames) {
+      d.keep = true;
+      d.reason = BudgetReason::kMaxGap;
     } else {
-      // Throttle at F_eff over a run of unmeasured frames, counting the frames already waited
-      // since the last kept frame when the run starts.
-      if (!throttle_valid_) {
-        throttle_valid_ = true;
-        throttle_credit_ = static_cast<double>(d.gap_frames - 1) * f;
-      }
-      throttle_credit_ += f;
-      if (throttle_credit_ >= 1.0 - 1e-9 || d.gap_frames >= d.max_gap_frames) {
-        d.keep = true;
-        d.reason = BudgetReason::kThrottle;
-        throttle_credit_ = std::max(0.0, throttle_credit_ - std::floor(throttle_credit_ + 1e-9));
-      } else {
-        d.keep = false;
-        d.reason = BudgetReason::kUnmeasured;
-      }
+      d.keep = false;
+      d.reason = BudgetReason::kBelowThreshold;
     }
+    d.charged = scale == 1.0 || options_.charge_forced;
+  } else {
+    throttle(d);
   }
-  if (usable) throttle_valid_ = false;
+}
 
-  if (d.charged) {
-    ++charged_;
-    const double g = std::max(o.gain, o.warmup_gain / static_cast<double>(charged_));
-    log_tau_ += g * ((d.keep ? 1.0 : 0.0) - f);
-    if (d.reason == BudgetReason::kMaxGap && o.snap_on_max_gap && gap_max_measure_ > 0.0) {
-      log_tau_ = std::min(log_tau_, std::log(gap_max_measure_));
-    }
-    // Anti-windup: tau never sits above what it may be used at.
-    const double hi = std::min(o.tau_max, std::max(cap, o.tau_min));
-    log_tau_ = std::clamp(log_tau_, std::log(o.tau_min), std::log(hi));
-    if (d.keep) ++charged_kept_;
+void KeepBudget::throttle(BudgetDecision& d) noexcept {
+  const double f = d.keep_fraction;
+  // Throttle at F_eff over a run of unmeasured frames, counting the frames already waited since
+  // the last kept frame when the run starts.
+  if (!throttle_valid_) {
+    throttle_valid_ = true;
+    throttle_credit_ = static_cast<double>(d.gap_frames - 1) * f;
   }
+  throttle_credit_ += f;
+  if (throttle_credit_ >= 1.0 - 1e-9 || d.gap_frames >= d.max_gap_frames) {
+    d.keep = true;
+    d.reason = BudgetReason::kThrottle;
+    throttle_credit_ = std::max(0.0, throttle_credit_ - std::floor(throttle_credit_ + 1e-9));
+  } else {
+    d.keep = false;
+    d.reason = BudgetReason::kUnmeasured;
+  }
+}
 
+void KeepBudget::charge_threshold(const BudgetDecision& d, double cap) noexcept {
+  const KeepBudgetOptions& o = options_;
+  ++charged_;
+  const double g = std::max(o.gain, o.warmup_gain / static_cast<double>(charged_));
+  log_tau_ += g * ((d.keep ? 1.0 : 0.0) - d.keep_fraction);
+  if (d.reason == BudgetReason::kMaxGap && o.snap_on_max_gap && gap_max_measure_ > 0.0) {
+    log_tau_ = std::min(log_tau_, std::log(gap_max_measure_));
+  }
+  // Anti-windup: tau never sits above what it may be used at.
+  const double hi = std::min(o.tau_max, std::max(cap, o.tau_min));
+  log_tau_ = std::clamp(log_tau_, std::log(o.tau_min), std::log(hi));
+  if (d.keep) ++charged_kept_;
+}
+
+void KeepBudget::commit_threshold(const BudgetDecision& d) noexcept {
   if (d.keep) {
     ++kept_;
     has_kept_ = true;
@@ -240,7 +259,6 @@ BudgetDecision KeepBudget::decide(const BudgetInput& input) noexcept {
   } else {
     ++gap_frames_;
   }
-  return d;
 }
 
 BudgetDecision KeepBudget::decide_path(const BudgetInput& input, BudgetDecision d) noexcept {

@@ -32,6 +32,11 @@ double coverage(const MsBound& bound, const Divergence& s) {
   return std::min(ratio(bound.intensity, s.intensity), ratio(bound.depth, s.depth));
 }
 
+// Appends e to out.events: update() emits at most two (envelope status, then one switch).
+void emit(SwitchDecision& out, const SwitchEvent& e) {
+  if (out.event_count < static_cast<int>(out.events.size())) out.events[out.event_count++] = e;
+}
+
 }  // namespace
 
 const char* to_string(SwitchCost cost) {
@@ -256,84 +261,19 @@ void ProfileSwitcher::apply_switch(SwitchEvent& event, double t_s) {
 
 SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_divergence) {
   SwitchDecision out;
-  auto emit = [&](const SwitchEvent& e) {
-    if (out.event_count < static_cast<int>(out.events.size())) out.events[out.event_count++] = e;
-  };
-  if (!has_time_) {
-    has_time_ = true;
-    first_t_s_ = t_s;
-  }
-  // Time running backwards (a restarted source) restarts the dwell clocks.
-  if (has_switched_ && t_s < last_switch_t_s_) last_switch_t_s_ = t_s;
-  for (double& since : calm_since_s_) {
-    if (!std::isnan(since) && t_s < since) since = t_s;
-  }
-
+  restart_clocks(t_s);
   statistic_ = tracker_.push(kept_frame_divergence);
   const Divergence& s = statistic_;
   const std::optional<std::size_t> covering = cheapest_covering(s);
   const bool now_out = !covering.has_value();
   const bool dwell_ok = !has_switched_ || t_s - last_switch_t_s_ >= options_.min_dwell_s;
 
-  bool switched_now = false;
-  if (now_out && !out_of_envelope_) {
-    out_of_envelope_ = true;
-    const std::size_t robust = most_robust(s);
-    if (!forced_ && robust != active_ && dwell_ok) {
-      SwitchEvent e = make_event(t_s, SwitchReason::kOutOfEnvelope, robust);
-      apply_switch(e, t_s);
-      emit(e);
-      switched_now = true;
-    } else {
-      emit(make_event(t_s, SwitchReason::kOutOfEnvelope, active_));
-    }
-  } else if (!now_out && out_of_envelope_) {
-    out_of_envelope_ = false;
-    emit(make_event(t_s, SwitchReason::kBackInEnvelope, active_));
-  }
-
+  const bool switched_now = update_envelope(t_s, now_out, dwell_ok, out);
   if (!forced_ && !switched_now) {
     if (!covers(active_, s, 1.0)) {
-      // Out of the active bound: climb (or, out of envelope, move to the most robust).
-      const std::size_t target = now_out ? most_robust(s) : *covering;
-      std::fill(calm_since_s_.begin(), calm_since_s_.end(), kNaN);
-      if (target != active_) {
-        if (dwell_ok) {
-          SwitchEvent e = make_event(
-              t_s, now_out ? SwitchReason::kOutOfEnvelope : SwitchReason::kBoundExceeded, target);
-          apply_switch(e, t_s);
-          emit(e);
-        } else {
-          out.held_by_dwell = true;
-        }
-      }
+      climb(t_s, covering, dwell_ok, out);
     } else {
-      // Inside the active bound: track how long s has been well inside each cheaper profile.
-      std::optional<std::size_t> down;
-      for (std::size_t i = 0; i < profiles_.size(); ++i) {
-        const bool candidate = i != active_ && eligible_[i] && cheaper(i, active_);
-        if (!candidate || !covers(i, s, options_.down_margin)) {
-          calm_since_s_[i] = kNaN;
-          continue;
-        }
-        if (std::isnan(calm_since_s_[i])) calm_since_s_[i] = t_s;
-        const double dwell = costs_[active_ * profiles_.size() + i] == SwitchCost::kReinit
-                                 ? options_.down_dwell_reinit_s
-                                 : options_.down_dwell_s;
-        if (t_s - calm_since_s_[i] >= dwell && (!down || cheaper(i, *down))) {
-          down = i;
-        }
-      }
-      if (down) {
-        if (dwell_ok) {
-          SwitchEvent e = make_event(t_s, SwitchReason::kCalm, *down);
-          e.calm_s = t_s - calm_since_s_[*down];
-          apply_switch(e, t_s);
-          emit(e);
-        } else {
-          out.held_by_dwell = true;
-        }
-      }
+      step_down(t_s, dwell_ok, out);
     }
   }
 
@@ -348,6 +288,91 @@ SwitchDecision ProfileSwitcher::update(double t_s, const Divergence& kept_frame_
   out.out_of_envelope = out_of_envelope_;
   out.forced = forced_;
   return out;
+}
+
+void ProfileSwitcher::restart_clocks(double t_s) {
+  if (!has_time_) {
+    has_time_ = true;
+    first_t_s_ = t_s;
+  }
+  // Time running backwards (a restarted source) restarts the dwell clocks.
+  if (has_switched_ && t_s < last_switch_t_s_) last_switch_t_s_ = t_s;
+  for (double& since : calm_since_s_) {
+    if (!std::isnan(since) && t_s < since) since = t_s;
+  }
+}
+
+bool ProfileSwitcher::update_envelope(double t_s,
+                                      bool now_out,
+                                      bool dwell_ok,
+                                      SwitchDecision& out) {
+  if (now_out && !out_of_envelope_) {
+    out_of_envelope_ = true;
+    const std::size_t robust = most_robust(statistic_);
+    if (!forced_ && robust != active_ && dwell_ok) {
+      SwitchEvent e = make_event(t_s, SwitchReason::kOutOfEnvelope, robust);
+      apply_switch(e, t_s);
+      emit(out, e);
+      return true;
+    }
+    emit(out, make_event(t_s, SwitchReason::kOutOfEnvelope, active_));
+  } else if (!now_out && out_of_envelope_) {
+    out_of_envelope_ = false;
+    emit(out, make_event(t_s, SwitchReason::kBackInEnvelope, active_));
+  }
+  return false;
+}
+
+void ProfileSwitcher::climb(double t_s,
+                            const std::optional<std::size_t>& covering,
+                            bool dwell_ok,
+                            SwitchDecision& out) {
+  // Out of the active bound: climb (or, out of envelope, move to the most robust).
+  const bool now_out = !covering.has_value();
+  const std::size_t target = now_out ? most_robust(statistic_) : *covering;
+  std::fill(calm_since_s_.begin(), calm_since_s_.end(), kNaN);
+  if (target == active_) return;
+  if (dwell_ok) {
+    SwitchEvent e = make_event(
+        t_s, now_out ? SwitchReason::kOutOfEnvelope : SwitchReason::kBoundExceeded, target);
+    apply_switch(e, t_s);
+    emit(out, e);
+  } else {
+    out.held_by_dwell = true;
+  }
+}
+
+void ProfileSwitcher::step_down(double t_s, bool dwell_ok, SwitchDecision& out) {
+  const std::optional<std::size_t> down = calm_target(t_s);
+  if (!down) return;
+  if (dwell_ok) {
+    SwitchEvent e = make_event(t_s, SwitchReason::kCalm, *down);
+    e.calm_s = t_s - calm_since_s_[*down];
+    apply_switch(e, t_s);
+    emit(out, e);
+  } else {
+    out.held_by_dwell = true;
+  }
+}
+
+std::optional<std::size_t> ProfileSwitcher::calm_target(double t_s) {
+  // Inside the active bound: track how long s has been well inside each cheaper profile.
+  std::optional<std::size_t> down;
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    const bool candidate = i != active_ && eligible_[i] && cheaper(i, active_);
+    if (!candidate || !covers(i, statistic_, options_.down_margin)) {
+      calm_since_s_[i] = kNaN;
+      continue;
+    }
+    if (std::isnan(calm_since_s_[i])) calm_since_s_[i] = t_s;
+    const double dwell = costs_[active_ * profiles_.size() + i] == SwitchCost::kReinit
+                             ? options_.down_dwell_reinit_s
+                             : options_.down_dwell_s;
+    if (t_s - calm_since_s_[i] >= dwell && (!down || cheaper(i, *down))) {
+      down = i;
+    }
+  }
+  return down;
 }
 
 void ProfileSwitcher::set_switch_costs(std::vector<SwitchCost> costs) {

@@ -6,6 +6,7 @@ provenance:
   date: "2026-12-17"
   command: "slamadapt run --source SRC --profiles none --set compute_size_ratio=4 --set icp_iterations_l0=2 --set icp_iterations_l1=2 --set icp_iterations_l2=2 --set photometric=false --set volume_resolution=128 --set threads=1 --gate budget:align --intensity-measure align --out DIR (light; robust: compute_size_ratio=2, icp 10/5/4, photometric=true); bounds from DIR/frames.csv (docs/runtime.md, 'The default run')"
   energy_source: "modelled"
+camera: {width: 320, height: 240, fx: 262.5, fy: 262.5, cx: 159.5, cy: 119.5}
 divergence:
   intensity: "align"
   depth: "depth_kl"

@@ -5,6 +5,7 @@ provenance:
   method: "slamadapt dse: sampler refine, budget 16 (shard 0/1), seed 1, drop rates keep_every [1, 2, 3, 4], objectives ate,energy (time = cpu time per frame), MS bound max of intensity_kl/depth_kl, energy modelled as CPU-seconds x 2 W"
   date: "2026-12-13T02:10:59Z"
   command: "slamadapt dse --space synthetic_space.yaml --source synthetic:handheld?frames=90 --budget 16 --sampler refine --seed 1 --objectives ate,energy --workers 2 --shard 0/1 --bound-statistic max --bound-intensity intensity_kl --cpu-power-w 2 --time-clock cpu --out syn_refine_e"
+camera: {width: 320, height: 240, fx: 262.5, fy: 262.5, cx: 159.5, cy: 119.5}
 divergence:
   intensity: "intensity_kl"
   depth: "depth_kl"

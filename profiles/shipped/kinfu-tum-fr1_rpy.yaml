@@ -5,6 +5,7 @@ provenance:
   method: "slamadapt dse: sampler random, budget 32 (shard 0/1), seed 1, drop rates keep_every [2, 3], the runtime's gate budget (then budget:photometric; the space file now names it) at keep fraction 1/k, objectives ate,energy (time = cpu time per frame), MS bound from 1 s windows: the 0.9 quantile over the windows tracked (RPE <= 0.05 m and 5 deg, no loss) of the largest raw statistic at stride kept of intensity_kl/depth_kl, energy modelled as CPU-seconds x 2 W; run settings: the gate the profiles were measured with, switch cost energy (orders by energy per input frame), down_margin 0.8 and down_dwell_s 1 chosen afterwards on tum_fr1_rpy offline (docs/results-switching.md, section 4)"
   date: "2026-12-17T13:50:48Z"
   command: "slamadapt dse --space profiles/shipped/spaces/tum_fr1_rpy_gated.yaml --source tum:../shared/data/tum_fr1_rpy --budget 32 --sampler random --seed 1 --objectives ate,energy --workers 1 --shard 0/1 --bound-statistic window --bound-intensity intensity_kl --window-statistic raw --window-stride kept --bound-quantile 0.9 --window-target-m 0.05 --window-target-deg 5 --window-s 1 --cpu-power-w 2 --time-clock cpu --out /tmp/hb/tum_gated2"
+camera: {width: 640, height: 480, fx: 525, fy: 525, cx: 319.5, cy: 239.5}
 divergence:
   intensity: "intensity_kl"
   depth: "depth_kl"

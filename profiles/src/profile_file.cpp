@@ -1,6 +1,7 @@
 // Profile files around the parser: reports of diagnostics, loading from disk, writing, and the
-// cost of switching between two profiles' parameters. The parser is in profile_parser.cpp, the
+// cost of switching between two profiles' parameters. The parser is in profile_parser*.cpp, the
 // YAML scalar rules both sides share in profile_yaml.cpp (yaml-cpp stays in profiles/src).
+#include <cmath>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -36,6 +37,107 @@ void emit_value(YAML::Emitter& out, const slam::ParamValue& value) {
         }
       },
       value);
+}
+
+void emit_provenance(YAML::Emitter& out, const Provenance& provenance) {
+  out << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "dataset" << YAML::Value << YAML::DoubleQuoted << provenance.dataset;
+  out << YAML::Key << "method" << YAML::Value << YAML::DoubleQuoted << provenance.method;
+  out << YAML::Key << "date" << YAML::Value << YAML::DoubleQuoted << provenance.date;
+  out << YAML::Key << "command" << YAML::Value << YAML::DoubleQuoted << provenance.command;
+  if (!provenance.energy_source.empty()) {
+    out << YAML::Key << "energy_source" << YAML::Value << YAML::DoubleQuoted
+        << provenance.energy_source;
+  }
+  out << YAML::EndMap;
+}
+
+// The divergence: section; called only when `dv` is not empty.
+void emit_divergence(YAML::Emitter& out, const DivergenceInfo& dv) {
+  out << YAML::Key << "divergence" << YAML::Value << YAML::BeginMap;
+  auto text = [&](const char* key, const std::string& value) {
+    if (!value.empty()) out << YAML::Key << key << YAML::Value << YAML::DoubleQuoted << value;
+  };
+  text("intensity", dv.intensity);
+  text("depth", dv.depth);
+  text("stride", dv.stride);
+  text("statistic", dv.statistic);
+  if (dv.window_frames) out << YAML::Key << "window_frames" << YAML::Value << *dv.window_frames;
+  if (dv.quantile) out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.quantile);
+  if (dv.bound_window_s || dv.bound_quantile) {
+    out << YAML::Key << "bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (dv.bound_window_s) {
+      out << YAML::Key << "window_s" << YAML::Value << format_double(*dv.bound_window_s);
+    }
+    if (dv.bound_quantile) {
+      out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.bound_quantile);
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+}
+
+void emit_camera(YAML::Emitter& out, const CameraInfo& c) {
+  out << YAML::Key << "camera" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "width" << YAML::Value << c.width;
+  out << YAML::Key << "height" << YAML::Value << c.height;
+  out << YAML::Key << "fx" << YAML::Value << format_double(c.fx);
+  out << YAML::Key << "fy" << YAML::Value << format_double(c.fy);
+  out << YAML::Key << "cx" << YAML::Value << format_double(c.cx);
+  out << YAML::Key << "cy" << YAML::Value << format_double(c.cy);
+  out << YAML::EndMap;
+}
+
+// The run: section; called only when `sw` is not empty.
+void emit_run(YAML::Emitter& out, const RunSettings& sw) {
+  out << YAML::Key << "run" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  if (!sw.gate.empty()) out << YAML::Key << "gate" << YAML::Value << YAML::DoubleQuoted << sw.gate;
+  if (!sw.switch_cost.empty()) {
+    out << YAML::Key << "switch_cost" << YAML::Value << YAML::DoubleQuoted << sw.switch_cost;
+  }
+  if (sw.down_margin) {
+    out << YAML::Key << "down_margin" << YAML::Value << format_double(*sw.down_margin);
+  }
+  if (sw.down_dwell_s) {
+    out << YAML::Key << "down_dwell_s" << YAML::Value << format_double(*sw.down_dwell_s);
+  }
+  out << YAML::EndMap;
+}
+
+void emit_metrics(YAML::Emitter& out, const Metrics& m) {
+  out << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "ate_m" << YAML::Value << format_double(m.ate_m);
+  out << YAML::Key << "time_per_frame_ms" << YAML::Value << format_double(m.time_per_frame_ms);
+  if (m.memory_mb) out << YAML::Key << "memory_mb" << YAML::Value << format_double(*m.memory_mb);
+  if (m.energy_j_per_frame) {
+    out << YAML::Key << "energy_j_per_frame" << YAML::Value << format_double(*m.energy_j_per_frame);
+  }
+  if (m.rpe_m) out << YAML::Key << "rpe_m" << YAML::Value << format_double(*m.rpe_m);
+  for (const auto& [name, value] : m.extra) {
+    out << YAML::Key << name << YAML::Value << format_double(value);
+  }
+  out << YAML::EndMap;
+}
+
+// One entry of the profiles: list.
+void emit_profile(YAML::Emitter& out, const Profile& p) {
+  out << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << p.name;
+  out << YAML::Key << "params" << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, value] : p.params) {
+    out << YAML::Key << name << YAML::Value;
+    emit_value(out, value);
+  }
+  out << YAML::EndMap;
+  if (p.keep_fraction) {
+    out << YAML::Key << "keep_fraction" << YAML::Value << format_double(*p.keep_fraction);
+  }
+  out << YAML::Key << "ms_bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "intensity" << YAML::Value << format_double(p.ms_bound.intensity);
+  out << YAML::Key << "depth" << YAML::Value << format_double(p.ms_bound.depth);
+  out << YAML::EndMap;
+  emit_metrics(out, p.metrics);
+  out << YAML::EndMap;
 }
 
 }  // namespace
@@ -111,88 +213,15 @@ std::string write_profile_text(const ProfileFile& file) {
   out << YAML::BeginMap;
   out << YAML::Key << "format" << YAML::Value << std::string(kProfileFormat);
   out << YAML::Key << "pipeline" << YAML::Value << YAML::DoubleQuoted << file.pipeline;
-  out << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "dataset" << YAML::Value << YAML::DoubleQuoted << file.provenance.dataset;
-  out << YAML::Key << "method" << YAML::Value << YAML::DoubleQuoted << file.provenance.method;
-  out << YAML::Key << "date" << YAML::Value << YAML::DoubleQuoted << file.provenance.date;
-  out << YAML::Key << "command" << YAML::Value << YAML::DoubleQuoted << file.provenance.command;
-  if (!file.provenance.energy_source.empty()) {
-    out << YAML::Key << "energy_source" << YAML::Value << YAML::DoubleQuoted
-        << file.provenance.energy_source;
-  }
-  out << YAML::EndMap;
-  const DivergenceInfo& dv = file.divergence;
-  if (!dv.empty()) {
-    out << YAML::Key << "divergence" << YAML::Value << YAML::BeginMap;
-    auto text = [&](const char* key, const std::string& value) {
-      if (!value.empty()) out << YAML::Key << key << YAML::Value << YAML::DoubleQuoted << value;
-    };
-    text("intensity", dv.intensity);
-    text("depth", dv.depth);
-    text("stride", dv.stride);
-    text("statistic", dv.statistic);
-    if (dv.window_frames) out << YAML::Key << "window_frames" << YAML::Value << *dv.window_frames;
-    if (dv.quantile) out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.quantile);
-    if (dv.bound_window_s || dv.bound_quantile) {
-      out << YAML::Key << "bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
-      if (dv.bound_window_s) {
-        out << YAML::Key << "window_s" << YAML::Value << format_double(*dv.bound_window_s);
-      }
-      if (dv.bound_quantile) {
-        out << YAML::Key << "quantile" << YAML::Value << format_double(*dv.bound_quantile);
-      }
-      out << YAML::EndMap;
-    }
-    out << YAML::EndMap;
-  }
-  const RunSettings& sw = file.run;
-  if (!sw.empty()) {
-    out << YAML::Key << "run" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    if (!sw.gate.empty()) out << YAML::Key << "gate" << YAML::Value << YAML::DoubleQuoted << sw.gate;
-    if (!sw.switch_cost.empty()) {
-      out << YAML::Key << "switch_cost" << YAML::Value << YAML::DoubleQuoted << sw.switch_cost;
-    }
-    if (sw.down_margin) {
-      out << YAML::Key << "down_margin" << YAML::Value << format_double(*sw.down_margin);
-    }
-    if (sw.down_dwell_s) {
-      out << YAML::Key << "down_dwell_s" << YAML::Value << format_double(*sw.down_dwell_s);
-    }
-    out << YAML::EndMap;
-  }
+  emit_provenance(out, file.provenance);
+  if (!file.camera.empty()) emit_camera(out, file.camera);
+  if (!file.divergence.empty()) emit_divergence(out, file.divergence);
+  if (!file.run.empty()) emit_run(out, file.run);
   out << YAML::Key << "objectives" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (const auto& o : file.objectives) out << YAML::DoubleQuoted << o;
   out << YAML::EndSeq;
   out << YAML::Key << "profiles" << YAML::Value << YAML::BeginSeq;
-  for (const Profile& p : file.profiles) {
-    out << YAML::BeginMap;
-    out << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << p.name;
-    out << YAML::Key << "params" << YAML::Value << YAML::BeginMap;
-    for (const auto& [name, value] : p.params) {
-      out << YAML::Key << name << YAML::Value;
-      emit_value(out, value);
-    }
-    out << YAML::EndMap;
-    if (p.keep_fraction) {
-      out << YAML::Key << "keep_fraction" << YAML::Value << format_double(*p.keep_fraction);
-    }
-    out << YAML::Key << "ms_bound" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    out << YAML::Key << "intensity" << YAML::Value << format_double(p.ms_bound.intensity);
-    out << YAML::Key << "depth" << YAML::Value << format_double(p.ms_bound.depth);
-    out << YAML::EndMap;
-    out << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
-    const Metrics& m = p.metrics;
-    out << YAML::Key << "ate_m" << YAML::Value << format_double(m.ate_m);
-    out << YAML::Key << "time_per_frame_ms" << YAML::Value << format_double(m.time_per_frame_ms);
-    if (m.memory_mb) out << YAML::Key << "memory_mb" << YAML::Value << format_double(*m.memory_mb);
-    if (m.energy_j_per_frame) {
-      out << YAML::Key << "energy_j_per_frame" << YAML::Value << format_double(*m.energy_j_per_frame);
-    }
-    if (m.rpe_m) out << YAML::Key << "rpe_m" << YAML::Value << format_double(*m.rpe_m);
-    for (const auto& [name, value] : m.extra) out << YAML::Key << name << YAML::Value << format_double(value);
-    out << YAML::EndMap;
-    out << YAML::EndMap;
-  }
+  for (const Profile& p : file.profiles) emit_profile(out, p);
   out << YAML::EndSeq;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
@@ -298,6 +327,25 @@ slam::ApplyMode switch_cost(const slam::ParamSet& from, const slam::ParamSet& to
     if (va != vb) worse(d->apply);
   }
   return cost;
+}
+
+std::string CameraInfo::describe() const {
+  return std::to_string(width) + "x" + std::to_string(height) + " fx " + format_double(fx) +
+         " fy " + format_double(fy) + " cx " + format_double(cx) + " cy " + format_double(cy);
+}
+
+std::string camera_mismatch(const CameraInfo& file, const CameraInfo& source,
+                            const std::string& file_name) {
+  if (file.empty()) return file_name + ": does not say which camera its profiles were measured with";
+  const auto near = [](double a, double b, double scale) {
+    return std::abs(a - b) <= kCameraTolerance * scale;
+  };
+  const bool same = file.width == source.width && file.height == source.height &&
+                    near(file.fx, source.fx, file.fx) && near(file.fy, source.fy, file.fy) &&
+                    near(file.cx, source.cx, file.width) && near(file.cy, source.cy, file.height);
+  if (same) return {};
+  return file_name + ": its profiles were measured with camera " + file.describe() +
+         ", this source is " + source.describe() + " (beyond 2 %)";
 }
 
 }  // namespace slamadapt::profiles

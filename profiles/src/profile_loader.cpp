@@ -35,7 +35,7 @@ int provenance_match(const std::string& dataset, const std::string& source_text)
 }
 
 LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeline,
-                             const std::string& source) {
+                             const std::string& source, const CameraInfo& camera) {
   LoadedProfiles out;
   if (spec == "none") {
     out.from = "none (--profiles none)";
@@ -47,6 +47,7 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     out.profiles = f.profiles;
     out.divergence = f.divergence;
     out.run = f.run;
+    out.camera = f.camera;
     out.from = spec;
     return out;
   }
@@ -62,20 +63,33 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     }
     std::sort(files.begin(), files.end());
     int best_match = -1;
+    std::vector<std::string> unfit;
     for (const auto& f : files) {
       LoadResult r = load_profile_file(f.string(), &pipeline);
       if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
+      // A file made for another camera is not picked for this one.
+      if (!camera.empty() && !r.file->camera.empty() &&
+          !camera_mismatch(r.file->camera, camera, f.string()).empty()) {
+        unfit.push_back(f.filename().string() + " (" + r.file->camera.describe() + ")");
+        continue;
+      }
       const int match = provenance_match(r.file->provenance.dataset, source);
       if (match <= best_match) continue;
       best_match = match;
       out.profiles = r.file->profiles;
       out.divergence = r.file->divergence;
       out.run = r.file->run;
+      out.camera = r.file->camera;
       out.warnings.clear();
       for (auto& d : r.diagnostics) out.warnings.push_back(std::move(d));
       out.from = f.string();
     }
     if (best_match >= 0) return out;
+    if (!unfit.empty()) {
+      out.from = "none fits this camera (" + camera.describe() + ") in " + dir.string() + ": ";
+      for (std::size_t i = 0; i < unfit.size(); ++i) out.from += (i ? ", " : "") + unfit[i];
+      return out;
+    }
     if (!spec.empty()) break;
   }
   out.from = "none found for pipeline '" + pipeline.name +

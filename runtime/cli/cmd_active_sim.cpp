@@ -1,13 +1,5 @@
 // `slamadapt active-sim`: closed-loop active SLAM in the synthetic world (Algorithm 1 of Saeedi et
 // al. 2017 against a random walk), over several seeds, with Table-II-style statistics.
-//
-//   slamadapt active-sim --scene handheld --planner active|random --mode free|fixed-translation
-//                        --steps 150 --seeds 10 --rho 0.5 --lambda 1 --out DIR
-// Writes DIR/seed_<n>/{estimate.txt,groundtruth.txt,steps.csv}, DIR/panel.png (figure 7, first
-// seed) and DIR/summary.json (per seed and mean/std/min/max of ATE, RER, RCM, failures).
-// `--planner both` runs the random walk and then the active planner over the same seeds into
-// DIR/random and DIR/active and writes DIR/compare.md (mean +/- std, failed runs, paired Wilcoxon
-// signed-rank test). See docs/active-slam.md.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -158,61 +150,121 @@ void run(const ActiveArgs& a) {
   std::printf("%s", table.c_str());
 }
 
-runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
-                                 const ActiveArgs& a,
-                                 const std::string& out_dir) {
-  const std::string planner_name(runtime::to_string(o.planner));
-  const auto& po = o.planner_options;
-  runtime::PlannerRuns rows;
-  rows.name = planner_name;
-  std::filesystem::create_directories(out_dir);
-  nlohmann::json runs = nlohmann::json::array();
+// The per-seed figures of one planner that its summary.json condenses.
+struct SeedSeries {
   std::vector<double> ate, rer, rcm, lost, path, plan_ms;
   int failures = 0;
-  for (int s = 0; s < a.seeds; ++s) {
-    o.seed = std::uint64_t(a.first_seed + s);
-    o.panel_step = s == 0 ? a.panel_step.value_or(o.steps / 2) : -1;
-    const runtime::ActiveSimResult r = runtime::run_active_sim(o);
-    const std::filesystem::path dir =
-        std::filesystem::path(out_dir) / ("seed_" + std::to_string(o.seed));
-    std::filesystem::create_directories(dir);
-    slam::write_tum_trajectory(
-        (dir / "estimate.txt").string(), r.estimate, "slamadapt active-sim estimate");
-    slam::write_tum_trajectory(
-        (dir / "groundtruth.txt").string(), r.truth, "slamadapt active-sim true camera poses");
-    runtime::write_active_steps_csv((dir / "steps.csv").string(), r);
-    if (r.panel)
-      runtime::write_prediction_panel((std::filesystem::path(out_dir) / "panel.png").string(),
-                                      *r.panel);
-    nlohmann::json j = {{"seed", o.seed},
-                        {"ate_rmse_m", r.ate_rmse_m},
-                        {"lost_frames", r.lost_frames},
-                        {"degraded_frames", r.degraded_frames},
-                        {"failed", r.failed},
-                        {"blocked_motions", r.blocked_motions},
-                        {"fallback_steps", r.fallback_steps},
-                        {"path_length_m", r.path_length_m},
-                        {"rotation_deg", r.rotation_deg},
-                        {"mean_plan_ms", r.mean_plan_ms}};
+
+  void add(const runtime::ActiveSimResult& r) {
     if (r.map_metrics) {
-      j["rer_mean_m"] = r.rer_mean_m;
-      j["rer_rmse_m"] = r.rer_rmse_m;
-      j["rcm"] = r.rcm;
-      j["map_points"] = r.map_points;
       rer.push_back(r.rer_mean_m);
       rcm.push_back(r.rcm);
     }
-    runs.push_back(j);
     ate.push_back(r.ate_rmse_m);
     lost.push_back(r.lost_frames);
     path.push_back(r.path_length_m);
     plan_ms.push_back(r.mean_plan_ms);
     failures += r.failed;
-    rows.ate_m.push_back(r.ate_rmse_m);
-    rows.failed.push_back(r.failed);
-    rows.path_m.push_back(r.path_length_m);
-    rows.rotation_deg.push_back(r.rotation_deg);
-    rows.plan_ms.push_back(r.mean_plan_ms);
+  }
+};
+
+// DIR/seed_<n>/{estimate.txt,groundtruth.txt,steps.csv} and, when the run drew it, DIR/panel.png.
+void write_seed_files(const std::string& out_dir,
+                      std::uint64_t seed,
+                      const runtime::ActiveSimResult& r) {
+  const std::filesystem::path dir =
+      std::filesystem::path(out_dir) / ("seed_" + std::to_string(seed));
+  std::filesystem::create_directories(dir);
+  slam::write_tum_trajectory(
+      (dir / "estimate.txt").string(), r.estimate, "slamadapt active-sim estimate");
+  slam::write_tum_trajectory(
+      (dir / "groundtruth.txt").string(), r.truth, "slamadapt active-sim true camera poses");
+  runtime::write_active_steps_csv((dir / "steps.csv").string(), r);
+  if (r.panel)
+    runtime::write_prediction_panel((std::filesystem::path(out_dir) / "panel.png").string(),
+                                    *r.panel);
+}
+
+// One seed's entry of summary.json's "runs".
+nlohmann::json seed_json(std::uint64_t seed, const runtime::ActiveSimResult& r) {
+  nlohmann::json j = {{"seed", seed},
+                      {"ate_rmse_m", r.ate_rmse_m},
+                      {"lost_frames", r.lost_frames},
+                      {"degraded_frames", r.degraded_frames},
+                      {"failed", r.failed},
+                      {"blocked_motions", r.blocked_motions},
+                      {"fallback_steps", r.fallback_steps},
+                      {"path_length_m", r.path_length_m},
+                      {"rotation_deg", r.rotation_deg},
+                      {"mean_plan_ms", r.mean_plan_ms}};
+  if (r.map_metrics) {
+    j["rer_mean_m"] = r.rer_mean_m;
+    j["rer_rmse_m"] = r.rer_rmse_m;
+    j["rcm"] = r.rcm;
+    j["map_points"] = r.map_points;
+  }
+  return j;
+}
+
+void add_to_rows(runtime::PlannerRuns& rows, const runtime::ActiveSimResult& r) {
+  rows.ate_m.push_back(r.ate_rmse_m);
+  rows.failed.push_back(r.failed);
+  rows.path_m.push_back(r.path_length_m);
+  rows.rotation_deg.push_back(r.rotation_deg);
+  rows.plan_ms.push_back(r.mean_plan_ms);
+}
+
+nlohmann::json summary_json(const runtime::ActiveSimOptions& o,
+                            const ActiveArgs& a,
+                            const std::string& planner_name,
+                            const SeedSeries& series,
+                            const nlohmann::json& runs) {
+  const auto& po = o.planner_options;
+  return {{"scene", a.scene},
+          {"planner", planner_name},
+          {"mode", a.mode},
+          {"steps", o.steps},
+          {"seeds", a.seeds},
+          {"first_seed", a.first_seed},
+          {"rho", a.rho},
+          {"lambda", a.lambda},
+          {"ms_intensity", po.ms_intensity},
+          {"ms_depth", po.ms_depth},
+          {"min_valid_fraction", po.min_valid_fraction},
+          {"translation_step_m", po.steps.translation_m},
+          {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
+          {"reference", a.reference},
+          {"cost", a.cost},
+          {"ms_flow_px", po.ms_flow_px},
+          {"prediction", a.prediction},
+          {"ate_rmse_m", stats(series.ate)},
+          {"rer_mean_m", stats(series.rer)},
+          {"rcm", stats(series.rcm)},
+          {"lost_frames", stats(series.lost)},
+          {"path_length_m", stats(series.path)},
+          {"mean_plan_ms", stats(series.plan_ms)},
+          {"failed_runs", series.failures},
+          {"failure_rate", double(series.failures) / a.seeds},
+          {"runs", runs}};
+}
+
+runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
+                                 const ActiveArgs& a,
+                                 const std::string& out_dir) {
+  const std::string planner_name(runtime::to_string(o.planner));
+  runtime::PlannerRuns rows;
+  rows.name = planner_name;
+  std::filesystem::create_directories(out_dir);
+  nlohmann::json runs = nlohmann::json::array();
+  SeedSeries series;
+  for (int s = 0; s < a.seeds; ++s) {
+    o.seed = std::uint64_t(a.first_seed + s);
+    o.panel_step = s == 0 ? a.panel_step.value_or(o.steps / 2) : -1;
+    const runtime::ActiveSimResult r = runtime::run_active_sim(o);
+    write_seed_files(out_dir, o.seed, r);
+    runs.push_back(seed_json(o.seed, r));
+    series.add(r);
+    add_to_rows(rows, r);
     std::printf("seed %llu: ATE %.4f m, lost %d, path %.2f m, rot %.0f deg, RER %.4f m, RCM %.3f\n",
                 static_cast<unsigned long long>(o.seed),
                 r.ate_rmse_m,
@@ -223,32 +275,7 @@ runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
                 r.rcm);
     std::fflush(stdout);
   }
-  const nlohmann::json summary = {{"scene", a.scene},
-                                  {"planner", planner_name},
-                                  {"mode", a.mode},
-                                  {"steps", o.steps},
-                                  {"seeds", a.seeds},
-                                  {"first_seed", a.first_seed},
-                                  {"rho", a.rho},
-                                  {"lambda", a.lambda},
-                                  {"ms_intensity", po.ms_intensity},
-                                  {"ms_depth", po.ms_depth},
-                                  {"min_valid_fraction", po.min_valid_fraction},
-                                  {"translation_step_m", po.steps.translation_m},
-                                  {"rotation_step_deg", po.steps.rotation_rad * 180.0 / M_PI},
-                                  {"reference", a.reference},
-                                  {"cost", a.cost},
-                                  {"ms_flow_px", po.ms_flow_px},
-                                  {"prediction", a.prediction},
-                                  {"ate_rmse_m", stats(ate)},
-                                  {"rer_mean_m", stats(rer)},
-                                  {"rcm", stats(rcm)},
-                                  {"lost_frames", stats(lost)},
-                                  {"path_length_m", stats(path)},
-                                  {"mean_plan_ms", stats(plan_ms)},
-                                  {"failed_runs", failures},
-                                  {"failure_rate", double(failures) / a.seeds},
-                                  {"runs", runs}};
+  const nlohmann::json summary = summary_json(o, a, planner_name, series, runs);
   std::ofstream out(std::filesystem::path(out_dir) / "summary.json");
   out << summary.dump(2) << '\n';
   if (!out) throw std::runtime_error("cannot write summary.json in '" + out_dir + "'");
@@ -257,13 +284,20 @@ runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
               a.mode.c_str(),
               summary["ate_rmse_m"]["mean"].get<double>(),
               summary["ate_rmse_m"]["std"].get<double>(),
-              failures,
+              series.failures,
               a.seeds);
   return rows;
 }
 
 }  // namespace
 
+//   slamadapt active-sim --scene handheld --planner active|random --mode free|fixed-translation
+//                        --steps 150 --seeds 10 --rho 0.5 --lambda 1 --out DIR
+// Writes DIR/seed_<n>/{estimate.txt,groundtruth.txt,steps.csv}, DIR/panel.png (figure 7, first
+// seed) and DIR/summary.json (per seed and mean/std/min/max of ATE, RER, RCM, failures).
+// `--planner both` runs the random walk and then the active planner over the same seeds into
+// DIR/random and DIR/active and writes DIR/compare.md (mean +/- std, failed runs, paired Wilcoxon
+// signed-rank test). See docs/active-slam.md.
 void add_active_sim_command(CLI::App& app) {
   auto args = std::make_shared<ActiveArgs>();
   CLI::App* c = app.add_subcommand(

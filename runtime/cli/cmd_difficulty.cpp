@@ -13,7 +13,7 @@
 #include "number_option.hpp"
 #include "slamadapt/runtime/lab/difficulty.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::cli {
 namespace {
@@ -52,10 +52,10 @@ void run(const DifficultyArgs& args) {
   if (args.out.empty()) {
     std::cout << runtime::format_difficulty_table(report);
   } else {
-    runtime::write_file_atomically(args.out, runtime::format_difficulty_table(report));
+    write_file_atomically(args.out, runtime::format_difficulty_table(report));
   }
-  if (!args.csv.empty()) runtime::write_file_atomically(args.csv, runtime::format_difficulty_csv(report));
-  if (!args.json.empty()) runtime::write_file_atomically(args.json, runtime::format_difficulty_json(report));
+  if (!args.csv.empty()) write_file_atomically(args.csv, runtime::format_difficulty_csv(report));
+  if (!args.json.empty()) write_file_atomically(args.json, runtime::format_difficulty_json(report));
 }
 
 }  // namespace

@@ -1,11 +1,5 @@
 // `slamadapt divergence`: per-frame information divergence of a recorded sequence (or of two image
 // pairs) as CSV, `timestamp,delta_i,delta_d` plus the requested variant columns.
-//
-//   slamadapt divergence tum:/data/fr1_rpy [--skip K] [--measures emd,windowed,exposure]
-//   slamadapt divergence --pair RGB1 DEPTH1 RGB2 DEPTH2
-// Each row compares frame t with frame t-K (K = --skip, default 1); `timestamp` is frame t's.
-// delta_d is empty when either frame has too few depth normals
-// (DivergenceOptions::min_valid_normals).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -19,7 +13,7 @@
 
 #include "commands.hpp"
 #include "number_option.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 
@@ -110,6 +104,8 @@ void print_header(std::FILE* out, const std::vector<Measure>& variants) {
   std::fprintf(out, "\n");
 }
 
+/// delta_d is empty when either frame has too few depth normals
+/// (DivergenceOptions::min_valid_normals).
 void print_row(std::FILE* out,
                double t_s,
                const Divergence& d,
@@ -126,9 +122,75 @@ using OutputStream = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 /// write or the close failed.
 void finish_output(OutputStream& file, const std::string& path) {
   if (file) {
-    runtime::finish_stream(file.release(), path, true);
+    finish_stream(file.release(), path, true);
   } else {
-    runtime::finish_stream(stdout, "stdout", false);
+    finish_stream(stdout, "stdout", false);
+  }
+}
+
+/// Throws naming `what` unless `s` is kOk.
+void check_status(DivergenceStatus s, const std::string& what) {
+  if (s != DivergenceStatus::kOk) {
+    throw std::runtime_error(what + ": " + std::string(runtime::describe(s)));
+  }
+}
+
+/// `--pair RGB1 DEPTH1 RGB2 DEPTH2`: one row, the second pair against the first.
+void print_pair_divergence(const DivergenceArgs& a, const DivergenceEngine& engine,
+                           const std::vector<Measure>& variants, std::FILE* out) {
+  slamadapt::Intrinsics k;
+  if (a.intrinsics != "auto") {
+    const auto preset = runtime::parse_intrinsics_preset(a.intrinsics);
+    if (!preset)
+      throw std::invalid_argument("--intrinsics: unknown preset '" + a.intrinsics + "'");
+    k = runtime::calibration_of(*preset).intrinsics;
+  }
+  const Frame reference = load_pair(a.pair[0], a.pair[1], a.depth_scale, k);
+  const Frame current = load_pair(a.pair[2], a.pair[3], a.depth_scale, k);
+  print_header(out, variants);
+  FrameSignature sr, sc;
+  check_status(engine.compute_signature(reference, sr), a.pair[0]);
+  check_status(engine.compute_signature(current, sc), a.pair[2]);
+  const Divergence d = engine.divergence(sc, sr);
+  check_status(d.status, a.pair[2] + " against " + a.pair[0]);
+  print_row(out, current.t_s, d, variants);
+}
+
+/// A source, e.g. `slamadapt divergence tum:/data/fr1_rpy [--skip K] [--measures emd,windowed]`:
+/// each row compares frame t with frame t-K (K = --skip, default 1); `timestamp` is frame t's.
+void print_source_divergence(const DivergenceArgs& a, const DivergenceEngine& engine,
+                             const std::vector<Measure>& variants, std::FILE* out) {
+  runtime::SourceOptions so;
+  so.load_colour = false;
+  if (a.intrinsics != "auto") {
+    const auto preset = runtime::parse_intrinsics_preset(a.intrinsics);
+    if (!preset) throw std::invalid_argument("--intrinsics: unknown preset '" + a.intrinsics + "'");
+    so.intrinsics = *preset;
+  }
+  auto source = runtime::open_source(a.source, so);
+  print_header(out, variants);
+  // Ring of the last skip + 1 signatures: slot i % (skip + 1) holds frame i.
+  std::vector<FrameSignature> ring(size_t(a.skip) + 1);
+  Frame frame;
+  std::int64_t index = 0;
+  for (;;) {
+    const runtime::PullResult r = source->next(frame);
+    if (r.status == runtime::PullStatus::kEnd) break;
+    if (r.status == runtime::PullStatus::kFailed) throw std::runtime_error(r.reason);
+    if (r.status == runtime::PullStatus::kSkipped) {
+      std::fprintf(stderr, "slamadapt divergence: skipped a frame: %s\n", r.reason.c_str());
+      continue;
+    }
+    FrameSignature& current = ring[size_t(index) % ring.size()];
+    check_status(engine.compute_signature(frame, current),
+                 "frame " + std::to_string(index) + " (t = " + std::to_string(frame.t_s) + ")");
+    if (index >= a.skip) {
+      const FrameSignature& reference = ring[size_t(index - a.skip) % ring.size()];
+      const Divergence d = engine.divergence(current, reference);
+      check_status(d.status, "frame " + std::to_string(index));
+      print_row(out, frame.t_s, d, variants);
+    }
+    ++index;
   }
 }
 
@@ -158,64 +220,10 @@ void run(DivergenceArgs& a) {
     if (!file) throw std::runtime_error(a.output + ": cannot open for writing");
     out = file.get();
   }
-  auto check = [](DivergenceStatus s, const std::string& what) {
-    if (s != DivergenceStatus::kOk) {
-      throw std::runtime_error(what + ": " + std::string(runtime::describe(s)));
-    }
-  };
-
   if (!a.pair.empty()) {
-    slamadapt::Intrinsics k;
-    if (a.intrinsics != "auto") {
-      const auto preset = runtime::parse_intrinsics_preset(a.intrinsics);
-      if (!preset)
-        throw std::invalid_argument("--intrinsics: unknown preset '" + a.intrinsics + "'");
-      k = runtime::calibration_of(*preset).intrinsics;
-    }
-    const Frame reference = load_pair(a.pair[0], a.pair[1], a.depth_scale, k);
-    const Frame current = load_pair(a.pair[2], a.pair[3], a.depth_scale, k);
-    print_header(out, variants);
-    FrameSignature sr, sc;
-    check(engine.compute_signature(reference, sr), a.pair[0]);
-    check(engine.compute_signature(current, sc), a.pair[2]);
-    const Divergence d = engine.divergence(sc, sr);
-    check(d.status, a.pair[2] + " against " + a.pair[0]);
-    print_row(out, current.t_s, d, variants);
-    finish_output(file, a.output);
-    return;
-  }
-
-  runtime::SourceOptions so;
-  so.load_colour = false;
-  if (a.intrinsics != "auto") {
-    const auto preset = runtime::parse_intrinsics_preset(a.intrinsics);
-    if (!preset) throw std::invalid_argument("--intrinsics: unknown preset '" + a.intrinsics + "'");
-    so.intrinsics = *preset;
-  }
-  auto source = runtime::open_source(a.source, so);
-  print_header(out, variants);
-  // Ring of the last skip + 1 signatures: slot i % (skip + 1) holds frame i.
-  std::vector<FrameSignature> ring(size_t(a.skip) + 1);
-  Frame frame;
-  std::int64_t index = 0;
-  for (;;) {
-    const runtime::PullResult r = source->next(frame);
-    if (r.status == runtime::PullStatus::kEnd) break;
-    if (r.status == runtime::PullStatus::kFailed) throw std::runtime_error(r.reason);
-    if (r.status == runtime::PullStatus::kSkipped) {
-      std::fprintf(stderr, "slamadapt divergence: skipped a frame: %s\n", r.reason.c_str());
-      continue;
-    }
-    FrameSignature& current = ring[size_t(index) % ring.size()];
-    check(engine.compute_signature(frame, current),
-          "frame " + std::to_string(index) + " (t = " + std::to_string(frame.t_s) + ")");
-    if (index >= a.skip) {
-      const FrameSignature& reference = ring[size_t(index - a.skip) % ring.size()];
-      const Divergence d = engine.divergence(current, reference);
-      check(d.status, "frame " + std::to_string(index));
-      print_row(out, frame.t_s, d, variants);
-    }
-    ++index;
+    print_pair_divergence(a, engine, variants, out);
+  } else {
+    print_source_divergence(a, engine, variants, out);
   }
   finish_output(file, a.output);
 }

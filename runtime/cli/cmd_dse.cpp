@@ -1,14 +1,6 @@
-// `slamadapt dse`: design space exploration of a SLAM pipeline on a dataset, writing every sample
-// (CSV, append-only: an interrupted run resumes), the Pareto front as a profile file, PNG plots
-// (figures 3 and 6 of the paper) and an analysis report. Also `dse-merge` (shard results into one
-// file), `dse-report` (front, plots and report from an existing results file) and the internal
-// `dse-worker` (one worker process). See docs/dse.md.
-//
-//   slamadapt dse --space SPACE.yaml --source SRC --budget N --out DIR
-//                 [--objectives ate,time,memory,energy] [--sampler random|refine] [--workers W]
-//                 [--shard i/n] [--seed S] [--max-frames N] [--bound-statistic max|p95|...]
-//   slamadapt dse-merge --out ALL.csv A.csv B.csv ...
-//   slamadapt dse-report --results ALL.csv --out DIR [--objectives ...] [--dataset TEXT]
+// `slamadapt dse` (design space exploration: resumable samples.csv, the Pareto front as a profile
+// file, plots, report) and `dse-merge`, `dse-report`, `dse-hv`, the internal `dse-worker`. The
+// flags are in dse_options.cpp; usage and file formats in docs/dse.md.
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -19,6 +11,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "dse_args.hpp"
 #include "number_option.hpp"
 #include "slamadapt/profiles/dse.hpp"
 #include "slamadapt/profiles/dse_front.hpp"
@@ -27,51 +20,13 @@
 #include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/factory.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::cli {
 namespace {
 
 namespace fs = std::filesystem;
 using profiles::DseError;
-
-struct OutputArgs {
-  std::string objectives = "ate,time";
-  /// The gate the samples ran under (the space's; dse-report --gate), for the front's run: section.
-  std::string gate;
-  std::string bound_statistic = "window";
-  // Chosen by measurement: raw ranks window error best on fr1_rpy (docs/results-switching.md).
-  std::string window_statistic = "raw";
-  std::string window_stride = "kept";
-  double bound_quantile = 0.9;
-  double window_s = 1.0;
-  double window_target_m = profiles::WindowTarget{}.max_rpe_m;
-  double window_target_deg = profiles::WindowTarget{}.max_rpe_deg;
-  std::string bound_intensity = "intensity_kl";
-  std::string bound_depth = "depth_kl";
-  std::string pipeline = std::string(slam::kDefaultPipeline);
-};
-
-struct DseArgs {
-  std::string space;
-  std::string source;
-  std::int64_t budget = 0;
-  std::string sampler = "random";
-  int workers = 1;
-  std::string out;
-  std::string shard = "0/1";
-  std::uint64_t seed = 1;
-  std::int64_t max_frames = 0;
-  double cpu_power_w = 2.0;
-  double max_lost_fraction = 0.5;
-  double sample_timeout_s = 0.0;
-  double initial_fraction = 0.3;
-  double step = 0.15;
-  bool in_process = false;
-  bool no_progress = false;
-  std::string time_clock = "cpu";
-  OutputArgs output;
-};
 
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
@@ -127,7 +82,7 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   const std::string report = runtime::dse_report(records, objectives, measures) +
                              runtime::dse_window_report(records, measures, window_target(args),
                                                         args.window_s);
-  runtime::write_file_atomically((out / "report.md").string(), report);
+  write_file_atomically((out / "report.md").string(), report);
   std::cout << report;
   runtime::plot_ate_vs_time(records, objectives, (out / "fig6_ate_vs_time.png").string(),
                             "ATE vs time per frame: " + provenance.dataset);
@@ -164,6 +119,7 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   // equivalent) and the switch cost of its objectives.
   file.run.gate = args.gate.empty() ? "budget" : args.gate;
   file.run.switch_cost = args.objectives.find("energy") != std::string::npos ? "energy" : "time";
+  file.camera = args.camera;
   // What the runtime will load must load: validate what we write against the pipeline.
   const profiles::PipelineInfo info{args.pipeline, descriptions};
   const profiles::LoadResult check =
@@ -180,6 +136,7 @@ std::string canonical_command(const DseArgs& a) {
     << " --sampler " << a.sampler << " --seed " << a.seed << " --objectives "
     << a.output.objectives << " --workers " << a.workers << " --shard " << a.shard;
   if (a.max_frames > 0) c << " --max-frames " << a.max_frames;
+  if (!a.reference.empty()) c << " --reference " << a.reference;
   c << " --bound-statistic " << a.output.bound_statistic << " --bound-intensity "
     << a.output.bound_intensity;
   if (a.output.bound_statistic == "window") {
@@ -193,9 +150,8 @@ std::string canonical_command(const DseArgs& a) {
   return c.str();
 }
 
-void run_dse_command(const DseArgs& a) {
-  OutputArgs output = a.output;
-  // Everything that can be wrong is checked before any sample runs.
+/// The run's options from the arguments, each checked (throws DseError naming the flag).
+runtime::DseOptions checked_dse_options(const DseArgs& a) {
   const std::vector<profiles::Objective> objectives = profiles::parse_objectives(a.output.objectives);
   runtime::DseOptions options;
   options.budget = a.budget;
@@ -224,58 +180,53 @@ void run_dse_command(const DseArgs& a) {
     throw DseError("--in-process runs one sample at a time: use --workers 1");
   }
   options.validate();
+  return options;
+}
+
+/// The front's options must hold before any sample runs, and the bound's measures must be among
+/// the `measures` the samples record.
+void check_front_options(const OutputArgs& o, const std::vector<std::string>& measures) {
   profiles::FrontOptions probe;
-  probe.pipeline = a.output.pipeline;
-  probe.statistic = a.output.bound_statistic;
-  probe.window_statistic = window_spec(a.output);
-  probe.stride = window_stride(a.output);
-  probe.bound_quantile = a.output.bound_quantile;
-  probe.window_s = a.output.window_s;
-  probe.target = window_target(a.output);
+  probe.pipeline = o.pipeline;
+  probe.statistic = o.bound_statistic;
+  probe.window_statistic = window_spec(o);
+  probe.stride = window_stride(o);
+  probe.bound_quantile = o.bound_quantile;
+  probe.window_s = o.window_s;
+  probe.target = window_target(o);
   probe.validate();
-  const std::vector<std::string> measures = runtime::dse_measure_names(options.run.divergence);
-  for (const std::string& m : {a.output.bound_intensity, a.output.bound_depth}) {
+  for (const std::string& m : {o.bound_intensity, o.bound_depth}) {
     if (std::find(measures.begin(), measures.end(), m) == measures.end()) {
       throw DseError("--bound-intensity/--bound-depth: unknown measure '" + m + "'");
     }
   }
-  const auto pipeline = slam::make_pipeline(a.output.pipeline);
-  const auto descriptions = pipeline->describe_params();
-  const profiles::ParamSpace space =
-      profiles::load_param_space(a.space, descriptions, pipeline->name());
-  options.run.gate = space.gate;
-  output.gate = space.gate;
-  options.run.window_s = a.output.window_s;
-  options.validate();
-  // The dataset must open and give a frame (with ground truth when ATE is an objective).
+}
+
+/// The dataset must open and give a frame with ground truth (ATE is always measured); returns
+/// the source's description.
+std::string probe_source_description(const std::string& source, profiles::CameraInfo* camera) {
   runtime::SourceOptions source_options;
   source_options.load_colour = false;
-  std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(a.source, source_options);
+  std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(source, source_options);
   slamadapt::Frame first;
   const runtime::PullResult pulled = probe_source->next(first);
   if (pulled.status != runtime::PullStatus::kFrame) {
-    throw DseError(a.source + ": cannot read a first frame" +
+    throw DseError(source + ": cannot read a first frame" +
                    (pulled.reason.empty() ? std::string() : ": " + pulled.reason));
   }
   if (!first.T_world_cam_gt) {
-    throw DseError(a.source + ": the source has no ground truth, so ATE cannot be measured");
+    throw DseError(source + ": the source has no ground truth, so ATE cannot be measured");
   }
-  const std::string description = probe_source->info().description;
-  probe_source.reset();
+  const runtime::SourceInfo& info = probe_source->info();
+  *camera = {info.width, info.height, info.intrinsics.fx, info.intrinsics.fy, info.intrinsics.cx,
+             info.intrinsics.cy};
+  return info.description;
+}
 
-  fs::create_directories(a.out);
-  profiles::ResultsFile results(fs::path(a.out) / "samples.csv", descriptions, measures);
-  if (!results.records().empty()) {
-    std::cerr << "resuming: " << results.records().size() << " samples already in "
-              << results.path().string() << "\n";
-  }
-  std::optional<runtime::LoadedStream> stream;
-  if (a.in_process) stream = runtime::load_stream(a.source, options.max_frames);
-  const runtime::DseSummary summary =
-      runtime::run_dse(space, a.source, options, results, stream ? &*stream : nullptr);
-  std::cerr << "dse: " << summary.ran << " samples run (" << summary.failed << " failed), "
-            << summary.resumed << " resumed, " << summary.wall_s << " s\n";
-
+/// How the samples were made, for the front's provenance: dataset, method (sampler, drop rates,
+/// objectives, MS bound, energy source), date and the canonical command.
+profiles::Provenance dse_provenance(const DseArgs& a, const profiles::ParamSpace& space,
+                                    const std::string& description) {
   profiles::Provenance provenance;
   provenance.dataset = a.source + " (" + description +
                        (a.max_frames > 0 ? ", first " + std::to_string(a.max_frames) + " frames"
@@ -314,80 +265,145 @@ void run_dse_command(const DseArgs& a) {
   provenance.energy_source = rapl ? runtime::kEnergySourceRapl : runtime::kEnergySourceModelled;
   provenance.date = utc_now();
   provenance.command = canonical_command(a);
-  write_outputs(results.records(), output, provenance, a.out, descriptions);
-}
-
-void add_output_options(CLI::App* cmd, OutputArgs& o) {
-  cmd->add_option("--objectives", o.objectives, "minimised: any of ate,time,memory,energy")
-      ->default_val("ate,time");
-  cmd->add_option("--bound-statistic", o.bound_statistic,
-                  "MS bound: window (a quantile over the short windows a sample tracked, in the "
-                  "switcher's statistic) or a whole-stream max|mean|p50|p95|p99")
-      ->default_val("window");
-  cmd->add_option("--window-statistic", o.window_statistic,
-                  "window bounds: the run-time statistic, raw or qQwN (must be the run's "
-                  "--switch-statistic/--switch-quantile/--switch-window)")
-      ->default_val(o.window_statistic);
-  cmd->add_option("--window-stride", o.window_stride,
-                  "window bounds: kept (each kept frame against the previous kept one) or "
-                  "consecutive (against the input frame before it); must be the run's "
-                  "--switch-stride")
-      ->default_val(o.window_stride);
-  add_number(cmd, "--bound-quantile", o.bound_quantile, NumberRule{0.0, 1.0, true},
-             "window bounds: quantile over the tracked windows");
-  add_number(cmd, "--window-s", o.window_s, NumberRule::positive(),
-             "window length, s of stream time (dse: how the samples are cut; dse-report: what "
-             "they were cut at)");
-  add_number(cmd, "--window-target-m", o.window_target_m, NumberRule::positive(),
-             "a window is tracked when no frame is lost and its RPE is within this (m)...");
-  add_number(cmd, "--window-target-deg", o.window_target_deg, NumberRule::positive(),
-             "...and this (deg)");
-  cmd->add_option("--bound-intensity", o.bound_intensity,
-                  "intensity measure of the MS bound: intensity_kl|emd|windowed|exposure")
-      ->default_val("intensity_kl");
-  cmd->add_option("--bound-depth", o.bound_depth, "depth measure of the MS bound")
-      ->default_val("depth_kl");
-  cmd->add_option("--pipeline", o.pipeline, "SLAM pipeline (slamadapt::slam::make_pipeline name)")
-      ->default_val(std::string(slam::kDefaultPipeline));
+  return provenance;
 }
 
 }  // namespace
 
-void add_dse_command(CLI::App& app) {
+void run_dse_command(const DseArgs& given) {
+  DseArgs a = given;
+  OutputArgs output = a.output;
+  // Everything that can be wrong is checked before any sample runs (and before a reference run).
+  runtime::DseOptions options = checked_dse_options(a);
+  const std::vector<std::string> measures = runtime::dse_measure_names(options.run.divergence);
+  check_front_options(a.output, measures);
+  const auto pipeline = slam::make_pipeline(a.output.pipeline);
+  const auto descriptions = pipeline->describe_params();
+  const profiles::ParamSpace space =
+      profiles::load_param_space(a.space, descriptions, pipeline->name());
+  options.run.gate = space.gate;
+  output.gate = space.gate;
+  options.run.window_s = a.output.window_s;
+  options.validate();
+  const std::string reference = apply_reference(a);  // a.source's ground truth is the reference
+  const std::string description = probe_source_description(a.source, &output.camera);
+
+  fs::create_directories(a.out);
+  profiles::ResultsFile results(fs::path(a.out) / "samples.csv", descriptions, measures);
+  if (!results.records().empty()) {
+    std::cerr << "resuming: " << results.records().size() << " samples already in "
+              << results.path().string() << "\n";
+  }
+  std::optional<runtime::LoadedStream> stream;
+  if (a.in_process) stream = runtime::load_stream(a.source, options.max_frames);
+  const runtime::DseSummary summary =
+      runtime::run_dse(space, a.source, options, results, stream ? &*stream : nullptr);
+  std::cerr << "dse: " << summary.ran << " samples run (" << summary.failed << " failed), "
+            << summary.resumed << " resumed, " << summary.wall_s << " s\n";
+  profiles::Provenance provenance = dse_provenance(given, space, description);
+  provenance.method += "; errors against " + reference;
+  write_outputs(results.records(), output, provenance, a.out, descriptions);
+}
+
+namespace {
+
+struct ReportArgs {
+  std::string results;
+  std::string out;
+  std::string dataset = "unknown";
+  std::string made_by;
+  OutputArgs output;
+};
+
+/// dse-report: the front, plots and report of an existing results file.
+void run_dse_report(const ReportArgs& r) {
+  const auto pipeline = slam::make_pipeline(r.output.pipeline);
+  const auto descriptions = pipeline->describe_params();
+  const auto records = profiles::read_results(r.results, descriptions);
+  fs::create_directories(r.out);
+  profiles::Provenance provenance;
+  provenance.dataset = r.dataset;
+  provenance.method = "slamadapt dse-report of " + r.results + " (" +
+                      std::to_string(records.size()) + " samples" +
+                      (r.made_by.empty() ? std::string() : ", made by: " + r.made_by) + ")";
+  provenance.date = utc_now();
+  provenance.command = "slamadapt dse-report --results " + r.results + " --out " + r.out +
+                       " --objectives " + r.output.objectives + " --bound-statistic " +
+                       r.output.bound_statistic + " --bound-intensity " +
+                       r.output.bound_intensity + " --window-statistic " +
+                       r.output.window_statistic + " --window-stride " +
+                       r.output.window_stride + " --dataset '" + r.dataset + "'";
+  write_outputs(records, r.output, provenance, r.out, descriptions);
+}
+
+struct HvArgs {
+  std::vector<std::string> results;
+  std::string objectives = "ate,time";
+  std::string pipeline = std::string(slam::kDefaultPipeline);
+  std::int64_t first = -1;
+};
+
+/// dse-hv: one table row per results file, its normalised hypervolume over the common frame.
+void print_hypervolumes(const HvArgs& h) {
+  const auto objectives = profiles::parse_objectives(h.objectives);
+  const auto descriptions = slam::make_pipeline(h.pipeline)->describe_params();
+  std::vector<std::vector<profiles::SampleRecord>> runs;
+  for (const auto& path : h.results) runs.push_back(profiles::read_results(path, descriptions));
+  std::vector<std::span<const profiles::SampleRecord>> spans(runs.begin(), runs.end());
+  const profiles::HypervolumeFrame frame = profiles::hypervolume_frame(spans, objectives);
+  std::cout << "| results | samples used | ok | front | normalised hypervolume |\n|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::vector<profiles::SampleRecord> used = runs[i];
+    std::sort(used.begin(), used.end(), [](const auto& x, const auto& y) {
+      return x.point.id < y.point.id;
+    });
+    if (h.first >= 0 && std::size_t(h.first) < used.size()) used.resize(std::size_t(h.first));
+    std::size_t ok = 0;
+    for (const auto& rec : used) ok += rec.ok ? 1 : 0;
+    std::cout << "| " << h.results[i] << " | " << used.size() << " | " << ok << " | "
+              << profiles::pareto_front(used, objectives).size() << " | "
+              << profiles::normalised_hypervolume(used, objectives, frame) << " |\n";
+  }
+}
+
+struct WorkerArgs {
+  std::string source;
+  std::string pipeline = std::string(slam::kDefaultPipeline);
+  std::int64_t max_frames = 0;
+  double cpu_power_w = 2.0;
+  double max_lost_fraction = 0.5;
+  std::string time_clock = "cpu";
+  std::string gate;
+  double window_s = 1.0;
+};
+
+/// dse-worker: runs the samples its parent sends; exits with the worker's code when not 0.
+void run_worker(const WorkerArgs& w) {
+  runtime::SampleRunOptions options;
+  options.pipeline = w.pipeline;
+  options.cpu_power_w = w.cpu_power_w;
+  options.max_lost_fraction = w.max_lost_fraction;
+  options.time_clock = w.time_clock == "wall" ? runtime::SampleRunOptions::Clock::kWall
+                                              : runtime::SampleRunOptions::Clock::kCpu;
+  options.gate = w.gate;
+  options.window_s = w.window_s;
+  std::optional<std::int64_t> max_frames;
+  if (w.max_frames > 0) max_frames = w.max_frames;
+  const int code = runtime::run_dse_worker(w.source, max_frames, options);
+  if (code != 0) std::exit(code);
+}
+
+void add_dse_run_command(CLI::App& app) {
   auto a = std::make_shared<DseArgs>();
   CLI::App* cmd = app.add_subcommand(
       "dse", "Design space exploration: sample SLAM parameters x frame-drop rates, measure ATE, "
              "time, memory, energy and MS parameters; write the Pareto front as a profile file");
-  cmd->add_option("--space", a->space, "parameter-space YAML (docs/dse.md)")->required();
-  cmd->add_option("--source", a->source, "dataset source string, e.g. tum:PATH")->required();
-  add_number(cmd, "--budget", a->budget, NumberRule::integer_from(1),
-             "total number of samples (over all shards)")
-      ->required();
-  cmd->add_option("-o,--out", a->out, "output folder (samples.csv is resumed if present)")->required();
-  cmd->add_option("--sampler", a->sampler, "random (the paper) or refine (local search on the front)");
-  add_number(cmd, "--workers", a->workers, NumberRule::integer_from(1), "parallel worker processes");
-  cmd->add_option("--shard", a->shard, "run only ids with id % n == i");
-  add_number(cmd, "--seed", a->seed, NumberRule::integer_from(0), "sampler seed");
-  add_number(cmd, "--max-frames", a->max_frames, NumberRule::integer_from(0),
-             "use the first N frames (0 = all)");
-  add_number(cmd, "--cpu-power-w", a->cpu_power_w, NumberRule::non_negative(),
-             "energy model: watts per busy core");
-  add_number(cmd, "--max-lost-fraction", a->max_lost_fraction, NumberRule::in(0.0, 1.0),
-             "a sample losing track on more of its frames fails");
-  add_number(cmd, "--sample-timeout", a->sample_timeout_s, NumberRule::non_negative(),
-             "seconds before a sample is killed (0 = none)");
-  add_number(cmd, "--refine-initial", a->initial_fraction, NumberRule::in(0.0, 1.0),
-             "refine: fraction of the budget sampled at random first");
-  add_number(cmd, "--refine-step", a->step, NumberRule::positive(),
-             "refine: perturbation, fraction of a range");
-  cmd->add_option("--time-clock", a->time_clock,
-                  "clock of the time objective: cpu (process CPU time; default) or wall")
-      ->default_val("cpu");
-  cmd->add_flag("--in-process", a->in_process, "run samples in this process (no workers)");
-  cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
+  add_dse_options(cmd, *a);
   add_output_options(cmd, a->output);
   cmd->callback([a] { run_dse_command(*a); });
+}
 
+void add_dse_merge_command(CLI::App& app) {
   auto merge_out = std::make_shared<std::string>();
   auto merge_in = std::make_shared<std::vector<std::string>>();
   CLI::App* merge = app.add_subcommand(
@@ -399,14 +415,9 @@ void add_dse_command(CLI::App& app) {
     const std::size_t rows = profiles::merge_results(inputs, *merge_out);
     std::cerr << "dse-merge: " << rows << " samples -> " << *merge_out << "\n";
   });
+}
 
-  struct ReportArgs {
-    std::string results;
-    std::string out;
-    std::string dataset = "unknown";
-    std::string made_by;
-    OutputArgs output;
-  };
+void add_dse_report_command(CLI::App& app) {
   auto r = std::make_shared<ReportArgs>();
   CLI::App* report = app.add_subcommand(
       "dse-report", "Front (profile file), plots and analysis from an existing results file");
@@ -421,32 +432,10 @@ void add_dse_command(CLI::App& app) {
                      "the gate the results were measured with (the space's gate:), for the front's "
                      "run: section")
       ->default_str("budget (fixed-rate samples)");
-  report->callback([r] {
-    const auto pipeline = slam::make_pipeline(r->output.pipeline);
-    const auto descriptions = pipeline->describe_params();
-    const auto records = profiles::read_results(r->results, descriptions);
-    fs::create_directories(r->out);
-    profiles::Provenance provenance;
-    provenance.dataset = r->dataset;
-    provenance.method = "slamadapt dse-report of " + r->results + " (" +
-                        std::to_string(records.size()) + " samples" +
-                        (r->made_by.empty() ? std::string() : ", made by: " + r->made_by) + ")";
-    provenance.date = utc_now();
-    provenance.command = "slamadapt dse-report --results " + r->results + " --out " + r->out +
-                         " --objectives " + r->output.objectives + " --bound-statistic " +
-                         r->output.bound_statistic + " --bound-intensity " +
-                         r->output.bound_intensity + " --window-statistic " +
-                         r->output.window_statistic + " --window-stride " +
-                         r->output.window_stride + " --dataset '" + r->dataset + "'";
-    write_outputs(records, r->output, provenance, r->out, descriptions);
-  });
+  report->callback([r] { run_dse_report(*r); });
+}
 
-  struct HvArgs {
-    std::vector<std::string> results;
-    std::string objectives = "ate,time";
-    std::string pipeline = std::string(slam::kDefaultPipeline);
-    std::int64_t first = -1;
-  };
+void add_dse_hv_command(CLI::App& app) {
   auto h = std::make_shared<HvArgs>();
   CLI::App* hv = app.add_subcommand(
       "dse-hv", "Compare DSE runs by hypervolume at equal budget (objectives normalised to [0, 1] "
@@ -457,38 +446,10 @@ void add_dse_command(CLI::App& app) {
   add_number(hv, "--first", h->first, NumberRule::integer_from(-1),
              "use only the first N sample ids of each run (-1 = all)");
   hv->add_option("--pipeline", h->pipeline, "SLAM pipeline the results are for");
-  hv->callback([h] {
-    const auto objectives = profiles::parse_objectives(h->objectives);
-    const auto descriptions = slam::make_pipeline(h->pipeline)->describe_params();
-    std::vector<std::vector<profiles::SampleRecord>> runs;
-    for (const auto& path : h->results) runs.push_back(profiles::read_results(path, descriptions));
-    std::vector<std::span<const profiles::SampleRecord>> spans(runs.begin(), runs.end());
-    const profiles::HypervolumeFrame frame = profiles::hypervolume_frame(spans, objectives);
-    std::cout << "| results | samples used | ok | front | normalised hypervolume |\n|---|---|---|---|---|\n";
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      std::vector<profiles::SampleRecord> used = runs[i];
-      std::sort(used.begin(), used.end(), [](const auto& x, const auto& y) {
-        return x.point.id < y.point.id;
-      });
-      if (h->first >= 0 && std::size_t(h->first) < used.size()) used.resize(std::size_t(h->first));
-      std::size_t ok = 0;
-      for (const auto& rec : used) ok += rec.ok ? 1 : 0;
-      std::cout << "| " << h->results[i] << " | " << used.size() << " | " << ok << " | "
-                << profiles::pareto_front(used, objectives).size() << " | "
-                << profiles::normalised_hypervolume(used, objectives, frame) << " |\n";
-    }
-  });
+  hv->callback([h] { print_hypervolumes(*h); });
+}
 
-  struct WorkerArgs {
-    std::string source;
-    std::string pipeline = std::string(slam::kDefaultPipeline);
-    std::int64_t max_frames = 0;
-    double cpu_power_w = 2.0;
-    double max_lost_fraction = 0.5;
-    std::string time_clock = "cpu";
-    std::string gate;
-    double window_s = 1.0;
-  };
+void add_dse_worker_command(CLI::App& app) {
   auto w = std::make_shared<WorkerArgs>();
   CLI::App* worker = app.add_subcommand("dse-worker", "internal: one DSE worker process");
   worker->group("");  // hidden from --help
@@ -500,20 +461,17 @@ void add_dse_command(CLI::App& app) {
   worker->add_option("--time-clock", w->time_clock);
   worker->add_option("--gate", w->gate);
   worker->add_option("--window-s", w->window_s);
-  worker->callback([w] {
-    runtime::SampleRunOptions options;
-    options.pipeline = w->pipeline;
-    options.cpu_power_w = w->cpu_power_w;
-    options.max_lost_fraction = w->max_lost_fraction;
-    options.time_clock = w->time_clock == "wall" ? runtime::SampleRunOptions::Clock::kWall
-                                                 : runtime::SampleRunOptions::Clock::kCpu;
-    options.gate = w->gate;
-    options.window_s = w->window_s;
-    std::optional<std::int64_t> max_frames;
-    if (w->max_frames > 0) max_frames = w->max_frames;
-    const int code = runtime::run_dse_worker(w->source, max_frames, options);
-    if (code != 0) std::exit(code);
-  });
+  worker->callback([w] { run_worker(*w); });
+}
+
+}  // namespace
+
+void add_dse_command(CLI::App& app) {
+  add_dse_run_command(app);
+  add_dse_merge_command(app);
+  add_dse_report_command(app);
+  add_dse_hv_command(app);
+  add_dse_worker_command(app);
 }
 
 }  // namespace slamadapt::cli

@@ -16,7 +16,7 @@
 
 #include "commands.hpp"
 #include "number_option.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/trajectory.hpp"
 
@@ -41,7 +41,7 @@ nlohmann::json stats_json(const slam::ErrorStats& s) {
 void print_stats(std::ostream& out, const char* label, const slam::ErrorStats& s,
                  const char* unit) {
   std::string line;  // any length: errors of 1e300 m have 300 digits
-  runtime::append_format(line,
+  append_format(line,
                          "  %-14s rmse %.6f  mean %.6f  median %.6f  std %.6f  min %.6f  max %.6f %s\n",
                          label, s.rmse, s.mean, s.median, s.std, s.min, s.max, unit);
   out << line;
@@ -51,10 +51,10 @@ void print_stats(std::ostream& out, const char* label, const slam::ErrorStats& s
 void write_report(const std::string& path, const std::string& text) {
   if (path.empty()) {
     std::fwrite(text.data(), 1, text.size(), stdout);
-    runtime::finish_stream(stdout, "stdout", false);
+    finish_stream(stdout, "stdout", false);
     return;
   }
-  runtime::OutputFile file(path);
+  OutputFile file(path);
   file.append(text);
   if (!file.close()) throw std::runtime_error("--output: " + file.error());
 }

@@ -114,17 +114,17 @@ void run(RunArgs a) {
   so.load_colour = false;  // the runtime and the built-in SLAM use intensity and depth only
   if (a.max_frames > 0) so.max_frames = a.max_frames;
   std::unique_ptr<runtime::FrameSource> source = runtime::open_source(a.source, so);
-  const double stream_fps =
-      source->info().nominal_rate_hz > 0.0 ? source->info().nominal_rate_hz : 30.0;
 
   std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(a.pipeline);
   profiles::LoadedProfiles loaded = profiles::load_profiles(
       a.profiles, {pipeline->name(), pipeline->describe_params()},
-      source->info().uri.empty() ? a.source : source->info().uri);  // a plain folder is tum:
+      source->info().uri.empty() ? a.source : source->info().uri,  // a plain folder is tum:
+      runtime::camera_of(source->info()));
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
-  const runtime::ResolvedRun resolved = runtime::resolve_run(a.request, loaded, stream_fps);
+  const runtime::ResolvedRun resolved = runtime::resolve_run(a.request, loaded, source->info());
+  for (const auto& w : resolved.warnings) std::fprintf(stderr, "slamadapt run: warning: %s\n", w.c_str());
   const bool default_profile = loaded.profiles.empty();  // --set below may add one
   apply_set(a.set, pipeline->describe_params(), loaded.profiles);
 

@@ -27,6 +27,7 @@ void add_difficulty_command(CLI::App& app);
 
 /// `slamadapt dse`, `dse-merge`, `dse-report` (+ internal `dse-worker`) (cmd_dse.cpp).
 void add_dse_command(CLI::App& app);
+void add_make_profiles_command(CLI::App& app);
 
 /// `slamadapt record`: save any source as a TUM RGB-D folder (cmd_record.cpp).
 void add_record_command(CLI::App& app);

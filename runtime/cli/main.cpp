@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   slamadapt::cli::add_run_command(app);
   slamadapt::cli::add_difficulty_command(app);
   slamadapt::cli::add_dse_command(app);
+  slamadapt::cli::add_make_profiles_command(app);
   slamadapt::cli::add_record_command(app);
   slamadapt::cli::add_active_sim_command(app);
   slamadapt::cli::add_gate_eval_command(app);

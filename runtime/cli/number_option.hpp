@@ -1,4 +1,4 @@
-// Numeric command-line options read by the one strict parser (slamadapt/slam/parse_number.hpp):
+// Numeric command-line options read by the one strict parser (slamadapt/base/parse_number.hpp):
 // `--kappa -1`, `--max-frames -5`, `--r-step-deg nan` and `--tau-i 0.1abc` are refused with the
 // option's name and the range it takes, and --help shows each option's default.
 //
@@ -16,7 +16,7 @@
 #include <string>
 #include <type_traits>
 
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::cli {
 
@@ -106,13 +106,6 @@ CLI::Option* add_choice(CLI::App* cmd, const std::string& names, std::optional<T
       description);
   option->type_name("NAME");
   return option;
-}
-
-/// Adds a text option that sets an optional string only when given.
-inline CLI::Option* add_text(CLI::App* cmd, const std::string& names,
-                             std::optional<std::string>& target, const std::string& description) {
-  return cmd->add_option_function<std::string>(
-      names, [&target](const std::string& text) { target = text; }, description);
 }
 
 }  // namespace slamadapt::cli

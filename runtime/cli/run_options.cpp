@@ -8,6 +8,7 @@
 #include "number_option.hpp"
 #include "run_args.hpp"
 #include "run_demo.hpp"
+#include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 
 namespace slamadapt::cli {
@@ -48,9 +49,24 @@ CLI::Option* add_range(CLI::App* cmd, const std::string& name,
       ->type_name("TEXT");
 }
 
-}  // namespace
+/// --gate SPEC, checked by the library's spec parser when given ("--gate: ..." on a bad one).
+CLI::Option* add_gate(CLI::App* cmd, std::optional<std::string>& target, const std::string& help) {
+  return cmd->add_option_function<std::string>(
+      "--gate",
+      [&target](const std::string& text) {
+        try {
+          RuntimeOptions scratch;
+          runtime::apply_gate_spec(text, scratch);
+        } catch (const std::invalid_argument& e) {
+          throw CLI::ValidationError(std::string("--gate: ") + e.what());
+        }
+        target = text;
+      },
+      help);
+}
 
-void add_run_options(CLI::App* cmd, RunArgs& a) {
+/// --source .. --max-frames: where frames come from and where outputs go, targets.
+void add_io_options(CLI::App* cmd, RunArgs& a) {
   runtime::RunRequest& r = a.request;
   const RuntimeOptions defaults;
   cmd->add_option("--source", a.source,
@@ -62,6 +78,9 @@ void add_run_options(CLI::App* cmd, RunArgs& a) {
   cmd->add_option("--profiles", a.profiles,
                   "Profile file or folder ('none': one profile with the pipeline's defaults)")
       ->default_str("the shipped profiles for the pipeline");
+  cmd->add_flag("--profiles-strict", r.profiles_strict,
+                "Refuse a profile file made for another camera, or one that does not say which "
+                "(default: warn on the console and in events.jsonl, and run)");
   cmd->add_option("--pipeline", a.pipeline, "SLAM pipeline name");
   cmd->add_option("--battery", a.battery,
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
@@ -88,7 +107,13 @@ void add_run_options(CLI::App* cmd, RunArgs& a) {
       ->default_str("none");
   add_number(cmd, "--max-frames", a.max_frames, NumberRule::integer_from(0),
              "Stop after this many source frames (0 = all)");
-  add_text(cmd, "--gate", r.gate,
+}
+
+/// --gate .. --backlog-weight: the frame gate.
+void add_gate_options(CLI::App* cmd, RunArgs& a) {
+  runtime::RunRequest& r = a.request;
+  const RuntimeOptions defaults;
+  add_gate(cmd, r.gate,
                   "divergence | every | fixed:K[:P] (keep 1 in K from frame P) | "
                   "budget[:M1+M2][@path][@guard] (hold --keep-fraction with motion measures; "
                   "budget alone = budget:align@path; @path: measures frame to frame, added up; "
@@ -123,6 +148,12 @@ void add_run_options(CLI::App* cmd, RunArgs& a) {
   add_number(cmd, "--backlog-weight", r.backlog_weight, NumberRule::non_negative(),
              "Threshold pressure per unit of SLAM backlog")
       ->default_str(format_number(defaults.gate.backlog_weight));
+}
+
+/// --no-switching .. --intensity-measure: the profile switcher.
+void add_switcher_options(CLI::App* cmd, RunArgs& a) {
+  runtime::RunRequest& r = a.request;
+  const RuntimeOptions defaults;
   cmd->add_flag_callback("--no-switching", [&r] { r.switching = false; },
                          "Keep the initial profile (commands still apply)");
   add_choice(cmd, "--switch-statistic", r.statistic, policies::parse_divergence_statistic,
@@ -163,6 +194,12 @@ void add_run_options(CLI::App* cmd, RunArgs& a) {
              kIntensityMeasureNames,
                   "Intensity measure of the divergence gate and the switcher: intensity_kl, exposure, emd, windowed; or a motion measure (photometric, geometric, flow, align) for fixed thresholds in its own units")
       ->default_str(std::string("intensity_kl; demo: ") + std::string(runtime::to_string(kDemoMeasure)));
+}
+
+/// --watchdog .. --no-plot: faults, queues, pipeline parameters, DDS, the report.
+void add_runtime_options(CLI::App* cmd, RunArgs& a) {
+  runtime::RunRequest& r = a.request;
+  const RuntimeOptions defaults;
   add_number(cmd, "--watchdog", r.watchdog_s, NumberRule::positive(), "SLAM stall timeout, s")
       ->default_str(format_number(defaults.slam_watchdog_timeout_s));
   add_choice(cmd, "--on-fault", r.on_fault, runtime::parse_fault_policy, runtime::kFaultPolicyNames,
@@ -191,6 +228,16 @@ void add_run_options(CLI::App* cmd, RunArgs& a) {
   cmd->add_option("--camera-frame", a.camera_frame, "DDS odom/tf: the camera's frame id")
       ->capture_default_str();
   cmd->add_flag("--no-plot", a.no_plot, "Do not draw plot.png");
+}
+
+}  // namespace
+
+void add_run_options(CLI::App* cmd, RunArgs& a) {
+  // In --help's order.
+  add_io_options(cmd, a);
+  add_gate_options(cmd, a);
+  add_switcher_options(cmd, a);
+  add_runtime_options(cmd, a);
 }
 
 }  // namespace slamadapt::cli

@@ -2,7 +2,7 @@
 //  - BM_RuntimeGateWork: divergence + battery + gate + switcher + notices per frame on 640x480
 //    TUM fr1_rpy frames pushed through a running Runtime; counters gate_p50_ms / gate_p99_ms are the
 //    runtime's own measurement of its work per frame (RunSummary::gate_work_ms), decision latency
-//    p99 is push-to-decision. Budget (DESIGN.md): p99 <= 2 ms.
+//    p99 is push-to-decision. Budget: p99 <= 2 ms at 640x480 (docs/BENCHMARKS.md, "Runtime").
 //  - BM_RuntimeMemoryFlat: a long synthetic stream (SLAMADAPT_BENCH_FRAMES frames, default 5400 =
 //    3 minutes at 30 Hz; 18000 = the 10 minutes) through the runtime; counters are the resident set size after the first
 //    10 % of the frames and at the end (MB), and the growth between them.

@@ -6,6 +6,7 @@ set -uo pipefail
 
 # folder;project headers it must not include (extended regular expression on the path);why
 rules=(
+  "base;slamadapt/(runtime|slam|profiles|policies)/;base/ is the bottom: it includes only its own headers"
   "policies;slamadapt/(runtime|slam|profiles)/;policies/ is pure: it includes only its own headers"
   "slam;slamadapt/(runtime|profiles|policies)/;slam/ is below runtime/, profiles/ and policies/"
   "profiles;slamadapt/runtime/;profiles/ is below runtime/"
@@ -37,7 +38,7 @@ if [ "${1:-}" = "--self-test" ]; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
   mkdir -p "$tmp/slam/src" "$tmp/policies/src"
-  echo '#include "slamadapt/slam/frame.hpp"' >"$tmp/slam/src/ok.cpp"
+  echo '#include "slamadapt/base/frame.hpp"' >"$tmp/slam/src/ok.cpp"
   check "$tmp" >/dev/null || { echo "self-test: a clean tree was refused"; exit 1; }
   echo '#include "slamadapt/runtime/core/runtime.hpp"' >"$tmp/slam/src/bad.cpp"
   out=$(check "$tmp") && { echo "self-test: slam/ including runtime/ was not caught"; exit 1; }

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::test {
 

@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/slam/params.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 

@@ -140,57 +140,63 @@ bool check_in_domain(const ParamValue& value, const ParamDescription& d, const Y
   return true;
 }
 
-void parse_dim(const std::string& name, const YAML::Node& node, const ParamDescription& d,
-               ParamSpace& space, Problems& problems) {
-  const std::string key = "params." + name;
-  if (!node.IsMap()) {
-    problems.add(node, key, "expected {min: A, max: B[, scale: log]} or {choices: [...]}");
-    return;
-  }
-  ParamDim dim;
-  dim.name = name;
-  dim.type = d.type;
-  dim.line = node.Mark().line + 1;
-  const bool has_choices = static_cast<bool>(node["choices"]);
-  const bool has_range = node["min"] || node["max"] || node["scale"];
+void check_dim_keys(const YAML::Node& node, const std::string& key, Problems& problems) {
   for (const auto& entry : node) {
     const std::string k = entry.first.as<std::string>("");
     if (k != "min" && k != "max" && k != "scale" && k != "choices") {
       problems.add(entry.first, key, "unknown key '" + k + "' (expected min, max, scale or choices)");
     }
   }
-  if (has_choices && has_range) {
-    problems.add(node, key, "give either a range (min/max) or choices, not both");
+}
+
+// {choices: [...]}: every listed value typed, in the domain and listed once.
+void parse_choices_dim(const YAML::Node& node, const ParamDescription& d, const std::string& key,
+                       ParamDim dim, ParamSpace& space, Problems& problems) {
+  dim.kind = ParamDim::Kind::kChoices;
+  const YAML::Node choices = node["choices"];
+  if (!choices.IsSequence()) {
+    problems.add(choices, key + ".choices", "expected a list of values");
     return;
   }
-  if (has_choices) {
-    dim.kind = ParamDim::Kind::kChoices;
-    const YAML::Node choices = node["choices"];
-    if (!choices.IsSequence()) {
-      problems.add(choices, key + ".choices", "expected a list of values");
-      return;
+  if (choices.size() == 0) {
+    problems.add(choices, key + ".choices", "empty list of choices (nothing to sample)");
+    return;
+  }
+  std::set<std::string> seen;
+  for (const YAML::Node& c : choices) {
+    std::optional<ParamValue> v = node_value(c, d, key + ".choices", problems);
+    if (!v || !check_in_domain(*v, d, c, key + ".choices", problems)) continue;
+    if (!seen.insert(format_value(*v)).second) {
+      problems.add(c, key + ".choices", "duplicate choice " + format_value(*v));
+      continue;
     }
-    if (choices.size() == 0) {
-      problems.add(choices, key + ".choices", "empty list of choices (nothing to sample)");
-      return;
-    }
-    std::set<std::string> seen;
-    for (const YAML::Node& c : choices) {
-      std::optional<ParamValue> v = node_value(c, d, key + ".choices", problems);
-      if (!v || !check_in_domain(*v, d, c, key + ".choices", problems)) continue;
-      if (!seen.insert(format_value(*v)).second) {
-        problems.add(c, key + ".choices", "duplicate choice " + format_value(*v));
-        continue;
+    dim.choices.push_back(*v);
+  }
+  if (dim.choices.size() == choices.size()) space.dims.push_back(std::move(dim));
+}
+
+// The optional scale: of a range; false (and a problem) when it is not linear or a usable log.
+bool parse_scale(const YAML::Node& node, const std::string& key, ParamDim& dim,
+                 Problems& problems) {
+  if (const YAML::Node scale = node["scale"]) {
+    const std::string s = scale.IsScalar() ? scale.Scalar() : "";
+    if (s == "log") {
+      dim.log_scale = true;
+      if (dim.min <= 0.0) {
+        problems.add(scale, key + ".scale", "log scale needs min > 0");
+        return false;
       }
-      dim.choices.push_back(*v);
+    } else if (s != "linear") {
+      problems.add(scale, key + ".scale", "expected linear or log");
+      return false;
     }
-    if (dim.choices.size() == choices.size()) space.dims.push_back(std::move(dim));
-    return;
   }
-  if (d.type != ParamType::kInt && d.type != ParamType::kReal) {
-    problems.add(node, key, "a " + type_name(d.type) + " parameter takes choices: [...], not a range");
-    return;
-  }
+  return true;
+}
+
+// {min: A, max: B[, scale: log]} of an int or real parameter.
+void parse_range_dim(const YAML::Node& node, const ParamDescription& d, const std::string& key,
+                     ParamDim dim, ParamSpace& space, Problems& problems) {
   dim.kind = ParamDim::Kind::kRange;
   if (!node["min"] || !node["max"]) {
     problems.add(node, key, "a range needs both min and max");
@@ -212,19 +218,7 @@ void parse_dim(const std::string& name, const YAML::Node& node, const ParamDescr
                  "empty range: min " + format_value(*lo) + " > max " + format_value(*hi));
     return;
   }
-  if (const YAML::Node scale = node["scale"]) {
-    const std::string s = scale.IsScalar() ? scale.Scalar() : "";
-    if (s == "log") {
-      dim.log_scale = true;
-      if (dim.min <= 0.0) {
-        problems.add(scale, key + ".scale", "log scale needs min > 0");
-        return;
-      }
-    } else if (s != "linear") {
-      problems.add(scale, key + ".scale", "expected linear or log");
-      return;
-    }
-  }
+  if (!parse_scale(node, key, dim, problems)) return;
   if (!lo_ok || !hi_ok) return;
   if (!d.choices.empty()) {
     // The pipeline lists the legal values: the range means those listed values inside it.
@@ -240,6 +234,165 @@ void parse_dim(const std::string& name, const YAML::Node& node, const ParamDescr
     }
   }
   space.dims.push_back(std::move(dim));
+}
+
+void parse_dim(const std::string& name, const YAML::Node& node, const ParamDescription& d,
+               ParamSpace& space, Problems& problems) {
+  const std::string key = "params." + name;
+  if (!node.IsMap()) {
+    problems.add(node, key, "expected {min: A, max: B[, scale: log]} or {choices: [...]}");
+    return;
+  }
+  ParamDim dim;
+  dim.name = name;
+  dim.type = d.type;
+  dim.line = node.Mark().line + 1;
+  const bool has_choices = static_cast<bool>(node["choices"]);
+  const bool has_range = node["min"] || node["max"] || node["scale"];
+  check_dim_keys(node, key, problems);
+  if (has_choices && has_range) {
+    problems.add(node, key, "give either a range (min/max) or choices, not both");
+    return;
+  }
+  if (has_choices) {
+    parse_choices_dim(node, d, key, std::move(dim), space, problems);
+    return;
+  }
+  if (d.type != ParamType::kInt && d.type != ParamType::kReal) {
+    problems.add(node, key, "a " + type_name(d.type) + " parameter takes choices: [...], not a range");
+    return;
+  }
+  parse_range_dim(node, d, key, std::move(dim), space, problems);
+}
+
+// The sections of a space file below each collect their problems; only load_root throws. They take
+// `root` as a YAML::Node handle (shared, not a copy of the tree) so that its non-const operator[]
+// stays the one the parser has always used.
+YAML::Node load_root(std::string_view yaml_text, Problems& problems) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::Exception& e) {
+    problems.add_line(e.mark.line + 1, "", "not valid YAML: " + e.msg);
+    problems.throw_if_any();
+  }
+  if (!root.IsMap()) {
+    problems.add_line(1, "", "expected a YAML map with format, params, fixed, keep_every, gate");
+    problems.throw_if_any();
+  }
+  return root;
+}
+
+void check_top_keys(YAML::Node root, Problems& problems) {
+  for (const auto& entry : root) {
+    const std::string k = entry.first.IsScalar() ? entry.first.Scalar() : "";
+    if (k != "format" && k != "pipeline" && k != "params" && k != "fixed" && k != "keep_every" &&
+        k != "gate") {
+      problems.add(entry.first, k,
+                   "unknown key (expected format, pipeline, params, fixed, keep_every, gate)");
+    }
+  }
+}
+
+void parse_format_and_pipeline(YAML::Node root, const std::string& pipeline_name,
+                               ParamSpace& space, Problems& problems) {
+  const YAML::Node format = root["format"];
+  if (!format) {
+    problems.add_line(1, "format", "missing (expected 'format: slamadapt-space/1')");
+  } else if (!format.IsScalar() || format.Scalar() != "slamadapt-space/1") {
+    problems.add(format, "format", "expected slamadapt-space/1");
+  }
+  if (const YAML::Node pipeline = root["pipeline"]) {
+    space.pipeline = pipeline.IsScalar() ? pipeline.Scalar() : "";
+    if (space.pipeline.empty()) {
+      problems.add(pipeline, "pipeline", "expected a pipeline name");
+    } else if (!pipeline_name.empty() && space.pipeline != pipeline_name) {
+      problems.add(pipeline, "pipeline",
+                   "the space is for '" + space.pipeline + "' but the pipeline is '" +
+                       pipeline_name + "'");
+    }
+  }
+}
+
+void parse_params(const YAML::Node& params, const std::vector<ParamDescription>& descriptions,
+                  ParamSpace& space, Problems& problems) {
+  if (!params.IsMap()) {
+    problems.add(params, "params", "expected a map of parameter name -> range or choices");
+    return;
+  }
+  for (const auto& entry : params) {
+    const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "";
+    const ParamDescription* d = find_description(descriptions, name);
+    if (d == nullptr) {
+      problems.add(entry.first, "params." + name,
+                   "the pipeline has no parameter of this name (it has: " +
+                       known_names(descriptions) + ")");
+      continue;
+    }
+    parse_dim(name, entry.second, *d, space, problems);
+  }
+}
+
+void parse_fixed(YAML::Node root, const YAML::Node& fixed,
+                 const std::vector<ParamDescription>& descriptions, ParamSpace& space,
+                 Problems& problems) {
+  if (!fixed.IsMap()) {
+    problems.add(fixed, "fixed", "expected a map of parameter name -> value");
+    return;
+  }
+  for (const auto& entry : fixed) {
+    const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "";
+    const std::string key = "fixed." + name;
+    const ParamDescription* d = find_description(descriptions, name);
+    if (d == nullptr) {
+      problems.add(entry.first, key,
+                   "the pipeline has no parameter of this name (it has: " +
+                       known_names(descriptions) + ")");
+      continue;
+    }
+    if (root["params"] && root["params"].IsMap() && root["params"][name]) {
+      problems.add(entry.first, key, "is also explored under params (choose one)");
+      continue;
+    }
+    std::optional<ParamValue> v = node_value(entry.second, *d, key, problems);
+    if (v && check_in_domain(*v, *d, entry.second, key, problems)) space.fixed[name] = *v;
+  }
+}
+
+void parse_gate(const YAML::Node& gate, ParamSpace& space, Problems& problems) {
+  if (!gate.IsScalar() || gate.Scalar().empty()) {
+    problems.add(gate, "gate", "expected 'fixed' or a budget gate spec such as budget:photometric");
+  } else if (gate.Scalar() != "fixed" && gate.Scalar().rfind("budget", 0) != 0) {
+    problems.add(gate, "gate",
+                 "'" + gate.Scalar() + "': expected fixed or budget[:MEASURES][@guard] (the "
+                 "runtime's budget gate, as slamadapt run --gate)");
+  } else if (gate.Scalar() != "fixed") {
+    space.gate = gate.Scalar();
+  }
+}
+
+void parse_keep_every(const YAML::Node& keep, ParamSpace& space, Problems& problems) {
+  space.keep_every.clear();
+  if (!keep.IsSequence() || keep.size() == 0) {
+    problems.add(keep, "keep_every", "expected a non-empty list of integers >= 1");
+    return;
+  }
+  for (const YAML::Node& k : keep) {
+    int value = 0;
+    const std::string text = k.IsScalar() ? k.Scalar() : "";
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() || value < 1) {
+      problems.add(k, "keep_every", "'" + text + "' is not an integer >= 1");
+      continue;
+    }
+    if (std::find(space.keep_every.begin(), space.keep_every.end(), value) !=
+        space.keep_every.end()) {
+      problems.add(k, "keep_every", "duplicate value " + text);
+      continue;
+    }
+    space.keep_every.push_back(value);
+  }
+  std::sort(space.keep_every.begin(), space.keep_every.end());
 }
 
 }  // namespace
@@ -303,121 +456,18 @@ ParamSpace parse_param_space(std::string_view yaml_text, const std::string& file
                              const std::vector<slam::ParamDescription>& descriptions,
                              const std::string& pipeline_name) {
   Problems problems(file);
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::Exception& e) {
-    problems.add_line(e.mark.line + 1, "", "not valid YAML: " + e.msg);
-    problems.throw_if_any();
-  }
-  if (!root.IsMap()) {
-    problems.add_line(1, "", "expected a YAML map with format, params, fixed, keep_every, gate");
-    problems.throw_if_any();
-  }
+  YAML::Node root = load_root(yaml_text, problems);
   ParamSpace space;
   space.file = file;
   space.descriptions = descriptions;
-  std::set<std::string> keys;
-  for (const auto& entry : root) {
-    const std::string k = entry.first.IsScalar() ? entry.first.Scalar() : "";
-    keys.insert(k);
-    if (k != "format" && k != "pipeline" && k != "params" && k != "fixed" && k != "keep_every" &&
-        k != "gate") {
-      problems.add(entry.first, k,
-                   "unknown key (expected format, pipeline, params, fixed, keep_every, gate)");
-    }
-  }
-  const YAML::Node format = root["format"];
-  if (!format) {
-    problems.add_line(1, "format", "missing (expected 'format: slamadapt-space/1')");
-  } else if (!format.IsScalar() || format.Scalar() != "slamadapt-space/1") {
-    problems.add(format, "format", "expected slamadapt-space/1");
-  }
-  if (const YAML::Node pipeline = root["pipeline"]) {
-    space.pipeline = pipeline.IsScalar() ? pipeline.Scalar() : "";
-    if (space.pipeline.empty()) {
-      problems.add(pipeline, "pipeline", "expected a pipeline name");
-    } else if (!pipeline_name.empty() && space.pipeline != pipeline_name) {
-      problems.add(pipeline, "pipeline",
-                   "the space is for '" + space.pipeline + "' but the pipeline is '" +
-                       pipeline_name + "'");
-    }
-  }
-  if (const YAML::Node params = root["params"]) {
-    if (!params.IsMap()) {
-      problems.add(params, "params", "expected a map of parameter name -> range or choices");
-    } else {
-      for (const auto& entry : params) {
-        const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "";
-        const slam::ParamDescription* d = find_description(descriptions, name);
-        if (d == nullptr) {
-          problems.add(entry.first, "params." + name,
-                       "the pipeline has no parameter of this name (it has: " +
-                           known_names(descriptions) + ")");
-          continue;
-        }
-        parse_dim(name, entry.second, *d, space, problems);
-      }
-    }
-  }
+  check_top_keys(root, problems);
+  parse_format_and_pipeline(root, pipeline_name, space, problems);
+  if (const YAML::Node params = root["params"]) parse_params(params, descriptions, space, problems);
   if (const YAML::Node fixed = root["fixed"]) {
-    if (!fixed.IsMap()) {
-      problems.add(fixed, "fixed", "expected a map of parameter name -> value");
-    } else {
-      for (const auto& entry : fixed) {
-        const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "";
-        const std::string key = "fixed." + name;
-        const slam::ParamDescription* d = find_description(descriptions, name);
-        if (d == nullptr) {
-          problems.add(entry.first, key,
-                       "the pipeline has no parameter of this name (it has: " +
-                           known_names(descriptions) + ")");
-          continue;
-        }
-        if (root["params"] && root["params"].IsMap() && root["params"][name]) {
-          problems.add(entry.first, key, "is also explored under params (choose one)");
-          continue;
-        }
-        std::optional<slam::ParamValue> v = node_value(entry.second, *d, key, problems);
-        if (v && check_in_domain(*v, *d, entry.second, key, problems)) space.fixed[name] = *v;
-      }
-    }
+    parse_fixed(root, fixed, descriptions, space, problems);
   }
-  if (const YAML::Node gate = root["gate"]) {
-    if (!gate.IsScalar() || gate.Scalar().empty()) {
-      problems.add(gate, "gate", "expected 'fixed' or a budget gate spec such as budget:photometric");
-    } else if (gate.Scalar() != "fixed" && gate.Scalar().rfind("budget", 0) != 0) {
-      problems.add(gate, "gate",
-                   "'" + gate.Scalar() + "': expected fixed or budget[:MEASURES][@guard] (the "
-                   "runtime's budget gate, as slamadapt run --gate)");
-    } else if (gate.Scalar() != "fixed") {
-      space.gate = gate.Scalar();
-    }
-  }
-  if (const YAML::Node keep = root["keep_every"]) {
-    space.keep_every.clear();
-    if (!keep.IsSequence() || keep.size() == 0) {
-      problems.add(keep, "keep_every", "expected a non-empty list of integers >= 1");
-    } else {
-      for (const YAML::Node& k : keep) {
-        int value = 0;
-        const std::string text = k.IsScalar() ? k.Scalar() : "";
-        const auto r = std::from_chars(text.data(), text.data() + text.size(), value);
-        if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() ||
-            value < 1) {
-          problems.add(k, "keep_every", "'" + text + "' is not an integer >= 1");
-          continue;
-        }
-        if (std::find(space.keep_every.begin(), space.keep_every.end(), value) !=
-            space.keep_every.end()) {
-          problems.add(k, "keep_every", "duplicate value " + text);
-          continue;
-        }
-        space.keep_every.push_back(value);
-      }
-      std::sort(space.keep_every.begin(), space.keep_every.end());
-    }
-  }
+  if (const YAML::Node gate = root["gate"]) parse_gate(gate, space, problems);
+  if (const YAML::Node keep = root["keep_every"]) parse_keep_every(keep, space, problems);
   problems.throw_if_any();
   return space;
 }

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
 namespace {

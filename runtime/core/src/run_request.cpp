@@ -1,11 +1,12 @@
 #include "slamadapt/runtime/core/run_request.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "slamadapt/runtime/core/gate_spec.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
 namespace {
@@ -100,6 +101,50 @@ std::string default_gate(const RunRequest& r) {
 
 bool RunRequest::gate_given() const {
   return gate || keep_fraction || max_slam_fps || tau_intensity || tau_depth;
+}
+
+std::string unmet_targets(const std::vector<profiles::Profile>& profiles,
+                          const policies::ApplicationTargets& targets) {
+  const bool ate = std::isfinite(targets.max_ate_m), time = std::isfinite(targets.frame_budget_ms);
+  if ((!ate && !time) || profiles.empty()) return {};
+  const profiles::Profile* best = nullptr;
+  for (const profiles::Profile& p : profiles) {
+    const policies::ProfileMetrics& m = p.metrics;
+    if (m.ate_m <= targets.max_ate_m && m.time_per_frame_ms <= targets.frame_budget_ms) return {};
+    if (best == nullptr || (ate ? m.ate_m < best->metrics.ate_m
+                                : m.time_per_frame_ms < best->metrics.time_per_frame_ms)) {
+      best = &p;
+    }
+  }
+  std::string line = "no profile meets the targets (";
+  if (ate) line += "ATE <= " + format_number(targets.max_ate_m) + " m";
+  if (ate && time) line += ", ";
+  if (time) line += "SLAM time <= " + format_number(targets.frame_budget_ms) + " ms/frame";
+  line += "); nearest: " + best->name + " (ATE " + format_number(best->metrics.ate_m) + " m, " +
+          format_number(best->metrics.time_per_frame_ms) + " ms/frame); all are treated as eligible";
+  return line;
+}
+
+profiles::CameraInfo camera_of(const SourceInfo& source) {
+  return {source.width, source.height, source.intrinsics.fx, source.intrinsics.fy,
+          source.intrinsics.cx, source.intrinsics.cy};
+}
+
+ResolvedRun resolve_run(const RunRequest& request, const profiles::LoadedProfiles& file,
+                        const SourceInfo& source) {
+  ResolvedRun out = resolve_run(request, file,
+                                source.nominal_rate_hz > 0.0 ? source.nominal_rate_hz : 30.0);
+  if (file.profiles.empty() || source.width == 0) return out;
+  if (std::string m = profiles::camera_mismatch(file.camera, camera_of(source), file.from);
+      !m.empty()) {
+    if (request.profiles_strict) {
+      throw std::invalid_argument(m + " (refused: profiles strict; give a file made for this "
+                                      "camera, or run without profiles)");
+    }
+    out.warnings.push_back(m + ": its bounds and metrics may not hold here");
+  }
+  out.options.start_notes = out.warnings;
+  return out;
 }
 
 bool battery_from_dds(const std::string& battery_spec) {

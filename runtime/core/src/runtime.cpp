@@ -2,6 +2,7 @@
 // and queue (stages/); they share only the frame pool and the event sink. See runtime.hpp for the
 // data flow and the full policies.
 #include "slamadapt/runtime/core/runtime.hpp"
+#include "slamadapt/runtime/core/run_request.hpp"
 
 #include <chrono>
 #include <condition_variable>
@@ -159,9 +160,9 @@ class Runtime::Impl {
         profiles_(make_profiles(profs, pipe)),
         pool_(options_.input_queue_capacity + options_.slam_queue_capacity + 3),
         sink_(options_.notice_queue_capacity, options_.block_when_full),
-        slam_(options_, std::move(pipe), profiles_, pool_, sink_,
+        slam_(options_, std::move(pipe), profiles_, pool_, sink_, from_slam_,
               [this](std::string why) { self_stop(std::move(why)); }),
-        gate_(options_, profiles_, *battery_, pool_, sink_, slam_) {}
+        gate_(options_, profiles_, *battery_, pool_, sink_, from_slam_, slam_) {}
 
   ~Impl() {
     if (started_ && !stopped_) stop(StopReason::kRequested, {});
@@ -192,6 +193,20 @@ class Runtime::Impl {
       why << "; battery " << battery_->describe() << "; gate " << gate_spec(options_)
           << "; switching " << (options_.switching ? "on" : "off");
       e.reason = why.str();
+      sink_.post_event(std::move(e));
+    }
+    for (const std::string& note : options_.start_notes) {
+      AdaptationEvent e;
+      e.kind = EventKind::kProfilesWarning;
+      e.from_profile = profiles_.names[gate_.active()];
+      e.reason = note;
+      sink_.post_event(std::move(e));
+    }
+    if (std::string unmet = unmet_targets(profiles_.profiles, options_.targets); !unmet.empty()) {
+      AdaptationEvent e;
+      e.kind = EventKind::kNoEligibleProfile;
+      e.from_profile = profiles_.names[gate_.active()];
+      e.reason = std::move(unmet);
       sink_.post_event(std::move(e));
     }
     gate_.publish_state(true);
@@ -362,6 +377,7 @@ class Runtime::Impl {
   detail::ProfileTable profiles_;
   detail::FramePool pool_;
   detail::EventSink sink_;
+  detail::SlamMailbox from_slam_;  // SLAM stage -> gate stage
   detail::SlamStage slam_;
   detail::GateStage gate_;
 

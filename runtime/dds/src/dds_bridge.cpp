@@ -1,17 +1,16 @@
-// The DDS bridge (see dds_bridge.hpp): buffers filled by runtime threads, one DDS thread that
-// publishes them and takes battery samples and commands.
+// The DDS bridge (see dds_bridge.hpp): its options, the buffers filled by runtime threads and the
+// one DDS thread that publishes them (its commands and battery readers: dds_bridge_inputs.cpp).
 #include "slamadapt/runtime/dds/dds_bridge.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
 
+#include "dds_bridge_impl.hpp"
 #include "dds_core.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
 #include "dds_mapping.hpp"
@@ -22,12 +21,6 @@ namespace slamadapt::runtime {
 using namespace dds_detail;
 
 namespace {
-
-std::int64_t wall_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 /// Queues toward DDS drop their oldest entry when full: the bridge must never hold the runtime up.
 /// Returns false when an entry was dropped.
@@ -99,508 +92,294 @@ std::string DdsBridgeOptions::battery_topic_name() const {
   return dds.ns.empty() ? std::string("rt/battery_state") : "rt/" + dds.ns + "/battery_state";
 }
 
-CommandResult validate_dds_command(const Command& command,
-                                   const std::vector<std::string>& profile_names) {
-  if (command.kind == CommandKind::kSetAteTarget && std::isinf(command.ate_target_m) &&
-      command.ate_target_m < 0.0) {
-    return {false, "set_ate_target: field 'ate_target_m' must be > 0 (metres) or +inf, got -inf"};
-  }
-  if (command.kind != CommandKind::kForceProfile && !command.profile.empty()) {
-    return {false, std::string(to_string(command.kind)) +
-                       ": field 'profile' must be empty for this kind, got '" + command.profile +
-                       "'"};
-  }
-  return validate(command, profile_names);
+DdsBridge::Impl::Impl(DdsBridgeOptions options)
+    : options_((options.validate(), std::move(options))),
+      participant_(options_.dds),
+      events_(options_.event_queue_capacity),
+      decisions_(options_.decision_queue_capacity),
+      poses_(options_.pose_queue_capacity),
+      commands_(options_.command_queue_capacity),
+      answers_(options_.answer_queue_capacity),
+      command_tokens_(options_.command_burst),
+      tokens_refilled_(std::chrono::steady_clock::now()) {
+  create_writers();
+  create_waitset_and_readers();
+  thread_ = std::thread([this] { run(); });
 }
 
-class DdsBridge::Impl {
- public:
-  explicit Impl(DdsBridgeOptions options)
-      : options_((options.validate(), std::move(options))),
-        participant_(options_.dds),
-        events_(options_.event_queue_capacity),
-        decisions_(options_.decision_queue_capacity),
-        poses_(options_.pose_queue_capacity),
-        commands_(options_.command_queue_capacity),
-        answers_(options_.answer_queue_capacity),
-        command_tokens_(options_.command_burst),
-        tokens_refilled_(std::chrono::steady_clock::now()) {
-    const DdsOptions& o = options_.dds;
-    {
-      Qos q;
-      set_state_qos(q);
-      state_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__State__desc,
-                                  o.topic(dds_topics::kState));
-      state_writer_ = make_entity(dds_create_writer(participant_.get(), state_topic_.get(),
-                                                    q.get(), nullptr),
-                                  "dds_create_writer(state)");
-    }
-    {
-      Qos q;
-      set_events_qos(q, options_.events_depth);
-      events_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__AdaptationEvent__desc,
-                                   o.topic(dds_topics::kEvents));
-      events_writer_ = make_entity(dds_create_writer(participant_.get(), events_topic_.get(),
+void DdsBridge::Impl::create_writers() {
+  const DdsOptions& o = options_.dds;
+  {
+    Qos q;
+    set_state_qos(q);
+    state_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__State__desc,
+                                o.topic(dds_topics::kState));
+    state_writer_ = make_entity(dds_create_writer(participant_.get(), state_topic_.get(),
+                                                  q.get(), nullptr),
+                                "dds_create_writer(state)");
+  }
+  {
+    Qos q;
+    set_events_qos(q, options_.events_depth);
+    events_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__AdaptationEvent__desc,
+                                 o.topic(dds_topics::kEvents));
+    events_writer_ = make_entity(dds_create_writer(participant_.get(), events_topic_.get(),
+                                                   q.get(), nullptr),
+                                 "dds_create_writer(events)");
+  }
+  if (options_.publish_decisions) {
+    Qos q;
+    set_decisions_qos(q, options_.decisions_depth);
+    decisions_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__FrameDecision__desc,
+                                    o.topic(dds_topics::kDecisions));
+    decisions_writer_ = make_entity(dds_create_writer(participant_.get(),
+                                                      decisions_topic_.get(), q.get(), nullptr),
+                                    "dds_create_writer(decisions)");
+  }
+  if (options_.publish_pose) create_pose_writers();
+}
+
+void DdsBridge::Impl::create_pose_writers() {
+  const DdsOptions& o = options_.dds;
+  Qos pose_qos;
+  set_pose_qos(pose_qos);
+  pose_topic_ = create_topic(participant_, &geometry_msgs_msg_dds__PoseStamped__desc,
+                             o.topic(dds_topics::kPose));
+  pose_writer_ = make_entity(dds_create_writer(participant_.get(), pose_topic_.get(),
+                                               pose_qos.get(), nullptr),
+                             "dds_create_writer(pose)");
+  odom_topic_ = create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
+                             o.topic(dds_topics::kOdom));
+  odom_writer_ = make_entity(dds_create_writer(participant_.get(), odom_topic_.get(),
+                                               pose_qos.get(), nullptr),
+                             "dds_create_writer(odom)");
+  Qos tf_qos;
+  set_tf_qos(tf_qos);
+  tf_topic_ = create_topic(participant_, &tf2_msgs_msg_dds__TFMessage__desc,
+                           std::string(dds_topics::kTf));
+  tf_writer_ = make_entity(dds_create_writer(participant_.get(), tf_topic_.get(),
+                                             tf_qos.get(), nullptr),
+                           "dds_create_writer(tf)");
+}
+
+void DdsBridge::Impl::create_waitset_and_readers() {
+  const DdsOptions& o = options_.dds;
+  waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
+  wake_ = make_entity(dds_create_guardcondition(participant_.get()), "dds_create_guardcondition");
+  check(dds_waitset_attach(waitset_.get(), wake_.get(), 0), "dds_waitset_attach(wake)");
+  {
+    Qos q;
+    set_commands_qos(q);
+    commands_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__Command__desc,
+                                   o.topic(dds_topics::kCommands));
+    commands_reader_ = make_entity(dds_create_reader(participant_.get(), commands_topic_.get(),
                                                      q.get(), nullptr),
-                                   "dds_create_writer(events)");
-    }
-    if (options_.publish_decisions) {
-      Qos q;
-      set_decisions_qos(q, options_.decisions_depth);
-      decisions_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__FrameDecision__desc,
-                                      o.topic(dds_topics::kDecisions));
-      decisions_writer_ = make_entity(dds_create_writer(participant_.get(),
-                                                        decisions_topic_.get(), q.get(), nullptr),
-                                      "dds_create_writer(decisions)");
-    }
-    if (options_.publish_pose) {
-      Qos pose_qos;
-      set_pose_qos(pose_qos);
-      pose_topic_ = create_topic(participant_, &geometry_msgs_msg_dds__PoseStamped__desc,
-                                 o.topic(dds_topics::kPose));
-      pose_writer_ = make_entity(dds_create_writer(participant_.get(), pose_topic_.get(),
-                                                   pose_qos.get(), nullptr),
-                                 "dds_create_writer(pose)");
-      odom_topic_ = create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
-                                 o.topic(dds_topics::kOdom));
-      odom_writer_ = make_entity(dds_create_writer(participant_.get(), odom_topic_.get(),
-                                                   pose_qos.get(), nullptr),
-                                 "dds_create_writer(odom)");
-      Qos tf_qos;
-      set_tf_qos(tf_qos);
-      tf_topic_ = create_topic(participant_, &tf2_msgs_msg_dds__TFMessage__desc,
-                               std::string(dds_topics::kTf));
-      tf_writer_ = make_entity(dds_create_writer(participant_.get(), tf_topic_.get(),
-                                                 tf_qos.get(), nullptr),
-                               "dds_create_writer(tf)");
-    }
-    waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
-    wake_ = make_entity(dds_create_guardcondition(participant_.get()), "dds_create_guardcondition");
-    check(dds_waitset_attach(waitset_.get(), wake_.get(), 0), "dds_waitset_attach(wake)");
-    {
-      Qos q;
-      set_commands_qos(q);
-      commands_topic_ = create_topic(participant_, &slamadapt_msgs_msg_dds__Command__desc,
-                                     o.topic(dds_topics::kCommands));
-      commands_reader_ = make_entity(dds_create_reader(participant_.get(), commands_topic_.get(),
-                                                       q.get(), nullptr),
-                                     "dds_create_reader(commands)");
-      commands_cond_ = make_entity(dds_create_readcondition(commands_reader_.get(), DDS_ANY_STATE),
-                                   "dds_create_readcondition(commands)");
-      check(dds_waitset_attach(waitset_.get(), commands_cond_.get(), 1), "dds_waitset_attach(commands)");
-    }
-    if (options_.battery != BatteryInput::kNone) {
-      Qos q;
-      set_sensor_reader_qos(q, 4);
-      const dds_topic_descriptor_t* desc = options_.battery == BatteryInput::kPx4BatteryStatus
-                                               ? &px4_msgs_msg_dds__BatteryStatus__desc
-                                               : &sensor_msgs_msg_dds__BatteryState__desc;
-      battery_topic_ = create_topic(participant_, desc, options_.battery_topic_name());
-      battery_reader_ = make_entity(dds_create_reader(participant_.get(), battery_topic_.get(),
-                                                      q.get(), nullptr),
-                                    "dds_create_reader(battery)");
-      battery_cond_ = make_entity(dds_create_readcondition(battery_reader_.get(), DDS_ANY_STATE),
-                                  "dds_create_readcondition(battery)");
-      check(dds_waitset_attach(waitset_.get(), battery_cond_.get(), 2), "dds_waitset_attach(battery)");
-    }
-    thread_ = std::thread([this] { run(); });
+                                   "dds_create_reader(commands)");
+    commands_cond_ = make_entity(dds_create_readcondition(commands_reader_.get(), DDS_ANY_STATE),
+                                 "dds_create_readcondition(commands)");
+    check(dds_waitset_attach(waitset_.get(), commands_cond_.get(), 1), "dds_waitset_attach(commands)");
   }
-
-  ~Impl() {
-    stop_.store(true);
-    dds_set_guardcondition(wake_.get(), true);
-    thread_.join();
+  if (options_.battery != BatteryInput::kNone) {
+    Qos q;
+    set_sensor_reader_qos(q, 4);
+    const dds_topic_descriptor_t* desc = options_.battery == BatteryInput::kPx4BatteryStatus
+                                             ? &px4_msgs_msg_dds__BatteryStatus__desc
+                                             : &sensor_msgs_msg_dds__BatteryState__desc;
+    battery_topic_ = create_topic(participant_, desc, options_.battery_topic_name());
+    battery_reader_ = make_entity(dds_create_reader(participant_.get(), battery_topic_.get(),
+                                                    q.get(), nullptr),
+                                  "dds_create_reader(battery)");
+    battery_cond_ = make_entity(dds_create_readcondition(battery_reader_.get(), DDS_ANY_STATE),
+                                "dds_create_readcondition(battery)");
+    check(dds_waitset_attach(waitset_.get(), battery_cond_.get(), 2), "dds_waitset_attach(battery)");
   }
+}
 
-  void post_state(const RuntimeState& s) noexcept {
-    {
-      const std::lock_guard lock(out_mutex_);
-      state_ = s;
-      state_dirty_ = true;
-    }
-    dds_set_guardcondition(wake_.get(), true);
-  }
+DdsBridge::Impl::~Impl() {
+  stop_.store(true);
+  dds_set_guardcondition(wake_.get(), true);
+  thread_.join();
+}
 
-  void post_event(const AdaptationEvent& e) {
-    {
-      const std::lock_guard lock(out_mutex_);
-      if (!push_drop_oldest(events_, e)) ++stats_.events_dropped;
-    }
-    dds_set_guardcondition(wake_.get(), true);
-  }
-
-  void post_decision(const FrameDecision& d) noexcept {
-    if (!options_.publish_decisions) return;
-    {
-      const std::lock_guard lock(out_mutex_);
-      if (!push_drop_oldest(decisions_, d)) ++stats_.decisions_dropped;
-    }
-    dds_set_guardcondition(wake_.get(), true);
-  }
-
-  void post_pose(const FramePose& p) noexcept {
-    if (!options_.publish_pose) return;
-    {
-      const std::lock_guard lock(out_mutex_);
-      if (!push_drop_oldest(poses_, p)) ++stats_.poses_dropped;
-    }
-    dds_set_guardcondition(wake_.get(), true);
-  }
-
-  std::optional<DdsBatteryReading> latest_battery() const {
-    const std::lock_guard lock(in_mutex_);
-    return battery_;
-  }
-
-  bool pop_command(Command& out) {
-    return commands_.try_pop(out) == PopStatus::kValue;
-  }
-
-  void route_answers_to_runtime() { route_answers_.store(true); }
-
-  bool pop_answer(AdaptationEvent& out) { return answers_.try_pop(out) == PopStatus::kValue; }
-
-  void set_profile_names(std::vector<std::string> names) {
-    const std::lock_guard lock(in_mutex_);
-    options_.profile_names = std::move(names);
-  }
-
-  DdsBridgeStats stats() const {
-    DdsBridgeStats s;
-    {
-      const std::lock_guard lock(out_mutex_);
-      s = stats_;
-    }
-    const std::lock_guard lock(in_mutex_);
-    s.commands_received = in_stats_.commands_received;
-    s.commands_accepted = in_stats_.commands_accepted;
-    s.commands_rejected = in_stats_.commands_rejected;
-    s.commands_rate_limited = in_stats_.commands_rate_limited;
-    s.answers_not_routed = in_stats_.answers_not_routed;
-    s.battery_samples = in_stats_.battery_samples;
-    s.battery_invalid = in_stats_.battery_invalid;
-    s.last_battery_problem = in_stats_.last_battery_problem;
-    return s;
-  }
-
-  static DdsWriterStatus status_of(dds_entity_t writer) {
-    const MatchStatus m = writer_match_status(writer);
-    return {m.current_count, m.total_count, m.incompatible_qos_count};
-  }
-  DdsWriterStatus state_status() const { return status_of(state_writer_.get()); }
-  DdsWriterStatus events_status() const { return status_of(events_writer_.get()); }
-
-  const DdsBridgeOptions& options() const { return options_; }
-
- private:
-  void run() {
-    std::vector<dds_attach_t> triggered(4);
-    while (true) {
-      const dds_return_t n = dds_waitset_wait(waitset_.get(), triggered.data(), triggered.size(),
-                                              DDS_MSECS(100));
-      if (n > 0) dds_set_guardcondition(wake_.get(), false);
-      const bool stopping = stop_.load();
-      publish_pending();
-      take_commands();
-      take_battery();
-      if (stopping) {
-        publish_pending();  // whatever was posted while we published
-        return;
-      }
-    }
-  }
-
-  void publish_pending() {
-    bool have_state = false;
-    {
-      const std::lock_guard lock(out_mutex_);
-      if (state_dirty_) {
-        state_out_ = state_;
-        state_dirty_ = false;
-        have_state = true;
-      }
-    }
-    if (have_state) {
-      StateSample sample{};
-      to_sample(state_out_, sample);
-      count_write(dds_write(state_writer_.get(), &sample), stats_.states_published);
-    }
-    AdaptationEvent e;
-    while (true) {
-      {
-        const std::lock_guard lock(out_mutex_);
-        if (events_.try_pop(e) != PopStatus::kValue) break;
-      }
-      write_event(e);
-    }
-    if (options_.publish_decisions) {
-      FrameDecision d;
-      while (true) {
-        {
-          const std::lock_guard lock(out_mutex_);
-          if (decisions_.try_pop(d) != PopStatus::kValue) break;
-        }
-        DecisionSample sample{};
-        to_sample(d, sample);
-        count_write(dds_write(decisions_writer_.get(), &sample), stats_.decisions_published);
-      }
-    }
-    if (options_.publish_pose) publish_poses();
-  }
-
-  void publish_poses() {
-    FramePose p;
-    while (true) {
-      {
-        const std::lock_guard lock(out_mutex_);
-        if (poses_.try_pop(p) != PopStatus::kValue) break;
-      }
-      if (p.status != PoseStatus::kOk && p.status != PoseStatus::kDegraded) {
-        const std::lock_guard lock(out_mutex_);
-        ++stats_.poses_untracked;
-        continue;
-      }
-      // The twist needs the previous tracked pose; after a loss it restarts from zero.
-      const CameraTwist twist = have_previous_pose_
-                                    ? twist_between(previous_pose_.T_world_cam, p.T_world_cam,
-                                                    p.t_s - previous_pose_.t_s)
-                                    : CameraTwist{};
-      PoseSamples samples;
-      to_samples(p, twist, options_.map_frame, options_.camera_frame, samples);
-      const bool ok = dds_write(pose_writer_.get(), &samples.pose) >= 0 &&
-                      dds_write(odom_writer_.get(), &samples.odom) >= 0 &&
-                      dds_write(tf_writer_.get(), &samples.tf) >= 0;
-      count_write(ok ? 0 : DDS_RETCODE_ERROR, stats_.poses_published);
-      previous_pose_ = p;
-      have_previous_pose_ = true;
-    }
-  }
-
-  void write_event(const AdaptationEvent& e) {
-    // The events writer is keep-last N (DESIGN.md): a sample not yet acknowledged by a reliable
-    // reader when N newer ones follow is dropped from its history, i.e. lost for that reader. So
-    // when N/2 events were written within a second, the bridge thread waits (at most 200 ms, so a
-    // stuck reader cannot stall it) for the readers to acknowledge; the rest of a burst waits in
-    // the bridge's queue meanwhile. At ordinary event rates it never waits.
-    const auto now = std::chrono::steady_clock::now();
-    if (now - ack_window_start_ > std::chrono::seconds(1)) {
-      ack_window_start_ = now;
-      events_since_ack_wait_ = 0;
-    }
-    if (events_since_ack_wait_ >= std::max(1, options_.events_depth / 2)) {
-      dds_wait_for_acks(events_writer_.get(), DDS_MSECS(200));
-      ack_window_start_ = std::chrono::steady_clock::now();
-      events_since_ack_wait_ = 0;
-    }
-    EventSample sample{};
-    to_sample(e, next_event_number_, sample);
-    if (dds_write(events_writer_.get(), &sample) >= 0) {
-      ++events_since_ack_wait_;
-      ++next_event_number_;
-      const std::lock_guard lock(out_mutex_);
-      ++stats_.events_published;
-    } else {
-      const std::lock_guard lock(out_mutex_);
-      ++stats_.write_failures;
-    }
-  }
-
-  void count_write(dds_return_t rc, std::uint64_t& counter) {
+void DdsBridge::Impl::post_state(const RuntimeState& s) noexcept {
+  {
     const std::lock_guard lock(out_mutex_);
-    if (rc >= 0) {
-      ++counter;
-    } else {
-      ++stats_.write_failures;
+    state_ = s;
+    state_dirty_ = true;
+  }
+  dds_set_guardcondition(wake_.get(), true);
+}
+
+void DdsBridge::Impl::post_event(const AdaptationEvent& e) {
+  {
+    const std::lock_guard lock(out_mutex_);
+    if (!push_drop_oldest(events_, e)) ++stats_.events_dropped;
+  }
+  dds_set_guardcondition(wake_.get(), true);
+}
+
+void DdsBridge::Impl::post_decision(const FrameDecision& d) noexcept {
+  if (!options_.publish_decisions) return;
+  {
+    const std::lock_guard lock(out_mutex_);
+    if (!push_drop_oldest(decisions_, d)) ++stats_.decisions_dropped;
+  }
+  dds_set_guardcondition(wake_.get(), true);
+}
+
+void DdsBridge::Impl::post_pose(const FramePose& p) noexcept {
+  if (!options_.publish_pose) return;
+  {
+    const std::lock_guard lock(out_mutex_);
+    if (!push_drop_oldest(poses_, p)) ++stats_.poses_dropped;
+  }
+  dds_set_guardcondition(wake_.get(), true);
+}
+
+DdsBridgeStats DdsBridge::Impl::stats() const {
+  DdsBridgeStats s;
+  {
+    const std::lock_guard lock(out_mutex_);
+    s = stats_;
+  }
+  const std::lock_guard lock(in_mutex_);
+  s.commands_received = in_stats_.commands_received;
+  s.commands_accepted = in_stats_.commands_accepted;
+  s.commands_rejected = in_stats_.commands_rejected;
+  s.commands_rate_limited = in_stats_.commands_rate_limited;
+  s.answers_not_routed = in_stats_.answers_not_routed;
+  s.battery_samples = in_stats_.battery_samples;
+  s.battery_invalid = in_stats_.battery_invalid;
+  s.last_battery_problem = in_stats_.last_battery_problem;
+  return s;
+}
+
+DdsWriterStatus DdsBridge::Impl::status_of(dds_entity_t writer) {
+  const MatchStatus m = writer_match_status(writer);
+  return {m.current_count, m.total_count, m.incompatible_qos_count};
+}
+
+void DdsBridge::Impl::run() {
+  std::vector<dds_attach_t> triggered(4);
+  while (true) {
+    const dds_return_t n = dds_waitset_wait(waitset_.get(), triggered.data(), triggered.size(),
+                                            DDS_MSECS(100));
+    if (n > 0) dds_set_guardcondition(wake_.get(), false);
+    const bool stopping = stop_.load();
+    publish_pending();
+    take_commands();
+    take_battery();
+    if (stopping) {
+      publish_pending();  // whatever was posted while we published
+      return;
     }
   }
+}
 
-  void answer(const Command& c, const std::string& kind_name, const CommandResult& r) {
-    const bool routed = route_answers_.load();
-    if (routed && r.accepted) return;  // the runtime answers when it applies the command
-    AdaptationEvent e;
-    e.kind = r.accepted ? EventKind::kCommandAccepted : EventKind::kCommandRejected;
-    e.wall_ns = wall_now_ns();
-    e.reason = r.accepted ? "accepted " + kind_name + "; applied at the next frame boundary"
-                          : r.reason;
-    e.command = c.kind;
-    e.command_id = c.id;
-    e.command_origin = c.origin;
-    e.to_profile = c.kind == CommandKind::kForceProfile ? c.profile : std::string();
-    if (routed) {
-      if (answers_.try_push(AdaptationEvent(e))) return;
-      const std::lock_guard lock(in_mutex_);
-      ++in_stats_.answers_not_routed;
+void DdsBridge::Impl::publish_pending() {
+  bool have_state = false;
+  {
+    const std::lock_guard lock(out_mutex_);
+    if (state_dirty_) {
+      state_out_ = state_;
+      state_dirty_ = false;
+      have_state = true;
+    }
+  }
+  if (have_state) {
+    StateSample sample{};
+    to_sample(state_out_, sample);
+    count_write(dds_write(state_writer_.get(), &sample), stats_.states_published);
+  }
+  AdaptationEvent e;
+  while (true) {
+    {
+      const std::lock_guard lock(out_mutex_);
+      if (events_.try_pop(e) != PopStatus::kValue) break;
     }
     write_event(e);
   }
-
-  /// "dds:<participant GUID>" of the writer of a sample: who sent it, as DDS discovery knows it
-  /// (with DDS Security, a participant that authenticated). Cyclone 0.10's C API does not expose
-  /// the authenticated certificate subject, so the GUID is the origin in both cases.
-  std::string origin_of(dds_instance_handle_t publication) {
-    if (const auto it = origins_.find(publication); it != origins_.end()) return it->second;
-    std::string origin = "dds:unknown-publication";
-    if (dds_builtintopic_endpoint_t* ep =
-            dds_get_matched_publication_data(commands_reader_.get(), publication)) {
-      char hex[40];
-      const auto* g = ep->participant_key.v;
-      std::snprintf(hex, sizeof hex, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x",
-                    g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
-                    g[12], g[13], g[14], g[15]);
-      origin = std::string("dds:").append(hex);
-      dds_builtintopic_free_endpoint(ep);
-      if (origins_.size() > 1024) origins_.clear();  // writers come and go; bound the cache
-      origins_.emplace(publication, origin);
-    }
-    return origin;
-  }
-
-  /// Token bucket: false when the command is over the rate limit.
-  bool take_command_token() {
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed_s = std::chrono::duration<double>(now - tokens_refilled_).count();
-    tokens_refilled_ = now;
-    command_tokens_ = std::min<double>(options_.command_burst,
-                                       command_tokens_ + elapsed_s * options_.command_rate_hz);
-    if (command_tokens_ < 1.0) return false;
-    command_tokens_ -= 1.0;
-    return true;
-  }
-
-  void take_commands() {
-    constexpr int kBatch = 16;
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
+  if (options_.publish_decisions) {
+    FrameDecision d;
     while (true) {
-      const dds_return_t n = dds_take(commands_reader_.get(), samples, infos, kBatch, kBatch);
-      if (n <= 0) break;
-      for (int i = 0; i < n; ++i) {
-        if (!infos[i].valid_data) continue;
-        ParsedCommand parsed;
-        from_sample(*static_cast<const CommandSample*>(samples[i]), parsed);
-        const std::string claimed = parsed.command.origin;
-        parsed.command.origin = origin_of(infos[i].publication_handle);
-        if (!claimed.empty()) parsed.command.origin.append(" (claims '").append(claimed).append("')");
-        handle_command(parsed);
+      {
+        const std::lock_guard lock(out_mutex_);
+        if (decisions_.try_pop(d) != PopStatus::kValue) break;
       }
-      dds_return_loan(commands_reader_.get(), samples, n);
+      DecisionSample sample{};
+      to_sample(d, sample);
+      count_write(dds_write(decisions_writer_.get(), &sample), stats_.decisions_published);
     }
   }
+  if (options_.publish_pose) publish_poses();
+}
 
-  void handle_command(ParsedCommand& parsed) {
-    CommandResult result;
-    std::vector<std::string> names;
+void DdsBridge::Impl::publish_poses() {
+  FramePose p;
+  while (true) {
     {
-      const std::lock_guard lock(in_mutex_);
-      ++in_stats_.commands_received;
-      names = options_.profile_names;
+      const std::lock_guard lock(out_mutex_);
+      if (poses_.try_pop(p) != PopStatus::kValue) break;
     }
-    bool rate_limited = false;
-    if (!options_.accept_commands) {
-      result = {false, "commands are disabled by configuration (accept_commands = false; "
-                       "slamadapt run --dds-commands)"};
-    } else if (!take_command_token()) {
-      rate_limited = true;
-      char limit[96];
-      std::snprintf(limit, sizeof limit, "rate limited: more than %d commands at once or %.4g per second",
-                    options_.command_burst, options_.command_rate_hz);
-      result = {false, limit};
-    } else if (!parsed.kind_known) {
-      result = {false, "field 'kind': unknown command '" + parsed.kind_name +
-                           "' (known: force_profile, release_profile, set_ate_target, "
-                           "pause_gating, resume_gating)"};
-    } else {
-      result = validate_dds_command(parsed.command, names);
+    if (p.status != PoseStatus::kOk && p.status != PoseStatus::kDegraded) {
+      const std::lock_guard lock(out_mutex_);
+      ++stats_.poses_untracked;
+      continue;
     }
-    if (result.accepted) {
-      if (!commands_.try_push(Command(parsed.command))) {
-        result = {false, "dropped: queue full (" +
-                             std::to_string(options_.command_queue_capacity) +
-                             " commands waiting for the runtime)"};
-      }
-    }
-    {
-      const std::lock_guard lock(in_mutex_);
-      ++(result.accepted ? in_stats_.commands_accepted : in_stats_.commands_rejected);
-      if (rate_limited) ++in_stats_.commands_rate_limited;
-    }
-    answer(parsed.command, parsed.kind_known ? std::string(to_string(parsed.command.kind))
-                                             : parsed.kind_name,
-           result);
+    // The twist needs the previous tracked pose; after a loss it restarts from zero.
+    const CameraTwist twist = have_previous_pose_
+                                  ? twist_between(previous_pose_.T_world_cam, p.T_world_cam,
+                                                  p.t_s - previous_pose_.t_s)
+                                  : CameraTwist{};
+    PoseSamples samples;
+    to_samples(p, twist, options_.map_frame, options_.camera_frame, samples);
+    const bool ok = dds_write(pose_writer_.get(), &samples.pose) >= 0 &&
+                    dds_write(odom_writer_.get(), &samples.odom) >= 0 &&
+                    dds_write(tf_writer_.get(), &samples.tf) >= 0;
+    count_write(ok ? 0 : DDS_RETCODE_ERROR, stats_.poses_published);
+    previous_pose_ = p;
+    have_previous_pose_ = true;
   }
+}
 
-  template <typename Sample>
-  void take_battery_as() {
-    constexpr int kBatch = 8;
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    while (true) {
-      const dds_return_t n = dds_take(battery_reader_.get(), samples, infos, kBatch, kBatch);
-      if (n <= 0) break;
-      for (int i = 0; i < n; ++i) {
-        if (!infos[i].valid_data) continue;
-        DdsBatteryReading reading;
-        std::string problem;
-        const bool ok = to_reading(*static_cast<const Sample*>(samples[i]), reading, problem);
-        reading.received_wall_ns = wall_now_ns();
-        const std::lock_guard lock(in_mutex_);
-        ++in_stats_.battery_samples;
-        if (ok) {
-          battery_ = reading;
-        } else {
-          ++in_stats_.battery_invalid;
-          in_stats_.last_battery_problem = problem;
-        }
-      }
-      dds_return_loan(battery_reader_.get(), samples, n);
-    }
+void DdsBridge::Impl::write_event(const AdaptationEvent& e) {
+  // The events writer is reliable and keep-last N, N = events_depth (set_events_qos): a sample
+  // not yet acknowledged by a reliable reader when N newer ones follow is dropped from its
+  // history, i.e. lost for that reader. So when N/2 events were written within a second, the
+  // bridge thread waits (at most 200 ms, so a stuck reader cannot stall it) for the readers to
+  // acknowledge; the rest of a burst waits in the bridge's queue meanwhile. At ordinary event
+  // rates it never waits.
+  const auto now = std::chrono::steady_clock::now();
+  if (now - ack_window_start_ > std::chrono::seconds(1)) {
+    ack_window_start_ = now;
+    events_since_ack_wait_ = 0;
   }
-
-  void take_battery() {
-    if (options_.battery == BatteryInput::kRos2BatteryState) take_battery_as<Ros2BatterySample>();
-    if (options_.battery == BatteryInput::kPx4BatteryStatus) take_battery_as<Px4BatterySample>();
+  if (events_since_ack_wait_ >= std::max(1, options_.events_depth / 2)) {
+    dds_wait_for_acks(events_writer_.get(), DDS_MSECS(200));
+    ack_window_start_ = std::chrono::steady_clock::now();
+    events_since_ack_wait_ = 0;
   }
+  EventSample sample{};
+  to_sample(e, next_event_number_, sample);
+  if (dds_write(events_writer_.get(), &sample) >= 0) {
+    ++events_since_ack_wait_;
+    ++next_event_number_;
+    const std::lock_guard lock(out_mutex_);
+    ++stats_.events_published;
+  } else {
+    const std::lock_guard lock(out_mutex_);
+    ++stats_.write_failures;
+  }
+}
 
-  DdsBridgeOptions options_;
-  Participant participant_;
-  Entity state_topic_, state_writer_, events_topic_, events_writer_, decisions_topic_,
-      decisions_writer_;
-  Entity pose_topic_, pose_writer_, odom_topic_, odom_writer_, tf_topic_, tf_writer_;
-  Entity waitset_, wake_;
-  Entity commands_topic_, commands_reader_, commands_cond_;
-  Entity battery_topic_, battery_reader_, battery_cond_;
-
-  // Runtime -> DDS (guarded by out_mutex_).
-  mutable std::mutex out_mutex_;
-  RuntimeState state_;
-  bool state_dirty_ = false;
-  BoundedQueue<AdaptationEvent> events_;
-  BoundedQueue<FrameDecision> decisions_;
-  BoundedQueue<FramePose> poses_;
-  DdsBridgeStats stats_;
-  // DDS thread only.
-  RuntimeState state_out_;
-  FramePose previous_pose_;  ///< the last tracked pose published (for the odometry twist)
-  bool have_previous_pose_ = false;
-  std::uint64_t next_event_number_ = 0;
-  int events_since_ack_wait_ = 0;  ///< events written in the current ack window
-  std::chrono::steady_clock::time_point ack_window_start_{};
-
-  // DDS -> runtime (guarded by in_mutex_).
-  mutable std::mutex in_mutex_;
-  std::optional<DdsBatteryReading> battery_;
-  BoundedQueue<Command> commands_;  ///< its own lock: the runtime's gate thread pops
-  BoundedQueue<AdaptationEvent> answers_;  ///< rejections for the runtime; its own lock
-  DdsBridgeStats in_stats_;
-  std::atomic<bool> route_answers_{false};
-  // DDS thread only: the rate limit and the origins of command writers.
-  double command_tokens_;
-  std::chrono::steady_clock::time_point tokens_refilled_;
-  std::map<dds_instance_handle_t, std::string> origins_;
-
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
+void DdsBridge::Impl::count_write(dds_return_t rc, std::uint64_t& counter) {
+  const std::lock_guard lock(out_mutex_);
+  if (rc >= 0) {
+    ++counter;
+  } else {
+    ++stats_.write_failures;
+  }
+}
 
 DdsBridge::DdsBridge(DdsBridgeOptions options)
     : impl_(std::make_unique<Impl>(std::move(options))) {}

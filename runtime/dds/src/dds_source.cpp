@@ -53,6 +53,46 @@ std::uint8_t grey_bt601(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
   return static_cast<std::uint8_t>((r * 4899u + g * 9617u + b * 1868u + 8192u) >> 14);
 }
 
+/// Fills frame.intensity (and frame.colour when `want_colour`) from a validated rgb8, bgr8 or
+/// mono8 image of w x h pixels; both are already sized.
+inline void copy_colour_rows(const Pending& c, int w, int h, int channels, bool want_colour,
+                             Frame& frame) {
+  const bool bgr = encoding_is(c, "bgr8");
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* src = c.data.data() + std::size_t(y) * c.step;
+    std::uint8_t* grey = frame.intensity.row(y);
+    if (channels == 1) {
+      std::memcpy(grey, src, std::size_t(w));
+      continue;
+    }
+    Rgb8* colour = want_colour ? frame.colour.row(y) : nullptr;
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t a = src[3 * x], b = src[3 * x + 1], cc = src[3 * x + 2];
+      const std::uint8_t r = bgr ? cc : a, g = b, bl = bgr ? a : cc;
+      grey[x] = grey_bt601(r, g, bl);
+      if (colour != nullptr) colour[x] = Rgb8{r, g, bl};
+    }
+  }
+}
+
+/// Fills frame.depth_m (already sized) from a validated 16UC1/mono16 (`mm`, millimetres) or
+/// 32FC1 (metres) image of w x h pixels.
+inline void copy_depth_rows(const Pending& d, int w, int h, bool mm, Frame& frame) {
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* src = d.data.data() + std::size_t(y) * d.step;
+    float* out = frame.depth_m.row(y);
+    for (int x = 0; x < w; ++x) {
+      if (mm) {
+        const std::uint16_t v = d.big_endian ? std::uint16_t((src[2 * x] << 8) | src[2 * x + 1])
+                                             : std::uint16_t(src[2 * x] | (src[2 * x + 1] << 8));
+        out[x] = float(v) * 0.001f;
+      } else {
+        std::memcpy(&out[x], src + 4 * x, 4);
+      }
+    }
+  }
+}
+
 class DdsFrameSource final : public FrameSource {
  public:
   explicit DdsFrameSource(const DdsSourceOptions& options)
@@ -287,36 +327,9 @@ class DdsFrameSource final : public FrameSource {
     } else {
       frame.colour.resize(0, 0);
     }
-    const bool bgr = encoding_is(c, "bgr8");
-    for (int y = 0; y < h; ++y) {
-      const std::uint8_t* src = c.data.data() + std::size_t(y) * c.step;
-      std::uint8_t* grey = frame.intensity.row(y);
-      if (channels == 1) {
-        std::memcpy(grey, src, std::size_t(w));
-        continue;
-      }
-      Rgb8* colour = want_colour ? frame.colour.row(y) : nullptr;
-      for (int x = 0; x < w; ++x) {
-        const std::uint8_t a = src[3 * x], b = src[3 * x + 1], cc = src[3 * x + 2];
-        const std::uint8_t r = bgr ? cc : a, g = b, bl = bgr ? a : cc;
-        grey[x] = grey_bt601(r, g, bl);
-        if (colour != nullptr) colour[x] = Rgb8{r, g, bl};
-      }
-    }
+    copy_colour_rows(c, w, h, channels, want_colour, frame);
     frame.depth_m.resize(w, h);
-    for (int y = 0; y < h; ++y) {
-      const std::uint8_t* src = d.data.data() + std::size_t(y) * d.step;
-      float* out = frame.depth_m.row(y);
-      for (int x = 0; x < w; ++x) {
-        if (mm) {
-          const std::uint16_t v = d.big_endian ? std::uint16_t((src[2 * x] << 8) | src[2 * x + 1])
-                                               : std::uint16_t(src[2 * x] | (src[2 * x + 1] << 8));
-          out[x] = float(v) * 0.001f;
-        } else {
-          std::memcpy(&out[x], src + 4 * x, 4);
-        }
-      }
-    }
+    copy_depth_rows(d, w, h, mm, frame);
     return true;
   }
 

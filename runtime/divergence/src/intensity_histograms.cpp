@@ -55,6 +55,66 @@ class GreyCounts {
   std::uint32_t h_[kSubHistograms][kGreyLevels];
 };
 
+/// Counts the grey levels of each of the cols x rows windows that partition `img` into
+/// `window_counts` (cols * rows * 256, zeroed, row-major by window): window (wx, wy) covers
+/// columns [wx * width / cols, (wx + 1) * width / cols) and the same rule for rows.
+inline void count_windows(const IntensityImage& img,
+                          int cols,
+                          int rows,
+                          GreyCounts& counter,
+                          std::uint32_t* window_counts) {
+  for (int wy = 0; wy < rows; ++wy) {
+    const int y0 = int(std::int64_t(wy) * img.height / rows);
+    const int y1 = int(std::int64_t(wy + 1) * img.height / rows);
+    for (int wx = 0; wx < cols; ++wx) {
+      const int x0 = int(std::int64_t(wx) * img.width / cols);
+      const int x1 = int(std::int64_t(wx + 1) * img.width / cols);
+      std::uint32_t* h = window_counts + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
+      counter.clear();
+      for (int y = y0; y < y1; ++y) counter.add(img.row(y) + x0, size_t(x1 - x0));
+      counter.add_to(h);
+    }
+  }
+}
+
+/// cdf[u] = sum over v <= u of counts[v] / pixels (256 levels, unsmoothed), summed in level order.
+inline void fill_cdf(const std::uint32_t* counts, size_t pixels, double* cdf) {
+  const double inv_n = 1.0 / double(pixels);
+  double c = 0.0;
+  for (int u = 0; u < kGreyLevels; ++u) {
+    c += double(counts[size_t(u)]) * inv_n;
+    cdf[size_t(u)] = c;
+  }
+}
+
+/// The exposure-normalised histogram: the 256 grey-level counts of `pixels` pixels re-binned
+/// into options.exposure_bins bins about their mean with the gain of their standard deviation.
+/// `hist` is resized to the bins (no allocation once it has held them).
+inline void rebin_exposure(const std::uint32_t* counts,
+                           size_t pixels,
+                           const DivergenceOptions& options,
+                           std::vector<double>& hist) {
+  // Mean and variance from the counts are exact (integer sums below 2^53).
+  double sum = 0.0, sum_sq = 0.0;
+  for (int u = 0; u < kGreyLevels; ++u) {
+    const double c = double(counts[size_t(u)]);
+    sum += c * u;
+    sum_sq += c * double(u) * double(u);
+  }
+  const double n = double(pixels);
+  const double mean = sum / n;
+  const double var = std::max(0.0, sum_sq / n - mean * mean);
+  const double gain = detail::exposure_gain(std::sqrt(var), options);
+  const int bins = options.exposure_bins;
+  hist.resize(size_t(bins));
+  std::fill(hist.begin(), hist.end(), 0.0);
+  for (int u = 0; u < kGreyLevels; ++u) {
+    if (counts[size_t(u)] != 0) {
+      detail::rebin_grey_level(u, double(counts[size_t(u)]), mean, gain, bins, hist.data());
+    }
+  }
+}
+
 }  // namespace
 
 void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignature& out) const {
@@ -72,19 +132,7 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
     out.window_counts_.resize(windows * kGreyLevels);
     std::fill(out.window_counts_.begin(), out.window_counts_.end(), 0u);
     out.windows_.resize(windows);
-    for (int wy = 0; wy < rows; ++wy) {
-      const int y0 = int(std::int64_t(wy) * img.height / rows);
-      const int y1 = int(std::int64_t(wy + 1) * img.height / rows);
-      for (int wx = 0; wx < cols; ++wx) {
-        const int x0 = int(std::int64_t(wx) * img.width / cols);
-        const int x1 = int(std::int64_t(wx + 1) * img.width / cols);
-        std::uint32_t* h =
-            out.window_counts_.data() + (size_t(wy) * size_t(cols) + size_t(wx)) * kGreyLevels;
-        counter.clear();
-        for (int y = y0; y < y1; ++y) counter.add(img.row(y) + x0, size_t(x1 - x0));
-        counter.add_to(h);
-      }
-    }
+    count_windows(img, cols, rows, counter, out.window_counts_.data());
     for (size_t w = 0; w < windows; ++w) {
       const std::uint32_t* h = out.window_counts_.data() + w * kGreyLevels;
       for (int u = 0; u < kGreyLevels; ++u) out.counts_[size_t(u)] += h[u];
@@ -110,34 +158,11 @@ void DivergenceEngine::compute_intensity(const IntensityImage& img, FrameSignatu
   }
   if (m.has(Measure::kIntensityEmd)) {
     out.cdf_.resize(kGreyLevels);
-    const double inv_n = 1.0 / double(img.size());
-    double c = 0.0;
-    for (int u = 0; u < kGreyLevels; ++u) {
-      c += double(out.counts_[size_t(u)]) * inv_n;
-      out.cdf_[size_t(u)] = c;
-    }
+    fill_cdf(out.counts_.data(), img.size(), out.cdf_.data());
   }
   if (m.has(Measure::kIntensityExposureKl)) {
-    // Mean and variance from the counts are exact (integer sums below 2^53).
-    double sum = 0.0, sum_sq = 0.0;
-    for (int u = 0; u < kGreyLevels; ++u) {
-      const double c = double(out.counts_[size_t(u)]);
-      sum += c * u;
-      sum_sq += c * double(u) * double(u);
-    }
-    const double n = double(img.size());
-    const double mean = sum / n;
-    const double var = std::max(0.0, sum_sq / n - mean * mean);
-    const double gain = detail::exposure_gain(std::sqrt(var), options_);
     const int bins = options_.exposure_bins;
-    out.exposure_hist_.resize(size_t(bins));
-    std::fill(out.exposure_hist_.begin(), out.exposure_hist_.end(), 0.0);
-    for (int u = 0; u < kGreyLevels; ++u) {
-      if (out.counts_[size_t(u)] != 0) {
-        detail::rebin_grey_level(
-            u, double(out.counts_[size_t(u)]), mean, gain, bins, out.exposure_hist_.data());
-      }
-    }
+    rebin_exposure(out.counts_.data(), img.size(), options_, out.exposure_hist_);
     out.exposure_.p.resize(size_t(bins));
     out.exposure_.log_p.resize(size_t(bins));
     fill_distribution(out.exposure_hist_.data(),

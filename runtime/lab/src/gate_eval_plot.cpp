@@ -97,33 +97,8 @@ void polyline(cv::Mat& image, const Axes& axes, std::vector<XY> points, const cv
   }
 }
 
-void draw_panel(cv::Mat& image,
-                cv::Rect area,
-                const std::vector<const GateEvalRow*>& rows,
-                const std::string& heading,
-                const std::vector<std::string>& gates) {
-  double y_max = 0.0;
-  std::size_t missing = 0;
-  for (const GateEvalRow* r : rows) {
-    if (std::isfinite(r->ate_rmse_m)) {
-      y_max = std::max(y_max, r->ate_rmse_m);
-    } else {
-      ++missing;
-    }
-  }
-  const Axes axes({area.x + 70, area.y + 60, area.width - 300, area.height - 120}, y_max);
-  axes.draw(image);
-  std::string title = heading;
-  if (missing > 0) title += " (" + std::to_string(missing) + " runs without ATE not drawn)";
-  text(image, title, {area.x + 10, area.y + 18}, 0.5);
-
-  // Every frame: a dashed horizontal line.
-  for (const GateEvalRow* r : rows) {
-    if (r->is_every() && std::isfinite(r->ate_rmse_m)) {
-      dashed_line(image, axes.at(0.0, r->ate_rmse_m), axes.at(1.0, r->ate_rmse_m), kBlue);
-    }
-  }
-  // Throttle: every phase a grey dot; the median over the phases of each K joined in black.
+// Throttle: every phase a grey dot; the median over the phases of each K joined in black.
+void draw_throttle(cv::Mat& image, const Axes& axes, const std::vector<const GateEvalRow*>& rows) {
   std::vector<XY> medians;
   std::vector<int> ks;
   for (const GateEvalRow* r : rows) {
@@ -151,7 +126,13 @@ void draw_panel(cv::Mat& image,
   }
   polyline(image, axes, medians, kBlack);
   for (const XY& m : medians) cv::circle(image, axes.at(m.x, m.y), 5, kBlack, 2, cv::LINE_AA);
-  // Gates: one line each through the budgets and the nearby budgets.
+}
+
+// Gates: one line each through the budgets and the nearby budgets.
+void draw_gates(cv::Mat& image,
+                const Axes& axes,
+                const std::vector<const GateEvalRow*>& rows,
+                const std::vector<std::string>& gates) {
   for (std::size_t g = 0; g < gates.size(); ++g) {
     std::vector<XY> points;
     for (const GateEvalRow* r : rows) {
@@ -164,7 +145,10 @@ void draw_panel(cv::Mat& image,
       cv::circle(image, axes.at(p.x, p.y), 5, gate_colour(g), p.at_budget ? -1 : 2, cv::LINE_AA);
     }
   }
-  // Legend, right of the plot.
+}
+
+// Legend, right of the plot.
+void draw_legend(cv::Mat& image, cv::Rect area, const std::vector<std::string>& gates) {
   const int lx = area.x + area.width - 215;
   int ly = area.y + 70;
   dashed_line(image, {lx, ly}, {lx + 24, ly}, kBlue);
@@ -185,6 +169,37 @@ void draw_panel(cv::Mat& image,
   text(image, "filled: at budget F", {lx, ly + 4}, 0.38);
   ly += 18;
   text(image, "hollow: nearby budgets", {lx, ly + 4}, 0.38);
+}
+
+void draw_panel(cv::Mat& image,
+                cv::Rect area,
+                const std::vector<const GateEvalRow*>& rows,
+                const std::string& heading,
+                const std::vector<std::string>& gates) {
+  double y_max = 0.0;
+  std::size_t missing = 0;
+  for (const GateEvalRow* r : rows) {
+    if (std::isfinite(r->ate_rmse_m)) {
+      y_max = std::max(y_max, r->ate_rmse_m);
+    } else {
+      ++missing;
+    }
+  }
+  const Axes axes({area.x + 70, area.y + 60, area.width - 300, area.height - 120}, y_max);
+  axes.draw(image);
+  std::string title = heading;
+  if (missing > 0) title += " (" + std::to_string(missing) + " runs without ATE not drawn)";
+  text(image, title, {area.x + 10, area.y + 18}, 0.5);
+
+  // Every frame: a dashed horizontal line.
+  for (const GateEvalRow* r : rows) {
+    if (r->is_every() && std::isfinite(r->ate_rmse_m)) {
+      dashed_line(image, axes.at(0.0, r->ate_rmse_m), axes.at(1.0, r->ate_rmse_m), kBlue);
+    }
+  }
+  draw_throttle(image, axes, rows);
+  draw_gates(image, axes, rows, gates);
+  draw_legend(image, area, gates);
 }
 
 }  // namespace

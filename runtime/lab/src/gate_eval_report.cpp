@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/lab/gate_eval.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::runtime {
 
@@ -73,6 +73,51 @@ std::string kept_range(std::uint64_t lo, std::uint64_t hi) {
   return lo == hi ? std::to_string(lo) : std::to_string(lo) + "–" + std::to_string(hi);
 }
 
+/// The median, min and max of the finite throttle ATEs of c's stream and keep fraction (left
+/// unset when there are none).
+void add_throttle_spread(GateEvalComparison& c, const std::vector<GateEvalRow>& rows) {
+  std::vector<double> ates;
+  for (const auto& r : rows) {
+    if (r.is_throttle() && r.segment == c.segment && r.keep_fraction == c.keep_fraction &&
+        std::isfinite(r.ate_rmse_m)) {
+      ates.push_back(r.ate_rmse_m);
+    }
+  }
+  if (ates.empty()) return;
+  c.throttle_median_m = median_of(ates);
+  c.throttle_min_m = *std::min_element(ates.begin(), ates.end());
+  c.throttle_max_m = *std::max_element(ates.begin(), ates.end());
+}
+
+/// Adds gate row `r` to its gate's result in `c` (made on first sight): budget factor 1 is the
+/// gate's own run, any other a nearby run whose ATE widens the nearby range.
+void add_gate_run(GateEvalComparison& c, const GateEvalRow& r) {
+  auto it = std::find_if(c.gates.begin(), c.gates.end(), [&r](const GateEvalGateResult& g) {
+    return g.gate == r.policy;
+  });
+  if (it == c.gates.end()) {
+    GateEvalGateResult g;
+    g.gate = r.policy;
+    c.gates.push_back(g);
+    it = c.gates.end() - 1;
+  }
+  GateEvalGateResult& g = *it;
+  if (r.budget_factor == 1.0) {
+    g.ate_m = r.ate_rmse_m;
+    g.kept = r.kept;
+    return;
+  }
+  ++g.nearby_runs;
+  if (!std::isfinite(r.ate_rmse_m)) {
+    ++g.nearby_missing;
+    return;
+  }
+  g.nearby_min_m =
+      std::isnan(g.nearby_min_m) ? r.ate_rmse_m : std::min(g.nearby_min_m, r.ate_rmse_m);
+  g.nearby_max_m =
+      std::isnan(g.nearby_max_m) ? r.ate_rmse_m : std::max(g.nearby_max_m, r.ate_rmse_m);
+}
+
 }  // namespace
 
 std::string format_ate_m(double v) {
@@ -120,46 +165,10 @@ std::vector<GateEvalComparison> summarise_gate_eval(const std::vector<GateEvalRo
     ++c.throttle_phases;
     if (!std::isfinite(r.ate_rmse_m)) ++c.throttle_missing;
   }
-  for (auto& c : out) {
-    std::vector<double> ates;
-    for (const auto& r : rows) {
-      if (r.is_throttle() && r.segment == c.segment && r.keep_fraction == c.keep_fraction &&
-          std::isfinite(r.ate_rmse_m)) {
-        ates.push_back(r.ate_rmse_m);
-      }
-    }
-    if (ates.empty()) continue;
-    c.throttle_median_m = median_of(ates);
-    c.throttle_min_m = *std::min_element(ates.begin(), ates.end());
-    c.throttle_max_m = *std::max_element(ates.begin(), ates.end());
-  }
+  for (auto& c : out) add_throttle_spread(c, rows);
   for (const auto& r : rows) {
     if (!r.is_gate()) continue;
-    GateEvalComparison& c = comparison_of(r);
-    auto it = std::find_if(c.gates.begin(), c.gates.end(), [&r](const GateEvalGateResult& g) {
-      return g.gate == r.policy;
-    });
-    if (it == c.gates.end()) {
-      GateEvalGateResult g;
-      g.gate = r.policy;
-      c.gates.push_back(g);
-      it = c.gates.end() - 1;
-    }
-    GateEvalGateResult& g = *it;
-    if (r.budget_factor == 1.0) {
-      g.ate_m = r.ate_rmse_m;
-      g.kept = r.kept;
-      continue;
-    }
-    ++g.nearby_runs;
-    if (!std::isfinite(r.ate_rmse_m)) {
-      ++g.nearby_missing;
-      continue;
-    }
-    g.nearby_min_m =
-        std::isnan(g.nearby_min_m) ? r.ate_rmse_m : std::min(g.nearby_min_m, r.ate_rmse_m);
-    g.nearby_max_m =
-        std::isnan(g.nearby_max_m) ? r.ate_rmse_m : std::max(g.nearby_max_m, r.ate_rmse_m);
+    add_gate_run(comparison_of(r), r);
   }
   for (auto& c : out) {
     for (auto& g : c.gates) {
@@ -202,6 +211,35 @@ void write_gate_eval_csv(const std::string& path, const std::vector<GateEvalRow>
 }
 
 // --- table.md ---------------------------------------------------------------------------------
+
+namespace {
+
+/// One table row of gate `g` of comparison `c`: `lead` (the comparison's cells), then the gate's.
+void write_gate_cells(std::ostringstream& md, const GateEvalComparison& c,
+                      const GateEvalGateResult& g, const std::string& lead) {
+  std::string ratio = "–";
+  if (std::isfinite(g.ratio_to_throttle_median)) ratio = num(g.ratio_to_throttle_median, 3);
+  std::string nearby = "–";
+  if (std::isfinite(g.nearby_min_m)) {
+    nearby = g.nearby_min_m == g.nearby_max_m
+                 ? format_ate_m(g.nearby_min_m)
+                 : format_ate_m(g.nearby_min_m) + "–" + format_ate_m(g.nearby_max_m);
+  }
+  if (g.nearby_missing > 0) {
+    nearby += " (" + std::to_string(g.nearby_missing) + " of " + std::to_string(g.nearby_runs) +
+              " without ATE)";
+  }
+  // The gate's kept count against the throttle's: an ATE bought with more frames is no win.
+  std::string kept = std::to_string(g.kept);
+  const double throttle_kept = 0.5 * double(c.throttle_kept_min + c.throttle_kept_max);
+  if (c.throttle_phases > 0 && throttle_kept > 0.0) {
+    kept += " (" + num(double(g.kept) / throttle_kept, 3) + "× throttle)";
+  }
+  md << lead << md_cell(g.gate) << " | " << format_ate_m(g.ate_m) << " | " << kept << " | "
+     << ratio << " | " << nearby << " | " << g.verdict << " |\n";
+}
+
+}  // namespace
 
 std::string gate_eval_table_markdown(const std::vector<GateEvalRow>& rows,
                                      const std::string& title) {
@@ -263,28 +301,7 @@ std::string gate_eval_table_markdown(const std::vector<GateEvalRow>& rows,
       md << lead << "– | – | – | – | – | – |\n";
       continue;
     }
-    for (const auto& g : c.gates) {
-      std::string ratio = "–";
-      if (std::isfinite(g.ratio_to_throttle_median)) ratio = num(g.ratio_to_throttle_median, 3);
-      std::string nearby = "–";
-      if (std::isfinite(g.nearby_min_m)) {
-        nearby = g.nearby_min_m == g.nearby_max_m
-                     ? format_ate_m(g.nearby_min_m)
-                     : format_ate_m(g.nearby_min_m) + "–" + format_ate_m(g.nearby_max_m);
-      }
-      if (g.nearby_missing > 0) {
-        nearby += " (" + std::to_string(g.nearby_missing) + " of " + std::to_string(g.nearby_runs) +
-                  " without ATE)";
-      }
-      // The gate's kept count against the throttle's: an ATE bought with more frames is no win.
-      std::string kept = std::to_string(g.kept);
-      const double throttle_kept = 0.5 * double(c.throttle_kept_min + c.throttle_kept_max);
-      if (c.throttle_phases > 0 && throttle_kept > 0.0) {
-        kept += " (" + num(double(g.kept) / throttle_kept, 3) + "× throttle)";
-      }
-      md << lead << md_cell(g.gate) << " | " << format_ate_m(g.ate_m) << " | " << kept << " | "
-         << ratio << " | " << nearby << " | " << g.verdict << " |\n";
-    }
+    for (const auto& g : c.gates) write_gate_cells(md, c, g, lead);
   }
 
   bool any_missing = false;

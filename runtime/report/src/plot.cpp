@@ -12,7 +12,7 @@
 
 #include "slamadapt/runtime/report/outputs.hpp"
 #include "slamadapt/runtime/report/run_traces.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::runtime {
 
@@ -268,14 +268,11 @@ void draw_switches(cv::Mat& img, const Panel& top, int y_bottom, const std::vect
   }
 }
 
-}  // namespace
-
-void write_divergence_plot(const std::string& frames_csv, const std::string& png_path,
-                           const PlotOptions& options) {
-  const std::vector<FrameRow> rows = read_frame_rows(frames_csv);
-  const RunTraces traces = summarise_rows(rows, std::size_t(options.width_px));
+/// The plotted points of frames.csv's rows, in time order (rows without a time left out), and
+/// `profile_names` in order of first appearance (Point::profile indexes it).
+std::vector<Point> points_of(const std::vector<FrameRow>& rows,
+                             std::vector<std::string>& profile_names) {
   std::vector<Point> pts;
-  std::vector<std::string> profile_names;
   for (const FrameRow& r : rows) {
     Point q;
     q.t = r.t_s;
@@ -299,6 +296,57 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
     if (!std::isnan(q.t)) pts.push_back(q);
   }
   std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.t < b.t; });
+  return pts;
+}
+
+/// Legend (top right, from x = `left`): markers, then one swatch per profile.
+void draw_legend(cv::Mat& img, int left, int width_px,
+                 const std::vector<std::string>& profile_names) {
+  int lx = left, ly = 52;
+  auto legend_text = [&](const std::string& s) {
+    cv::putText(img, s, {lx, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack, 1, cv::LINE_AA);
+    int base = 0;
+    lx += cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &base).width + 22;
+    if (lx > width_px - 260) {  // the next entry on a second row
+      lx = left;
+      ly += 18;
+    }
+  };
+  cv::circle(img, {lx, ly}, 4, kGreen, cv::FILLED, cv::LINE_AA);
+  lx += 10;
+  legend_text("kept");
+  cv::circle(img, {lx, ly}, 2, kGrey, cv::FILLED, cv::LINE_AA);
+  lx += 10;
+  legend_text("dropped");
+  cv::line(img, {lx - 4, ly - 4}, {lx + 4, ly + 4}, kRed, 2);
+  cv::line(img, {lx - 4, ly + 4}, {lx + 4, ly - 4}, kRed, 2);
+  lx += 10;
+  legend_text("dropped: SLAM queue full");
+  dashed_line(img, {lx, ly}, {lx + 30, ly}, kBlue);
+  lx += 36;
+  legend_text("threshold tau");
+  cv::line(img, {lx, ly}, {lx + 24, ly}, kDark, 1, cv::LINE_AA);
+  lx += 30;
+  legend_text("switch statistic s");
+  cv::line(img, {lx, ly}, {lx + 24, ly}, kBoundRed, 2, cv::LINE_AA);
+  lx += 30;
+  legend_text("active MS bound");
+  for (std::size_t i = 0; i < profile_names.size(); ++i) {
+    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, band_colour(int(i)), cv::FILLED);
+    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, kGrey, 1);
+    lx += 28;
+    legend_text("profile " + profile_names[i]);
+  }
+}
+
+}  // namespace
+
+void write_divergence_plot(const std::string& frames_csv, const std::string& png_path,
+                           const PlotOptions& options) {
+  const std::vector<FrameRow> rows = read_frame_rows(frames_csv);
+  const RunTraces traces = summarise_rows(rows, std::size_t(options.width_px));
+  std::vector<std::string> profile_names;
+  const std::vector<Point> pts = points_of(rows, profile_names);
 
   cv::Mat img(options.height_px, options.width_px, CV_8UC3, cv::Scalar(255, 255, 255));
   const int left = 90, right = 30, top = 88, gap = 60, bottom = 60;
@@ -336,43 +384,7 @@ void write_divergence_plot(const std::string& frames_csv, const std::string& png
            std::to_string(traces.processed) + " processed, " + std::to_string(traces.lost) +
            " lost, " + std::to_string(switches.size()) + " switches)";
   cv::putText(img, title, {left, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.7, kBlack, 2, cv::LINE_AA);
-
-  // Legend (top right): markers, then one swatch per profile.
-  int lx = left, ly = 52;
-  auto legend_text = [&](const std::string& s) {
-    cv::putText(img, s, {lx, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kBlack, 1, cv::LINE_AA);
-    int base = 0;
-    lx += cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &base).width + 22;
-    if (lx > options.width_px - 260) {  // the next entry on a second row
-      lx = left;
-      ly += 18;
-    }
-  };
-  cv::circle(img, {lx, ly}, 4, kGreen, cv::FILLED, cv::LINE_AA);
-  lx += 10;
-  legend_text("kept");
-  cv::circle(img, {lx, ly}, 2, kGrey, cv::FILLED, cv::LINE_AA);
-  lx += 10;
-  legend_text("dropped");
-  cv::line(img, {lx - 4, ly - 4}, {lx + 4, ly + 4}, kRed, 2);
-  cv::line(img, {lx - 4, ly + 4}, {lx + 4, ly - 4}, kRed, 2);
-  lx += 10;
-  legend_text("dropped: SLAM queue full");
-  dashed_line(img, {lx, ly}, {lx + 30, ly}, kBlue);
-  lx += 36;
-  legend_text("threshold tau");
-  cv::line(img, {lx, ly}, {lx + 24, ly}, kDark, 1, cv::LINE_AA);
-  lx += 30;
-  legend_text("switch statistic s");
-  cv::line(img, {lx, ly}, {lx + 24, ly}, kBoundRed, 2, cv::LINE_AA);
-  lx += 30;
-  legend_text("active MS bound");
-  for (std::size_t i = 0; i < profile_names.size(); ++i) {
-    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, band_colour(int(i)), cv::FILLED);
-    cv::rectangle(img, {lx, ly - 7}, {lx + 22, ly + 7}, kGrey, 1);
-    lx += 28;
-    legend_text("profile " + profile_names[i]);
-  }
+  draw_legend(img, left, options.width_px, profile_names);
   std::vector<uchar> png;
   if (!cv::imencode(".png", img, png)) throw std::runtime_error(png_path + ": cannot encode the plot");
   write_file_atomically(png_path, {reinterpret_cast<const char*>(png.data()), png.size()});

@@ -11,9 +11,11 @@
 #include <string>
 
 #include "slamadapt/runtime/core/gate_spec.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
+#include "slamadapt/runtime/core/run_request.hpp"
 #include "slamadapt/runtime/report/run_traces.hpp"
 #include "slamadapt/runtime/sources/energy_meter.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
 namespace {
@@ -77,6 +79,38 @@ void print_counts(FILE* f, const RunReportOptions& what, const RunSummary& s,
                s.final_state_of_charge);
 }
 
+// The application's targets against the profiles and against what the run measured: the
+// summary.json "targets" member and the printed line ("" without targets).
+nlohmann::json check_targets(const RuntimeOptions& o, const std::vector<profiles::Profile>& profs,
+                             const AccuracyResult& acc, const RunSummary& s, std::string& line) {
+  const policies::ApplicationTargets& t = o.targets;
+  const bool ate = std::isfinite(t.max_ate_m), time = std::isfinite(t.frame_budget_ms);
+  if (!ate && !time) return nullptr;
+  const std::string unmet = unmet_targets(profs, t);
+  std::vector<std::string> missed;
+  if (!unmet.empty()) missed.push_back(unmet);
+  if (ate && acc.available && acc.ate_rmse_m > t.max_ate_m) {
+    missed.push_back("the run's ATE " + format_number(acc.ate_rmse_m) + " m exceeds the target " +
+                     format_number(t.max_ate_m) + " m");
+  }
+  if (time && s.slam_ms.count > 0 && s.slam_ms.mean_ms > t.frame_budget_ms) {
+    missed.push_back("the run's SLAM time " + format_number(s.slam_ms.mean_ms) +
+                     " ms/frame exceeds the budget " + format_number(t.frame_budget_ms) + " ms");
+  }
+  nlohmann::json j = {{"max_ate_m", ate ? nlohmann::json(t.max_ate_m) : nlohmann::json(nullptr)},
+                      {"frame_budget_ms",
+                       time ? nlohmann::json(t.frame_budget_ms) : nlohmann::json(nullptr)},
+                      {"profiles_meet", unmet.empty()},
+                      {"measured_ate_m",
+                       acc.available ? nlohmann::json(acc.ate_rmse_m) : nlohmann::json(nullptr)},
+                      {"met", missed.empty()},
+                      {"missed", missed}};
+  line = missed.empty() ? "targets: met" : "targets: MISSED: ";
+  for (std::size_t i = 0; i < missed.size(); ++i) line += (i ? "; " : "") + missed[i];
+  if (missed.empty() && ate && !acc.available) line += " by the profiles (no ground truth to check the run)";
+  return j;
+}
+
 }  // namespace
 
 struct RunReport::Impl {
@@ -110,6 +144,7 @@ struct RunReport::Impl {
                             {"rows_written", recorder->rows_written()},
                             {"energy_source", machine_energy.source()}};
     if (source != nullptr) {
+      extra["camera"] = camera_of(source->info()).describe();
       extra["source_untaken"] = source->counters().untaken;
       extra["source_gaps_skipped"] = source->counters().gaps_skipped;
     }
@@ -134,6 +169,11 @@ struct RunReport::Impl {
       out.accuracy.why_not = "the run's files could not be written";
     }
     nlohmann::json extra = summary_extra(source, interrupted, energy_j, rapl);
+    if (nlohmann::json t = check_targets(runtime.options(), runtime.profiles(), out.accuracy,
+                                         summary, out.targets_line);
+        !t.is_null()) {
+      extra["targets"] = std::move(t);
+    }
     // Tracking loss and the battery / budget traces, read back from frames.csv (when whole).
     if (out.write_errors.empty()) {
       const RunTraces traces = summarise_rows(read_frame_rows(recorder->paths().frames_csv));
@@ -196,6 +236,7 @@ struct RunReport::Impl {
                    machine_energy.why_modelled().c_str());
     }
     if (!options.map_ply.empty()) std::fprintf(f, "  map: %s\n", options.map_ply.c_str());
+    if (!out.targets_line.empty()) std::fprintf(f, "  %s\n", out.targets_line.c_str());
     const std::string tracking =
         !out.tracking_line.empty()
             ? out.tracking_line
@@ -230,7 +271,12 @@ RunOutcome RunReport::finish(const RunSummary& summary, const FrameSource* sourc
   if (m.progress) m.progress->done();
   RunOutcome out;
   out.accuracy.why_not = "no --out folder (ground truth is evaluated from the written trajectories)";
-  if (m.recorder) out = m.write_files(summary, source, interrupted, energy_j, rapl);
+  if (m.recorder) {
+    out = m.write_files(summary, source, interrupted, energy_j, rapl);
+  } else {
+    (void)check_targets(m.runtime.options(), m.runtime.profiles(), out.accuracy, summary,
+                        out.targets_line);
+  }
   if (!m.options.map_ply.empty()) {
     try {
       m.runtime.export_map(m.options.map_ply);  // the SLAM thread is joined: the map is final

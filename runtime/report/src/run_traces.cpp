@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
 namespace {

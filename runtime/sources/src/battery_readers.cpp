@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/sources/battery_reader.hpp"
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
 

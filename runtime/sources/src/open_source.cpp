@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/sources/sources.hpp"
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 #include "source_factories.hpp"
 
 namespace slamadapt::runtime {
@@ -130,6 +130,38 @@ bool apply_common(const std::string& uri, detail::QueryParams& params, SourceOpt
   return !calibration_file.empty() || !pinhole_keys.empty() || depth_scale_given;
 }
 
+/// SourceOptions::validate, its std::invalid_argument as a SourceError naming the source.
+void validate_for(const std::string& uri, const SourceOptions& options) {
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw SourceError("source '" + uri + "': " + e.what());
+  }
+}
+
+/// Cuts the query ("?key=value&key=value") off `target` and returns its keys; empty items are
+/// skipped, a later key replaces an earlier one.
+detail::QueryParams split_query(const std::string& uri, std::string& target) {
+  detail::QueryParams params;
+  if (const auto q = target.find('?'); q != std::string::npos) {
+    const std::string query = target.substr(q + 1);
+    target.resize(q);
+    std::size_t start = 0;
+    while (start <= query.size()) {
+      const auto amp = std::min(query.find('&', start), query.size());
+      const std::string item = query.substr(start, amp - start);
+      start = amp + 1;
+      if (item.empty()) continue;
+      const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw SourceError("source '" + uri + "': malformed option '" + item + "' (expected key=value)");
+      }
+      params[item.substr(0, eq)] = item.substr(eq + 1);
+    }
+  }
+  return params;
+}
+
 }  // namespace
 
 void register_source_scheme(std::string scheme, SchemeOpener opener) {
@@ -235,42 +267,18 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
   const std::string scheme = lower(uri.substr(0, colon));
   std::string target = uri.substr(colon + 1);
   if (scheme == "concat") {  // its parts carry their own keys: no query of its own
-    try {
-      options_in.validate();
-    } catch (const std::invalid_argument& e) {
-      throw SourceError("source '" + uri + "': " + e.what());
-    }
+    validate_for(uri, options_in);
     auto source = detail::open_concat(uri, target, options_in);
     if (options_in.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options_in);
     return source;
   }
   if (scheme == "loop") {  // its part carries its own keys: no query of its own
-    try {
-      options_in.validate();
-    } catch (const std::invalid_argument& e) {
-      throw SourceError("source '" + uri + "': " + e.what());
-    }
+    validate_for(uri, options_in);
     auto source = detail::open_loop(uri, target, options_in);
     if (options_in.playback == PlaybackMode::kRealTime) source = make_realtime(std::move(source), options_in);
     return source;
   }
-  detail::QueryParams params;
-  if (const auto q = target.find('?'); q != std::string::npos) {
-    const std::string query = target.substr(q + 1);
-    target.resize(q);
-    std::size_t start = 0;
-    while (start <= query.size()) {
-      const auto amp = std::min(query.find('&', start), query.size());
-      const std::string item = query.substr(start, amp - start);
-      start = amp + 1;
-      if (item.empty()) continue;
-      const auto eq = item.find('=');
-      if (eq == std::string::npos || eq == 0) {
-        throw SourceError("source '" + uri + "': malformed option '" + item + "' (expected key=value)");
-      }
-      params[item.substr(0, eq)] = item.substr(eq + 1);
-    }
-  }
+  detail::QueryParams params = split_query(uri, target);
   SourceOptions options = options_in;
   const bool calibration_given = apply_common(uri, params, options);
   if (calibration_given && scheme != "tum" && scheme != "icl") {
@@ -278,14 +286,17 @@ std::unique_ptr<FrameSource> open_source(std::string_view uri_view, const Source
                       "calibration) are for dataset folders (tum:, icl:); " + scheme +
                       ": sources bring their own intrinsics and depth units");
   }
-  try {
-    options.validate();
-  } catch (const std::invalid_argument& e) {
-    throw SourceError("source '" + uri + "': " + e.what());
-  }
+  validate_for(uri, options);
 
   std::unique_ptr<FrameSource> source;
   if (scheme == "tum" || scheme == "icl") {
+    // groundtruth=FILE: another trajectory (TUM format) as the folder's ground truth, e.g. a
+    // reference run's trajectory where there is no motion capture (docs/dse.md, "References").
+    if (const auto gt = params.find("groundtruth"); gt != params.end()) {
+      if (gt->second.empty()) bad_value(uri, "groundtruth", "", "a TUM trajectory file");
+      options.groundtruth_file = gt->second;
+      params.erase(gt);
+    }
     if (!params.empty()) {
       throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first + "' for " + scheme);
     }

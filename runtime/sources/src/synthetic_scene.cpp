@@ -223,6 +223,122 @@ bool clear_of(const std::vector<Vec3>& path, double clearance, const Sdf& sdf) {
   return true;
 }
 
+/// Appends a material to the scene's table; returns its index.
+int add_material(SyntheticScene::Impl& s, const Material& m) {
+  s.materials.push_back(m);
+  return int(s.materials.size()) - 1;
+}
+
+// The builders below run in this order on one generator (the scene of a (preset, seed) depends on
+// it): room materials, boxes, spheres, cylinders. An object whose distance to the camera `path`
+// is below spec.clearance_m anywhere is drawn again, at most 400 attempts per kind.
+
+/// Room materials: textured walls and a tiled or wooden floor; plain (textureless) for vacuum.
+void add_room_materials(SyntheticScene::Impl& s, const LayoutSpec& spec, detail::SplitMix& rng) {
+  for (int k = 0; k < 4; ++k) {
+    Material m = random_material(rng, false);
+    if (spec.plain_walls) {
+      m.pattern = Pattern::kPlain;
+      m.amplitude = 0.05f;
+      m.frequency = 1.0f;
+      m.base = Eigen::Vector3f(0.80f, 0.78f, 0.74f) * float(rng.uniform(0.9, 1.0));
+      m.alt = 0.9f * m.base;
+    }
+    s.wall_material[k] = add_material(s, m);
+  }
+  Material floor = random_material(rng, false);
+  floor.pattern = spec.plain_walls ? Pattern::kPlain : (rng.uniform() < 0.5 ? Pattern::kTiles : Pattern::kStripes);
+  floor.frequency = floor.pattern == Pattern::kTiles ? 2.0f : float(rng.uniform(1.5, 3.0));
+  if (spec.plain_walls) floor.amplitude = 0.15f;
+  s.floor_material = add_material(s, floor);
+  Material ceiling;
+  ceiling.base = Eigen::Vector3f(0.9f, 0.9f, 0.88f);
+  ceiling.alt = Eigen::Vector3f(0.75f, 0.75f, 0.73f);
+  ceiling.pattern = Pattern::kPlain;
+  ceiling.amplitude = 0.3f;
+  ceiling.frequency = 3.0f;
+  s.ceiling_material = add_material(s, ceiling);
+}
+
+/// Boxes: furniture against the walls (handheld, vacuum) or crates anywhere (drone).
+void add_boxes(SyntheticScene::Impl& s, const LayoutSpec& spec, const std::vector<Vec3>& path,
+               detail::SplitMix& rng) {
+  const Vec3& R = spec.room;
+  for (int k = 0, attempts = 0; k < spec.boxes && attempts < 400; ++attempts) {
+    Box b;
+    b.half = Vec3(rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.45), 0.5 * rng.uniform(0.35, spec.clutter ? 1.2 : 2.0));
+    double yaw = rng.uniform(-0.25, 0.25);
+    if (spec.clutter) {
+      yaw = rng.uniform(0.0, std::numbers::pi);
+      b.centre = Vec3(rng.uniform(0.5, R.x() - 0.5), rng.uniform(0.5, R.y() - 0.5), b.half.z());
+      if (rng.uniform() < 0.3) b.centre.z() = rng.uniform(b.half.z(), R.z() - b.half.z());  // shelf/hanging
+    } else {
+      const int wall = rng.below(4);  // against x=0, x=max, y=0, y=max
+      const double along = rng.uniform(0.1, 0.9);
+      const double gap = 0.02 + b.half.y();
+      if (wall < 2) {
+        yaw += std::numbers::pi / 2.0;
+        b.centre = Vec3(wall == 0 ? gap : R.x() - gap, along * R.y(), b.half.z());
+      } else {
+        b.centre = Vec3(along * R.x(), wall == 2 ? gap : R.y() - gap, b.half.z());
+      }
+    }
+    b.cos_yaw = std::cos(yaw);
+    b.sin_yaw = std::sin(yaw);
+    b.bound_radius = b.half.norm();
+    b.material = int(s.materials.size());
+    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_box(b, p); })) continue;
+    add_material(s, random_material(rng, true));
+    s.boxes.push_back(b);
+    ++k;
+  }
+}
+
+/// Spheres: on the floor, on top of boxes, or floating (drone).
+void add_spheres(SyntheticScene::Impl& s, const LayoutSpec& spec, const std::vector<Vec3>& path,
+                 detail::SplitMix& rng) {
+  const Vec3& R = spec.room;
+  for (int k = 0, attempts = 0; k < spec.spheres && attempts < 400; ++attempts) {
+    Sphere sp;
+    sp.radius = rng.uniform(0.1, 0.35);
+    if (!s.boxes.empty() && rng.uniform() < 0.5) {
+      const Box& b = s.boxes[std::size_t(rng.below(int(s.boxes.size())))];
+      sp.radius = std::min(sp.radius, 0.9 * std::min(b.half.x(), b.half.y()));
+      sp.centre = b.centre + Vec3(0.0, 0.0, b.half.z() + sp.radius);
+    } else {
+      sp.centre = Vec3(rng.uniform(0.4, R.x() - 0.4), rng.uniform(0.4, R.y() - 0.4),
+                       spec.clutter ? rng.uniform(0.4, R.z() - 0.4) : sp.radius);
+    }
+    sp.material = int(s.materials.size());
+    if (sp.centre.z() + sp.radius > R.z()) continue;
+    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_sphere(sp, p); })) continue;
+    add_material(s, random_material(rng, true));
+    s.spheres.push_back(sp);
+    ++k;
+  }
+}
+
+/// Cylinders: bins, lamps, pillars (floor to ceiling for the drone's clutter).
+void add_cylinders(SyntheticScene::Impl& s, const LayoutSpec& spec, const std::vector<Vec3>& path,
+                   detail::SplitMix& rng) {
+  const Vec3& R = spec.room;
+  for (int k = 0, attempts = 0; k < spec.cylinders && attempts < 400; ++attempts) {
+    Cylinder c;
+    c.radius = rng.uniform(0.05, 0.3);
+    c.cx = rng.uniform(0.4, R.x() - 0.4);
+    c.cy = rng.uniform(0.4, R.y() - 0.4);
+    c.z0 = 0.0;
+    c.z1 = spec.clutter && rng.uniform() < 0.6 ? R.z() : rng.uniform(0.3, 1.8);
+    c.bound_centre = Vec3(c.cx, c.cy, 0.5 * (c.z0 + c.z1));
+    c.bound_radius = std::hypot(c.radius, 0.5 * (c.z1 - c.z0));
+    c.material = int(s.materials.size());
+    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_cylinder(c, p); })) continue;
+    add_material(s, random_material(rng, true));
+    s.cylinders.push_back(c);
+    ++k;
+  }
+}
+
 }  // namespace
 
 std::optional<SyntheticPreset> parse_synthetic_preset(std::string_view name) {
@@ -253,108 +369,16 @@ SyntheticScene SyntheticScene::generate(SyntheticPreset preset, std::uint64_t se
   s->room = spec.room;
   s->light = Vec3(0.5 * spec.room.x(), 0.5 * spec.room.y(), spec.room.z() - 0.2);
   detail::SplitMix rng(mix_seed(seed, preset));
-
-  // Room materials: textured walls and a tiled or wooden floor; plain (textureless) for vacuum.
-  const auto add = [&](const Material& m) {
-    s->materials.push_back(m);
-    return int(s->materials.size()) - 1;
-  };
-  for (int k = 0; k < 4; ++k) {
-    Material m = random_material(rng, false);
-    if (spec.plain_walls) {
-      m.pattern = Pattern::kPlain;
-      m.amplitude = 0.05f;
-      m.frequency = 1.0f;
-      m.base = Eigen::Vector3f(0.80f, 0.78f, 0.74f) * float(rng.uniform(0.9, 1.0));
-      m.alt = 0.9f * m.base;
-    }
-    s->wall_material[k] = add(m);
-  }
-  {
-    Material floor = random_material(rng, false);
-    floor.pattern = spec.plain_walls ? Pattern::kPlain : (rng.uniform() < 0.5 ? Pattern::kTiles : Pattern::kStripes);
-    floor.frequency = floor.pattern == Pattern::kTiles ? 2.0f : float(rng.uniform(1.5, 3.0));
-    if (spec.plain_walls) floor.amplitude = 0.15f;
-    s->floor_material = add(floor);
-    Material ceiling;
-    ceiling.base = Eigen::Vector3f(0.9f, 0.9f, 0.88f);
-    ceiling.alt = Eigen::Vector3f(0.75f, 0.75f, 0.73f);
-    ceiling.pattern = Pattern::kPlain;
-    ceiling.amplitude = 0.3f;
-    ceiling.frequency = 3.0f;
-    s->ceiling_material = add(ceiling);
-  }
+  add_room_materials(*s, spec, rng);
 
   // Keep the camera path of this (preset, seed) clear of every object.
   const SyntheticTrajectory trajectory(preset, seed);
   std::vector<Vec3> path;
   for (double t = 0.0; t < trajectory.period_s(); t += 0.05) path.push_back(trajectory.T_world_cam(t).translation());
-  const Vec3& R = spec.room;
 
-  // Boxes: furniture against the walls (handheld, vacuum) or crates anywhere (drone).
-  for (int k = 0, attempts = 0; k < spec.boxes && attempts < 400; ++attempts) {
-    Box b;
-    b.half = Vec3(rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.45), 0.5 * rng.uniform(0.35, spec.clutter ? 1.2 : 2.0));
-    double yaw = rng.uniform(-0.25, 0.25);
-    if (spec.clutter) {
-      yaw = rng.uniform(0.0, std::numbers::pi);
-      b.centre = Vec3(rng.uniform(0.5, R.x() - 0.5), rng.uniform(0.5, R.y() - 0.5), b.half.z());
-      if (rng.uniform() < 0.3) b.centre.z() = rng.uniform(b.half.z(), R.z() - b.half.z());  // shelf/hanging
-    } else {
-      const int wall = rng.below(4);  // against x=0, x=max, y=0, y=max
-      const double along = rng.uniform(0.1, 0.9);
-      const double gap = 0.02 + b.half.y();
-      if (wall < 2) {
-        yaw += std::numbers::pi / 2.0;
-        b.centre = Vec3(wall == 0 ? gap : R.x() - gap, along * R.y(), b.half.z());
-      } else {
-        b.centre = Vec3(along * R.x(), wall == 2 ? gap : R.y() - gap, b.half.z());
-      }
-    }
-    b.cos_yaw = std::cos(yaw);
-    b.sin_yaw = std::sin(yaw);
-    b.bound_radius = b.half.norm();
-    b.material = int(s->materials.size());
-    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_box(b, p); })) continue;
-    add(random_material(rng, true));
-    s->boxes.push_back(b);
-    ++k;
-  }
-  // Spheres: on the floor, on top of boxes, or floating (drone).
-  for (int k = 0, attempts = 0; k < spec.spheres && attempts < 400; ++attempts) {
-    Sphere sp;
-    sp.radius = rng.uniform(0.1, 0.35);
-    if (!s->boxes.empty() && rng.uniform() < 0.5) {
-      const Box& b = s->boxes[std::size_t(rng.below(int(s->boxes.size())))];
-      sp.radius = std::min(sp.radius, 0.9 * std::min(b.half.x(), b.half.y()));
-      sp.centre = b.centre + Vec3(0.0, 0.0, b.half.z() + sp.radius);
-    } else {
-      sp.centre = Vec3(rng.uniform(0.4, R.x() - 0.4), rng.uniform(0.4, R.y() - 0.4),
-                       spec.clutter ? rng.uniform(0.4, R.z() - 0.4) : sp.radius);
-    }
-    sp.material = int(s->materials.size());
-    if (sp.centre.z() + sp.radius > R.z()) continue;
-    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_sphere(sp, p); })) continue;
-    add(random_material(rng, true));
-    s->spheres.push_back(sp);
-    ++k;
-  }
-  // Cylinders: bins, lamps, pillars (floor to ceiling for the drone's clutter).
-  for (int k = 0, attempts = 0; k < spec.cylinders && attempts < 400; ++attempts) {
-    Cylinder c;
-    c.radius = rng.uniform(0.05, 0.3);
-    c.cx = rng.uniform(0.4, R.x() - 0.4);
-    c.cy = rng.uniform(0.4, R.y() - 0.4);
-    c.z0 = 0.0;
-    c.z1 = spec.clutter && rng.uniform() < 0.6 ? R.z() : rng.uniform(0.3, 1.8);
-    c.bound_centre = Vec3(c.cx, c.cy, 0.5 * (c.z0 + c.z1));
-    c.bound_radius = std::hypot(c.radius, 0.5 * (c.z1 - c.z0));
-    c.material = int(s->materials.size());
-    if (!clear_of(path, spec.clearance_m, [&](const Vec3& p) { return sdf_cylinder(c, p); })) continue;
-    add(random_material(rng, true));
-    s->cylinders.push_back(c);
-    ++k;
-  }
+  add_boxes(*s, spec, path, rng);
+  add_spheres(*s, spec, path, rng);
+  add_cylinders(*s, spec, path, rng);
   return SyntheticScene(std::move(s));
 }
 

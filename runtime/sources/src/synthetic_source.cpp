@@ -5,7 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 #include "source_factories.hpp"
 #include "synthetic_detail.hpp"
 

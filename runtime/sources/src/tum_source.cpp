@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "slamadapt/runtime/sources/tum.hpp"
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 #include "source_factories.hpp"
 #include "tum_format.hpp"
 
@@ -198,33 +198,27 @@ cv::Size probe_size(const std::vector<FramePair>& pairs) {
   return {640, 480};
 }
 
-}  // namespace
-
-std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
-                                             const std::filesystem::path& folder, DatasetKind kind,
-                                             const SourceOptions& options) {
-  const std::string what = uri + ": ";
+void check_tum_folder(const std::string& what, const std::filesystem::path& folder,
+                      const std::filesystem::path& rgb_list,
+                      const std::filesystem::path& depth_list) {
   std::error_code ec;
   if (folder.empty()) throw SourceError(what + "no folder given (expected e.g. tum:/data/fr1_rpy)");
   if (!std::filesystem::exists(folder, ec)) throw SourceError(what + "folder " + folder.string() + " does not exist");
   if (!std::filesystem::is_directory(folder, ec)) throw SourceError(what + folder.string() + " is not a folder");
-  const auto rgb_list = folder / "rgb.txt";
-  const auto depth_list = folder / "depth.txt";
   if (!std::filesystem::exists(rgb_list) || !std::filesystem::exists(depth_list)) {
     throw SourceError(what + "folder " + folder.string() +
                       " is not a TUM RGB-D sequence: it needs rgb.txt and depth.txt" +
                       (std::filesystem::is_empty(folder, ec) ? " (the folder is empty)" : ""));
   }
-  SourceInfo info;
-  info.uri = uri;
-  TumListReadOptions list_options;
-  list_options.expected_fields = 1;
-  list_options.skip_bad_lines = options.skip_bad_list_lines;
-  const auto rgb = read_tum_list(rgb_list, list_options, &info.warnings);
-  const auto depth = read_tum_list(depth_list, list_options, &info.warnings);
-  if (rgb.empty()) throw SourceError(what + rgb_list.string() + " lists no images");
-  if (depth.empty()) throw SourceError(what + depth_list.string() + " lists no images");
+}
 
+// Colour and depth images paired by their stamps, at most options.max_frames of them.
+std::vector<FramePair> pair_frames(const std::string& what, const std::filesystem::path& folder,
+                                   const std::vector<TumListEntry>& rgb,
+                                   const std::vector<TumListEntry>& depth,
+                                   const std::filesystem::path& rgb_list,
+                                   const std::filesystem::path& depth_list,
+                                   const SourceOptions& options) {
   std::vector<double> t_rgb, t_depth;
   for (const auto& e : rgb) t_rgb.push_back(e.t_s);
   for (const auto& e : depth) t_depth.push_back(e.t_s);
@@ -242,36 +236,55 @@ std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
   if (options.max_frames && std::int64_t(pairs.size()) > *options.max_frames) {
     pairs.resize(std::size_t(*options.max_frames));
   }
+  return pairs;
+}
 
-  // Ground truth, associated to the colour stamps by the same rule (no interpolation).
-  std::int64_t with_gt = 0;
-  const auto gt_list = folder / "groundtruth.txt";
-  if (std::filesystem::exists(gt_list)) {
-    TumListReadOptions gt_options;
-    gt_options.expected_fields = 7;
-    gt_options.skip_bad_lines = options.skip_bad_list_lines;
-    const auto gt = read_tum_list(gt_list, gt_options, &info.warnings);
-    std::vector<double> t_frames, t_gt;
-    for (const auto& p : pairs) t_frames.push_back(p.t_rgb_s);
-    for (const auto& e : gt) t_gt.push_back(e.t_s);
-    for (const auto& [i, j] : associate_timestamps(t_frames, t_gt, options.max_difference_s)) {
-      double v[7];
-      for (int f = 0; f < 7; ++f) {
-        const std::string& s = gt[j].fields[std::size_t(f)];
-        char* end = nullptr;
-        v[f] = std::strtod(s.c_str(), &end);
-        if (end != s.c_str() + s.size() || !std::isfinite(v[f])) {
-          throw SourceError(what + gt_list.string() + ":" + std::to_string(gt[j].line) +
-                            ": malformed line: field " + std::to_string(f + 2) + " '" + s +
-                            "' is not a number");
-        }
-      }
-      pairs[i].T_world_cam_gt = tum_pose(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
-      ++with_gt;
+// The pose of one groundtruth.txt line (`tx ty tz qx qy qz qw`).
+Eigen::Isometry3d gt_pose(const std::string& what, const std::filesystem::path& gt_list,
+                          const TumListEntry& entry) {
+  double v[7];
+  for (int f = 0; f < 7; ++f) {
+    const std::string& s = entry.fields[std::size_t(f)];
+    char* end = nullptr;
+    v[f] = std::strtod(s.c_str(), &end);
+    if (end != s.c_str() + s.size() || !std::isfinite(v[f])) {
+      throw SourceError(what + gt_list.string() + ":" + std::to_string(entry.line) +
+                        ": malformed line: field " + std::to_string(f + 2) + " '" + s +
+                        "' is not a number");
     }
   }
+  return tum_pose(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
+}
 
-  const cv::Size size = probe_size(pairs);
+// Ground truth, associated to the colour stamps by the same rule (no interpolation). Returns the
+// number of frames that got a pose.
+std::int64_t attach_ground_truth(const std::string& what, const std::filesystem::path& folder,
+                                 const SourceOptions& options, std::vector<FramePair>& pairs,
+                                 std::vector<std::string>& warnings) {
+  std::int64_t with_gt = 0;
+  const auto gt_list = options.groundtruth_file.empty()
+                           ? folder / "groundtruth.txt"
+                           : std::filesystem::path(options.groundtruth_file);
+  if (!std::filesystem::exists(gt_list)) {
+    if (options.groundtruth_file.empty()) return with_gt;
+    throw SourceError(what + ": groundtruth=" + options.groundtruth_file + ": no such file");
+  }
+  TumListReadOptions gt_options;
+  gt_options.expected_fields = 7;
+  gt_options.skip_bad_lines = options.skip_bad_list_lines;
+  const auto gt = read_tum_list(gt_list, gt_options, &warnings);
+  std::vector<double> t_frames, t_gt;
+  for (const auto& p : pairs) t_frames.push_back(p.t_rgb_s);
+  for (const auto& e : gt) t_gt.push_back(e.t_s);
+  for (const auto& [i, j] : associate_timestamps(t_frames, t_gt, options.max_difference_s)) {
+    pairs[i].T_world_cam_gt = gt_pose(what, gt_list, gt[j]);
+    ++with_gt;
+  }
+  return with_gt;
+}
+
+// The preset (or the given pinhole) for images of `size`.
+Calibration tum_calibration(const SourceOptions& options, DatasetKind kind, cv::Size size) {
   IntrinsicsPreset preset = options.intrinsics;
   if (preset == IntrinsicsPreset::kAuto) {
     preset = kind == DatasetKind::kIclNuim ? IntrinsicsPreset::kIclNuim
@@ -284,6 +297,33 @@ std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
     // The presets are for 640x480; a downscaled recording keeps the same field of view.
     calibration.intrinsics = calibration.intrinsics.scaled(size.width / 640.0);
   }
+  return calibration;
+}
+
+}  // namespace
+
+std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
+                                             const std::filesystem::path& folder, DatasetKind kind,
+                                             const SourceOptions& options) {
+  const std::string what = uri + ": ";
+  const auto rgb_list = folder / "rgb.txt";
+  const auto depth_list = folder / "depth.txt";
+  check_tum_folder(what, folder, rgb_list, depth_list);
+  SourceInfo info;
+  info.uri = uri;
+  TumListReadOptions list_options;
+  list_options.expected_fields = 1;
+  list_options.skip_bad_lines = options.skip_bad_list_lines;
+  const auto rgb = read_tum_list(rgb_list, list_options, &info.warnings);
+  const auto depth = read_tum_list(depth_list, list_options, &info.warnings);
+  if (rgb.empty()) throw SourceError(what + rgb_list.string() + " lists no images");
+  if (depth.empty()) throw SourceError(what + depth_list.string() + " lists no images");
+  std::vector<FramePair> pairs =
+      pair_frames(what, folder, rgb, depth, rgb_list, depth_list, options);
+  const std::int64_t with_gt = attach_ground_truth(what, folder, options, pairs, info.warnings);
+
+  const cv::Size size = probe_size(pairs);
+  const Calibration calibration = tum_calibration(options, kind, size);
   info.width = size.width;
   info.height = size.height;
   info.intrinsics = calibration.intrinsics;

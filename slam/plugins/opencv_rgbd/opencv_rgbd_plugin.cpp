@@ -1,17 +1,6 @@
 // slamadapt plugin wrapping OpenCV's frame-to-frame RGB-D odometry (opencv_contrib rgbd module:
 // cv::rgbd::RgbdICPOdometry, ICPOdometry, RgbdOdometry). It exists to exercise the plugin ABI with a
 // real third-party tracker and to give the built-in pipeline a baseline measured in the same run.
-//
-// Tracking: each frame is registered against the previous one (src = current, dst = previous, so
-// OpenCV's Rt is T_prev_cur) and the pose is chained, T_world_cur = T_world_prev * T_prev_cur.
-// When OpenCV rejects a step (too few correspondences, or motion above max_translation_m /
-// max_rotation_deg), the frame is reported LOST, the pose stays at the last good one and the frame
-// becomes the new reference, so tracking resumes from there. All parameters except `method` are
-// applied live (the next frame uses them; the previous frame's cached pyramids are rebuilt when
-// they depend on the change); `method` re-creates the odometry object and keeps pose and reference.
-//
-// "Map": this odometry keeps none; export_map writes the reference frame's points in world
-// coordinates as a PLY point cloud. render is not provided.
 #include <opencv2/core.hpp>
 #include <opencv2/rgbd.hpp>
 
@@ -112,6 +101,17 @@ bool set_field(Settings& s, const char* name, const char* value, std::string& wh
   return true;
 }
 
+/// Tracking: each frame is registered against the previous one (src = current, dst = previous, so
+/// OpenCV's Rt is T_prev_cur) and the pose is chained, T_world_cur = T_world_prev * T_prev_cur.
+/// When OpenCV rejects a step (too few correspondences, or motion above max_translation_m /
+/// max_rotation_deg), the frame is reported LOST, the pose stays at the last good one and the frame
+/// becomes the new reference, so tracking resumes from there. All parameters except `method` are
+/// applied live (the next frame uses them; the previous frame's cached pyramids are rebuilt when
+/// they depend on the change); `method` re-creates the odometry object and keeps pose and
+/// reference.
+///
+/// "Map": this odometry keeps none; export_map writes the reference frame's points in world
+/// coordinates as a PLY point cloud. render is not provided.
 class OdometryPlugin {
  public:
   int start(const slamadapt_param* params, std::size_t count, const double T0[16],
@@ -156,28 +156,7 @@ class OdometryPlugin {
       if (has_reference_) reference_->releasePyramids();
     }
 
-    // Copy into owned buffers (the reference must outlive the caller's frame); 0 -> NaN, which is
-    // how OpenCV's odometry marks missing depth.
-    cv::Mat& image = current_image_;
-    cv::Mat& depth = current_depth_;
-    image.create(f.height, f.width, CV_8UC1);
-    depth.create(f.height, f.width, CV_32FC1);
-    std::memcpy(image.data, f.intensity, std::size_t(f.width) * std::size_t(f.height));
-    std::size_t valid = 0;
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    for (int y = 0; y < f.height; ++y) {
-      const float* src = f.depth_m + std::size_t(y) * std::size_t(f.width);
-      float* dst = depth.ptr<float>(y);
-      for (int x = 0; x < f.width; ++x) {
-        const float d = src[x];
-        const bool ok = d > 0.0f && std::isfinite(d);
-        dst[x] = ok ? d : nan;
-        valid += ok ? 1 : 0;
-      }
-    }
-    current_->release();
-    current_->image = image;
-    current_->depth = depth;
+    const std::size_t valid = load_current(f);
     r.preprocess_ms = ms_since(t0);
 
     const auto t_track = Clock::now();
@@ -292,6 +271,33 @@ class OdometryPlugin {
     } else if (auto* c = dynamic_cast<cv::rgbd::ICPOdometry*>(odometry_.get())) {
       configure_common(*c);
     }
+  }
+
+  /// Copies `f` into the current frame's owned buffers (the reference must outlive the caller's
+  /// frame); depth 0 -> NaN, which is how OpenCV's odometry marks missing depth. Returns how many
+  /// pixels have valid depth.
+  std::size_t load_current(const slamadapt_frame& f) {
+    cv::Mat& image = current_image_;
+    cv::Mat& depth = current_depth_;
+    image.create(f.height, f.width, CV_8UC1);
+    depth.create(f.height, f.width, CV_32FC1);
+    std::memcpy(image.data, f.intensity, std::size_t(f.width) * std::size_t(f.height));
+    std::size_t valid = 0;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int y = 0; y < f.height; ++y) {
+      const float* src = f.depth_m + std::size_t(y) * std::size_t(f.width);
+      float* dst = depth.ptr<float>(y);
+      for (int x = 0; x < f.width; ++x) {
+        const float d = src[x];
+        const bool ok = d > 0.0f && std::isfinite(d);
+        dst[x] = ok ? d : nan;
+        valid += ok ? 1 : 0;
+      }
+    }
+    current_->release();
+    current_->image = image;
+    current_->depth = depth;
+    return valid;
   }
 
   /// The current frame becomes the reference (buffers swapped, no copy).

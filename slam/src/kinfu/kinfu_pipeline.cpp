@@ -1,6 +1,6 @@
 // KinfuPipeline: the frame loop of the built-in pipeline (preprocess, track, fuse, shift, raycast),
 // loss and recovery, parameter changes, rendering and map export. Tracking itself is in icp.cpp,
-// the parameter table in kinfu_params.cpp.
+// the parameter table in kinfu_params.cpp, image and PLY output in map_output.cpp.
 #include <tbb/task_arena.h>
 
 #include <Eigen/Geometry>
@@ -9,14 +9,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <memory>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 
 #include "icp.hpp"
 #include "kinfu_config.hpp"
+#include "map_output.hpp"
 #include "preprocess.hpp"
 #include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/params.hpp"
@@ -161,41 +160,27 @@ struct KinfuPipeline::Impl {
     return changed;
   }
 
-  TrackResult process(const Frame& frame) {
-    const auto t_start = Clock::now();
-    TrackResult res;
-    ++stats.frames;
-    ++frame_counter;
-    res.T_world_cam = world_pose();
-    const auto reject = [&](std::string note) {
-      res.status = TrackingStatus::kLost;
-      res.note = std::move(note);
-      ++stats.rejected;
-      ++stats.lost;
-      res.timings.total_ms = ms_since(t_start);
-      return res;
-    };
-    if (!started) return reject("pipeline not started");
-    if (frame.intensity.empty() || frame.depth_m.empty()) return reject("empty image");
+  /// Why `frame` cannot be processed at all, or "" when it can.
+  [[nodiscard]] std::string input_problem(const Frame& frame) const {
+    if (!started) return "pipeline not started";
+    if (frame.intensity.empty() || frame.depth_m.empty()) return "empty image";
     if (frame.depth_m.width != frame.intensity.width ||
         frame.depth_m.height != frame.intensity.height) {
-      return reject("depth " + std::to_string(frame.depth_m.width) + "x" +
-                    std::to_string(frame.depth_m.height) + " differs from intensity " +
-                    std::to_string(frame.intensity.width) + "x" +
-                    std::to_string(frame.intensity.height));
+      return "depth " + std::to_string(frame.depth_m.width) + "x" +
+             std::to_string(frame.depth_m.height) + " differs from intensity " +
+             std::to_string(frame.intensity.width) + "x" + std::to_string(frame.intensity.height);
     }
     const int r = config.compute_size_ratio;
     if (frame.width() / r < 16 || frame.height() / r < 16) {
-      return reject("image " + std::to_string(frame.width()) + "x" +
-                    std::to_string(frame.height()) + " too small for compute_size_ratio " +
-                    std::to_string(r));
+      return "image " + std::to_string(frame.width()) + "x" + std::to_string(frame.height()) +
+             " too small for compute_size_ratio " + std::to_string(r);
     }
-    // Tracking rate: frames in between keep the last pose and cost nothing.
-    if (have_map && (frame_counter - 1) % config.tracking_rate != 0) {
-      res.note = "not tracked (tracking_rate " + std::to_string(config.tracking_rate) + ")";
-      res.timings.total_ms = ms_since(t_start);
-      return res;
-    }
+    return {};
+  }
+
+  /// configure_size for `frame`; returns the note for an input resolution that changed under an
+  /// existing map, else "".
+  std::string update_geometry(const Frame& frame) {
     std::string note;
     const int old_w = input_width, old_h = input_height;
     if (configure_size(frame)) {
@@ -207,9 +192,14 @@ struct KinfuPipeline::Impl {
       }
       pending_model_refresh = true;
     }
+    return note;
+  }
 
-    // Preprocess.
+  /// Builds the live pyramid (filtered depth, vertices, normals) from `frame`, timed into `res`;
+  /// returns the reason to reject the frame when too little of its depth is valid, else "".
+  std::string preprocess(const Frame& frame, TrackResult& res) {
     const auto t_pre = Clock::now();
+    const int r = config.compute_size_ratio;
     const int valid = detail::downsample_frame(frame.depth_m, frame.intensity, r,
                                                float(config.depth_cutoff_m), raw_depth,
                                                live[0].intensity);
@@ -217,9 +207,9 @@ struct KinfuPipeline::Impl {
     res.quality.valid_depth_fraction = double(valid) / double(total);
     if (valid < std::max(64, total / 100)) {
       res.timings.preprocess_ms = ms_since(t_pre);
-      return reject("no valid depth (" + std::to_string(valid) + " of " + std::to_string(total) +
-                    " pixels within depth_cutoff " + std::to_string(config.depth_cutoff_m) +
-                    " m); pose kept");
+      return "no valid depth (" + std::to_string(valid) + " of " + std::to_string(total) +
+             " pixels within depth_cutoff " + std::to_string(config.depth_cutoff_m) +
+             " m); pose kept";
     }
     if (config.bilateral_filter) {
       detail::bilateral_filter(raw_depth, live[0].depth_m);
@@ -232,34 +222,31 @@ struct KinfuPipeline::Impl {
       detail::compute_vertex_normal(live[l]);
     }
     res.timings.preprocess_ms = ms_since(t_pre);
+    return {};
+  }
 
-    const auto finish = [&](TrackResult& out) {
-      out.T_world_cam = world_pose();
-      if (!note.empty()) out.note = out.note.empty() ? note : note + "; " + out.note;
-      out.timings.total_ms = ms_since(t_start);
-      if (out.status == TrackingStatus::kLost) ++stats.lost;
-      if (out.status == TrackingStatus::kDegraded) ++stats.degraded;
-      return out;
-    };
+  void timed_integrate(TrackResult& res) {
+    const auto t_int = Clock::now();
+    integrate(T_vol_cam);
+    res.integrated = true;
+    res.timings.integrate_ms = ms_since(t_int);
+  }
 
-    if (!have_map) {
-      const auto t_int = Clock::now();
-      integrate(T_vol_cam);
-      res.integrated = true;
-      res.timings.integrate_ms = ms_since(t_int);
-      const auto t_ray = Clock::now();
-      raycast_model(T_vol_cam);
-      pending_model_refresh = false;
-      res.timings.raycast_ms = ms_since(t_ray);
-      return finish(res);
-    }
-    if (pending_model_refresh || !have_model) {
-      const auto t_ray = Clock::now();
-      raycast_model(T_vol_cam, /*live_is_at_T=*/false);
-      pending_model_refresh = false;
-      res.timings.raycast_ms += ms_since(t_ray);
-    }
+  void timed_raycast(TrackResult& res, bool live_is_at_T = true) {
+    const auto t_ray = Clock::now();
+    raycast_model(T_vol_cam, live_is_at_T);
+    res.timings.raycast_ms += ms_since(t_ray);
+  }
 
+  /// The ICP outcome and the pose change from the last good pose it implies.
+  struct Tracked {
+    detail::TrackOutcome tr;
+    double jump_m, jump_deg;
+  };
+
+  /// Tracks the live pyramid against the model, timed into `res`; records the ICP figures in the
+  /// stats and the quality fields of `res`.
+  Tracked track(TrackResult& res) {
     const auto t_track = Clock::now();
     const detail::TrackOutcome tr =
         detail::track_frame_to_model(live, model, T_vol_model, config, T_vol_cam);
@@ -279,41 +266,47 @@ struct KinfuPipeline::Impl {
     res.quality.model_coverage = tr.measured ? tr.coverage : kUnknown;
     res.quality.pose_change_m = tr.solved ? jump_m : kUnknown;
     res.quality.pose_change_deg = tr.solved ? jump_deg : kUnknown;
-    std::ostringstream why;
-    why.precision(3);
+    return {tr, jump_m, jump_deg};
+  }
+
+  /// Writes to `why` why the tracked pose is refused; writes nothing when it is accepted.
+  void explain_loss(const Tracked& t, std::ostringstream& why) const {
+    const detail::TrackOutcome& tr = t.tr;
     if (!tr.solved) {
       why << "ICP failed (too few correspondences or singular system)";
     } else if (tr.inlier_ratio < config.lost_inlier_ratio) {
       why << "ICP inlier ratio " << tr.inlier_ratio << " < lost_inlier_ratio "
           << config.lost_inlier_ratio;
-    } else if (jump_m > config.max_pose_jump_m || jump_deg > config.max_pose_jump_deg) {
-      why << "pose jump " << jump_m << " m / " << jump_deg << " deg exceeds max_pose_jump "
+    } else if (t.jump_m > config.max_pose_jump_m || t.jump_deg > config.max_pose_jump_deg) {
+      why << "pose jump " << t.jump_m << " m / " << t.jump_deg << " deg exceeds max_pose_jump "
           << config.max_pose_jump_m << " m / " << config.max_pose_jump_deg << " deg";
     }
-    if (!why.str().empty()) {
-      res.status = TrackingStatus::kLost;
-      ++lost_streak;
-      if (lost_streak >= config.lost_frames_before_restart) {
-        // Recovery: a new map at the last good pose, seeded with this frame.
-        const Eigen::Isometry3d T_world_last = world_pose();
-        place_volume(T_world_last);
-        const auto t_int = Clock::now();
-        integrate(T_vol_cam);
-        res.integrated = true;
-        res.timings.integrate_ms = ms_since(t_int);
-        const auto t_ray = Clock::now();
-        raycast_model(T_vol_cam);
-        res.timings.raycast_ms += ms_since(t_ray);
-        res.map_restarted = true;
-        ++stats.map_restarts;
-        why << "; " << lost_streak << " lost frames in a row: map restarted at the last good pose";
-        lost_streak = 0;
-      } else {
-        why << "; pose kept at the last good one";
-      }
-      res.note = why.str();
-      return finish(res);
+  }
+
+  /// A refused pose: the last good one is kept, and after lost_frames_before_restart refusals in a
+  /// row the map restarts there. `why` holds the refusal; the note is completed from it.
+  void on_lost(std::ostringstream& why, TrackResult& res) {
+    res.status = TrackingStatus::kLost;
+    ++lost_streak;
+    if (lost_streak >= config.lost_frames_before_restart) {
+      // Recovery: a new map at the last good pose, seeded with this frame.
+      const Eigen::Isometry3d T_world_last = world_pose();
+      place_volume(T_world_last);
+      timed_integrate(res);
+      timed_raycast(res);
+      res.map_restarted = true;
+      ++stats.map_restarts;
+      why << "; " << lost_streak << " lost frames in a row: map restarted at the last good pose";
+      lost_streak = 0;
+    } else {
+      why << "; pose kept at the last good one";
     }
+    res.note = why.str();
+  }
+
+  /// An accepted pose becomes the last good one; it is fused every integration_rate-th tracked
+  /// frame, the volume follows the camera, and the model is predicted for the next frame.
+  void on_tracked(const detail::TrackOutcome& tr, TrackResult& res) {
     lost_streak = 0;
     T_vol_cam = tr.T_vol_cam;
     if (tr.inlier_ratio < config.degraded_inlier_ratio) {
@@ -326,22 +319,70 @@ struct KinfuPipeline::Impl {
       res.note = d.str();
     }
     const bool fuse = (tracked_counter % config.integration_rate) == 0;
-    if (fuse) {
-      const auto t_int = Clock::now();
-      integrate(T_vol_cam);
-      res.integrated = true;
-      res.timings.integrate_ms = ms_since(t_int);
-    }
+    if (fuse) timed_integrate(res);
     const bool shifted = config.volume_shift && follow_camera();
     // Predict the model for the next frame: after fusion or a shift, or when the view moved
     // noticeably.
     const Eigen::Isometry3f since_model = T_vol_model.inverse() * T_vol_cam;
     if (fuse || shifted || since_model.translation().norm() > 0.02 ||
         rotation_angle_deg(since_model.linear()) > 2.0) {
-      const auto t_ray = Clock::now();
-      raycast_model(T_vol_cam);
-      res.timings.raycast_ms += ms_since(t_ray);
+      timed_raycast(res);
     }
+  }
+
+  TrackResult process(const Frame& frame) {
+    const auto t_start = Clock::now();
+    TrackResult res;
+    ++stats.frames;
+    ++frame_counter;
+    res.T_world_cam = world_pose();
+    const auto reject = [&](std::string note) {
+      res.status = TrackingStatus::kLost;
+      res.note = std::move(note);
+      ++stats.rejected;
+      ++stats.lost;
+      res.timings.total_ms = ms_since(t_start);
+      return res;
+    };
+    if (std::string bad = input_problem(frame); !bad.empty()) return reject(std::move(bad));
+    // Tracking rate: frames in between keep the last pose and cost nothing.
+    if (have_map && (frame_counter - 1) % config.tracking_rate != 0) {
+      res.note = "not tracked (tracking_rate " + std::to_string(config.tracking_rate) + ")";
+      res.timings.total_ms = ms_since(t_start);
+      return res;
+    }
+    const std::string note = update_geometry(frame);
+    if (std::string bad = preprocess(frame, res); !bad.empty()) return reject(std::move(bad));
+
+    const auto finish = [&](TrackResult& out) {
+      out.T_world_cam = world_pose();
+      if (!note.empty()) out.note = out.note.empty() ? note : note + "; " + out.note;
+      out.timings.total_ms = ms_since(t_start);
+      if (out.status == TrackingStatus::kLost) ++stats.lost;
+      if (out.status == TrackingStatus::kDegraded) ++stats.degraded;
+      return out;
+    };
+
+    if (!have_map) {
+      timed_integrate(res);
+      timed_raycast(res);
+      pending_model_refresh = false;
+      return finish(res);
+    }
+    if (pending_model_refresh || !have_model) {
+      timed_raycast(res, /*live_is_at_T=*/false);
+      pending_model_refresh = false;
+    }
+
+    const Tracked tracked = track(res);
+    std::ostringstream why;
+    why.precision(3);
+    explain_loss(tracked, why);
+    if (!why.str().empty()) {
+      on_lost(why, res);
+      return finish(res);
+    }
+    on_tracked(tracked.tr, res);
     return finish(res);
   }
 
@@ -427,10 +468,7 @@ double KinfuPipeline::render(const Eigen::Isometry3d& T_world_cam, const Intrins
   const int w = intensity.width > 0 ? intensity.width : depth_m.width;
   const int h = intensity.width > 0 ? intensity.height : depth_m.height;
   if (w <= 0 || h <= 0) return 0.0;
-  intensity.resize(w, h);
-  depth_m.resize(w, h);
-  std::fill(intensity.pixels.begin(), intensity.pixels.end(), std::uint8_t{0});
-  std::fill(depth_m.pixels.begin(), depth_m.pixels.end(), 0.0f);
+  detail::clear_images(w, h, intensity, depth_m);
   if (!s.started || !s.have_map) return 0.0;
   const Eigen::Isometry3f T = (s.T_world_vol.inverse() * T_world_cam).cast<float>();
   const Camera cam{float(intrinsics.fx), float(intrinsics.fy), float(intrinsics.cx),
@@ -439,40 +477,13 @@ double KinfuPipeline::render(const Eigen::Isometry3d& T_world_cam, const Intrins
     s.volume.raycast(cam, T, s.mu(), kRaycastNear_m, float(s.config.depth_cutoff_m) + s.mu(),
                      s.render_view);
   });
-  std::size_t valid = 0;
-  for (std::size_t i = 0; i < s.render_view.depth_m.size(); ++i) {
-    const float d = s.render_view.depth_m[i];
-    if (!(d > 0.0f)) continue;
-    depth_m.pixels[i] = d;
-    intensity.pixels[i] =
-        std::uint8_t(std::lround(std::clamp(s.render_view.intensity[i], 0.0f, 255.0f)));
-    ++valid;
-  }
+  const std::size_t valid = detail::copy_view(s.render_view, intensity, depth_m);
   return double(valid) / double(std::size_t(w) * std::size_t(h));
 }
 
 void KinfuPipeline::export_map(const std::string& ply_path) const {
   const Impl& s = *impl_;
-  std::vector<Eigen::Vector3f> points, normals;
-  std::vector<std::uint8_t> grey;
-  if (s.started) s.volume.extract_surface(points, grey, normals);
-  std::ofstream out(ply_path, std::ios::binary);
-  if (!out) throw std::runtime_error("export_map: cannot open '" + ply_path + "' for writing");
-  out << "ply\nformat binary_little_endian 1.0\ncomment slamadapt kinfu TSDF zero crossings\n"
-      << "element vertex " << points.size() << "\n"
-      << "property float x\nproperty float y\nproperty float z\n"
-      << "property float nx\nproperty float ny\nproperty float nz\n"
-      << "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n";
-  const Eigen::Isometry3f T = s.T_world_vol.cast<float>();
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3f p = T * points[i];
-    const Eigen::Vector3f n = T.linear() * normals[i];
-    const float xyz[6] = {p.x(), p.y(), p.z(), n.x(), n.y(), n.z()};
-    out.write(reinterpret_cast<const char*>(xyz), sizeof(xyz));
-    const std::uint8_t rgb[3] = {grey[i], grey[i], grey[i]};
-    out.write(reinterpret_cast<const char*>(rgb), sizeof(rgb));
-  }
-  if (!out) throw std::runtime_error("export_map: write to '" + ply_path + "' failed");
+  detail::write_map_ply(ply_path, s.started ? &s.volume : nullptr, s.T_world_vol);
 }
 
 KinfuStats KinfuPipeline::stats() const {

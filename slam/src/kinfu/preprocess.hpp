@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "tsdf_volume.hpp"
 
 namespace slamadapt::slam::detail {

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::slam::detail {
 

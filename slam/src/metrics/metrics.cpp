@@ -1,7 +1,6 @@
-// ATE, RPE and association as TUM's associate.py / evaluate_ate.py / evaluate_rpe.py compute them.
-// Where those scripts have a quirk that changes results (dictionary semantics for duplicate
-// stamps, the binary search of find_closest_index, the "j is the last pose" exclusion), it is
-// reproduced on purpose: the point is to give the same figures as the tools everyone cites.
+// ATE, RPE and association as TUM's associate.py / evaluate_ate.py / evaluate_rpe.py compute them,
+// their quirks reproduced on purpose (dict semantics for duplicate stamps, find_closest_index's
+// binary search, the "j is the last pose" exclusion): the same figures as the tools everyone cites.
 #include "slamadapt/slam/metrics.hpp"
 
 #include <Eigen/Geometry>
@@ -80,6 +79,38 @@ std::int64_t proc_status_kib(const char* key) {
     }
   }
   return 0;
+}
+
+/// The overlap check of evaluate_trajectory: estimate stamps that map to distinct estimate stamps
+/// through the ground truth and back. Throws MetricsError when fewer than 2 do.
+void check_rpe_overlap(const std::vector<double>& stamps_gt, const std::vector<double>& stamps_est,
+                       double offset_s) {
+  std::vector<std::size_t> returned;
+  for (const double t_est : stamps_est) {
+    const double t_gt = stamps_gt[find_closest_index(stamps_gt, t_est + offset_s)];
+    returned.push_back(find_closest_index(stamps_est, t_gt - offset_s));
+  }
+  std::sort(returned.begin(), returned.end());
+  if (std::unique(returned.begin(), returned.end()) - returned.begin() < 2) {
+    throw MetricsError(
+        "RPE: the timestamps of the two trajectories barely overlap (fewer than 2 estimate "
+        "poses have a distinct nearest ground-truth pose); are these the right files?");
+  }
+}
+
+/// --fixed_delta --delta_unit f over n estimate poses: index_est = 0..n-1, j = closest index to
+/// i + delta, pairs whose j is the last pose are dropped (as TUM does, which also drops
+/// (n-2, n-1) for delta 1).
+std::vector<std::pair<std::size_t, std::size_t>> fixed_delta_pairs(std::size_t n,
+                                                                   int delta_frames) {
+  std::vector<double> index_est(n);
+  std::iota(index_est.begin(), index_est.end(), 0.0);
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = find_closest_index(index_est, index_est[i] + delta_frames);
+    if (j != n - 1) pairs.emplace_back(i, j);
+  }
+  return pairs;
 }
 
 }  // namespace
@@ -230,32 +261,8 @@ RpeResult compute_rpe(const Trajectory& gt, const Trajectory& est, const RpeOpti
   for (const auto& e : gt_entries) stamps_gt.push_back(e.first);
   for (const auto& e : est_entries) stamps_est.push_back(e.first);
 
-  // The overlap check of evaluate_trajectory: estimate stamps that map to distinct estimate stamps
-  // through the ground truth and back.
-  {
-    std::vector<std::size_t> returned;
-    for (const double t_est : stamps_est) {
-      const double t_gt = stamps_gt[find_closest_index(stamps_gt, t_est + options.offset_s)];
-      returned.push_back(find_closest_index(stamps_est, t_gt - options.offset_s));
-    }
-    std::sort(returned.begin(), returned.end());
-    if (std::unique(returned.begin(), returned.end()) - returned.begin() < 2) {
-      throw MetricsError(
-          "RPE: the timestamps of the two trajectories barely overlap (fewer than 2 estimate "
-          "poses have a distinct nearest ground-truth pose); are these the right files?");
-    }
-  }
-
-  // --fixed_delta --delta_unit f: index_est = 0..n-1, j = closest index to i + delta, pairs whose
-  // j is the last pose are dropped (as TUM does, which also drops (n-2, n-1) for delta 1).
-  const std::size_t n = stamps_est.size();
-  std::vector<double> index_est(n);
-  std::iota(index_est.begin(), index_est.end(), 0.0);
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t j = find_closest_index(index_est, index_est[i] + options.delta_frames);
-    if (j != n - 1) pairs.emplace_back(i, j);
-  }
+  check_rpe_overlap(stamps_gt, stamps_est, options.offset_s);
+  const auto pairs = fixed_delta_pairs(stamps_est.size(), options.delta_frames);
 
   std::vector<double> gt_intervals;
   for (std::size_t k = 1; k < stamps_gt.size(); ++k) {

@@ -163,3 +163,17 @@ TEST(ResolveRun, SimBatteryIsTheEnergyModel) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CameraMismatch, SizeExactIntrinsicsWithinTwoPercent) {
+  const slamadapt::profiles::CameraInfo file{640, 480, 525, 525, 319.5, 239.5};
+  EXPECT_EQ(slamadapt::profiles::camera_mismatch(file, file, "f.yaml"), "");
+  EXPECT_EQ(slamadapt::profiles::camera_mismatch(file, {640, 480, 530, 520, 322, 242}, "f.yaml"), "");
+  EXPECT_NE(slamadapt::profiles::camera_mismatch(file, {640, 480, 585, 585, 320, 240}, "f.yaml"), "");
+  EXPECT_NE(slamadapt::profiles::camera_mismatch(file, {640, 360, 525, 525, 319.5, 179.5}, "f.yaml"), "");
+  EXPECT_NE(slamadapt::profiles::camera_mismatch({}, file, "f.yaml").find("does not say"),
+            std::string::npos);
+}
+
+}  // namespace

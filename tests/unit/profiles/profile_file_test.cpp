@@ -606,3 +606,41 @@ TEST(ProfileLoader, APlaylistMatchesAsItsFirstPart) {
 
 }  // namespace
 }  // namespace slamadapt::profiles
+
+namespace slamadapt::profiles {
+namespace {
+
+std::string with_camera(const std::string& camera_line) {
+  std::string text = kValid;
+  text.replace(text.find("divergence:"), 0, camera_line + "\n");
+  return text;
+}
+
+TEST(ProfileFileCamera, TheCameraSectionRoundTrips) {
+  const LoadResult r = parse_profile_text(
+      with_camera("camera: {width: 640, height: 480, fx: 525, fy: 524.5, cx: 319.5, cy: 239.5}"),
+      "cam.yaml", nullptr);
+  ASSERT_TRUE(r.ok()) << r.report();
+  const CameraInfo expected{640, 480, 525, 524.5, 319.5, 239.5};
+  EXPECT_EQ(r.file->camera, expected);
+  const LoadResult back = parse_profile_text(write_profile_text(*r.file), "back.yaml", nullptr);
+  ASSERT_TRUE(back.ok()) << back.report();
+  EXPECT_EQ(back.file->camera, expected);
+}
+
+TEST(ProfileFileCamera, ABadCameraIsRefusedNamingTheKey) {
+  const LoadResult missing = parse_profile_text(
+      with_camera("camera: {width: 640, height: 480, fx: 525, fy: 525, cx: 319.5}"), "c.yaml", nullptr);
+  EXPECT_NE(find_diag(missing, "camera"), nullptr) << missing.report();
+  const LoadResult zero = parse_profile_text(
+      with_camera("camera: {width: 0, height: 480, fx: 525, fy: 525, cx: 319.5, cy: 239.5}"), "c.yaml",
+      nullptr);
+  EXPECT_NE(find_diag(zero, "camera.width"), nullptr) << zero.report();
+  const LoadResult half = parse_profile_text(
+      with_camera("camera: {width: 640.5, height: 480, fx: 525, fy: 525, cx: 319.5, cy: 239.5}"),
+      "c.yaml", nullptr);
+  EXPECT_NE(find_diag(half, "camera.width", "whole number"), nullptr) << half.report();
+}
+
+}  // namespace
+}  // namespace slamadapt::profiles

@@ -7,7 +7,9 @@
 // The per-frame energy comes from the active profile: its measured energy per frame when known,
 // else its time per frame times `processing_power_w` (frame_energy_j()). Time is the caller's clock
 // (a stream's timestamps in a replay, wall time live); it never runs backwards here (an earlier time
-// is ignored). No I/O: the readers of real batteries live in runtime (battery_reader.hpp).
+// is ignored). No I/O: the readers of real batteries live in runtime (battery_reader.hpp). Not
+// synchronised: one thread (in the runtime, the gate thread, through its battery reader). Model and
+// readers: docs/policies.md, "Battery".
 #pragma once
 
 #include <optional>

@@ -1,24 +1,15 @@
 // The divergence statistic: what the profile switcher compares with a profile's MS bound at run
-// time, and what the DSE measures the bounds in (DESIGN.md "Profile switching"). One definition,
-// used by both, so that a bound and the value it is compared with are the same quantity.
-//
-// Three things make the quantity, and a profile file records all three (profile-format.md):
-//   - the measure: which divergence (intensity_kl, emd, ... for M_I; depth_kl for M_D);
-//   - the stride: which frame a kept frame is compared with (DivergenceStride): the previous kept
-//     frame (kKept, the runtime's default: the change SLAM sees between two frames it gets) or the
-//     previous input frame (kConsecutive);
-//   - the statistic (StatisticSpec): over the stream of those per-kept-frame values,
-//       kRaw             s_n = d_n (each kept frame's own value);
-//       kWindowQuantile  s_n = the nearest-rank `quantile` of the last `window_frames` values
-//                        d_{n-W+1} .. d_n (the ceil(q * m)-th smallest of the m non-NaN ones;
-//                        NaN when all are NaN; fewer than W at the start).
-// RunningStatistic computes s_n one value at a time, with a fixed ring buffer: push() neither
-// allocates nor throws, so it runs on the frame path.
-//
-// The DSE uses the same class over each sample's kept frames, continuously from the first (as the
-// switcher sees them), and takes per short window of the stream the largest s_n reached inside it;
-// a profile's bound is a quantile of that over the windows where it tracked
-// (runtime/lab/dse_runner.hpp).
+// time, and what the DSE measures the bounds in. One definition for both, so that a bound and the
+// value compared with it are the same quantity. A profile file records its three parts: the
+// measure (intensity_kl, emd, ... for M_I; depth_kl for M_D), the stride (DivergenceStride) and
+// the statistic (StatisticSpec) over the per-kept-frame values d_n:
+//   kRaw             s_n = d_n;
+//   kWindowQuantile  s_n = the nearest-rank `quantile` of the last `window_frames` values (the
+//                    ceil(q * m)-th smallest of the m non-NaN ones; NaN when all are NaN; fewer
+//                    than W at the start).
+// s_n is in the measure's units. RunningStatistic uses a fixed ring buffer: push() neither
+// allocates nor throws (frame path); one instance per series, one thread. Method: docs/policies.md,
+// "Which divergence statistic drives it"; bounds: docs/dse.md, "Bounds from windows".
 #pragma once
 
 #include <array>
@@ -56,8 +47,7 @@ inline constexpr int kMaxStatisticWindow = 64;
 
 struct StatisticSpec {
   /// Default: the second largest of the last 5 kept frames (nearest-rank 0.75 quantile of 5), so a
-  /// single auto-exposure spike (DESIGN.md "The max is fragile") does not count, two within five
-  /// kept frames do.
+  /// single auto-exposure spike does not count, two within five kept frames do.
   DivergenceStatistic statistic = DivergenceStatistic::kWindowQuantile;
   int window_frames = 5;   ///< 1..kMaxStatisticWindow (kWindowQuantile)
   double quantile = 0.75;  ///< in (0, 1]; nearest rank (kWindowQuantile)

@@ -1,29 +1,15 @@
-// Frame gate: decides, per received frame, whether it is passed to SLAM (DESIGN.md "Frame gate").
-//
-// A frame is kept when it is the first one (or the first after reset() / a clock jump backwards),
-// when delta_I >= tau_I or delta_D >= tau_D, or when more than `max_gap_s` passed since the last kept
-// frame. The thresholds come from a threshold law of the battery's state of charge b and the SLAM
-// side's backlog q (queue fill fraction), and are capped at kappa * the active profile's MS bound so
-// that gating never pushes the stream past what the profile was validated for:
+// Frame gate: decides, per received frame, whether it is passed to SLAM. Kept: the first frame
+// (also after reset() or a clock jump backwards), every frame while paused (the DDS pause
+// command), delta_I >= tau_I or delta_D >= tau_D, or more than max_gap_s since the last kept frame:
 //
 //   pressure  p = clamp(law(b) + backlog_weight * q, 0, 1)       law(b) = (1 - b)^gamma by default
 //   tau_X     = min(tau_min_X + (tau_max_X - tau_min_X) * p,  kappa * M_X)      X in {I, D}
 //
-// so tau is non-increasing in b, non-decreasing in q, and never above kappa * M_X (the cap wins over
-// tau_min too). While paused (the DDS pause command), every frame is kept.
-//
-// The budget mode (GateMode::kBudget) holds a stated keep fraction instead of fixed thresholds: the
-// caller gives one motion measure per frame against the last kept frame (GateInput::measure, any
-// units), and a KeepBudget (keep_budget.hpp) moves its tau online so that the kept fraction holds
-// the budget that the battery and the backlog scale; a TrackingGuard (tracking_guard.hpp) fed with
-// SLAM's tracking quality (report_tracking) keeps the next frames, or lowers tau, when tracking
-// degrades. The kappa cap does not apply there (the measure is not in the bound's units).
-//
-// Besides these, the gate has the modes that it is compared with: keep every frame, and keep one
-// frame in K of the stream (the naive throttle, at a phase). Thresholds of the divergence rule are
-// computed in every mode, so logs show what the divergence gate would have used.
-//
+// b: battery state of charge, q: SLAM queue fill fraction, M_X: the active profile's MS bound. So
+// tau is non-increasing in b, non-decreasing in q, never above kappa * M_X (the cap wins over
+// tau_min too). Other modes (GateMode): a keep budget on a motion measure, every frame, 1 in K.
 // Pure logic: no I/O, no threads, no allocation in decide(). One gate per stream, one thread.
+// Method and defaults: docs/policies.md, "Frame gate".
 #pragma once
 
 #include <cstdint>
@@ -42,7 +28,7 @@ namespace slamadapt::policies {
 /// How the battery's state of charge b in [0, 1] maps to the gate's pressure in [0, 1]
 /// (0 = thresholds at tau_min, 1 = at tau_max).
 enum class ThresholdLaw {
-  kPower,     ///< (1 - b)^gamma   (default; gamma > 1 keeps tau near tau_min until the battery is low)
+  kPower,     ///< (1 - b)^gamma (default; gamma > 1: tau near tau_min until the battery is low)
   kLinear,    ///< 1 - b
   kConstant,  ///< 0: the battery is ignored (only the backlog raises tau)
   kCustom,    ///< GateOptions::custom_law(b), clamped to [0, 1]
@@ -57,7 +43,7 @@ enum class GateMode {
   kDivergence,  ///< the rule at the top of this file (default)
   kEveryFrame,  ///< every frame is kept
   kFixedRate,   ///< frames P, P + K, P + 2K, ... are kept (K = keep_every, P = keep_phase)
-  kBudget,      ///< GateInput::measure against a tau that holds the keep budget (see above)
+  kBudget,      ///< GateInput::measure against KeepBudget's tau (keep_budget.hpp); no kappa cap
 };
 
 /// Stable lower-case name ("divergence", "every", "fixed", "budget").
@@ -72,15 +58,14 @@ struct GateOptions {
   int keep_phase = 0;
   /// kBudget: the budget and its controller.
   KeepBudgetOptions budget;
-  /// kBudget: SLAM's tracking quality steers the gate (off: report_tracking is ignored). Off by
-  /// default, by measurement: with the built-in SLAM on TUM fr1_rpy it forced 20-60 % of the kept
-  /// frames and the kept count ended up to 48 % over the budget (docs/results-gate.md).
+  /// kBudget: SLAM's tracking quality steers the gate through a TrackingGuard (off:
+  /// report_tracking is ignored). Off by default: measured, it pushed the kept count well over the
+  /// budget (docs/results-gate.md).
   bool tracking_guard = false;
   TrackingGuardOptions guard;
 
-  /// Threshold range for intensity divergence (nats). Defaults sized from TUM fr1_rpy raw KL
-  /// (median ~0.012, p95 ~0.14 between consecutive frames): at full charge a frame with ~ the median
-  /// change since the last kept frame is dropped, a clearly new one is kept.
+  /// Threshold range for intensity divergence (nats), 0 <= tau_min <= tau_max. Defaults sized from
+  /// the consecutive-frame KL of TUM fr1_rpy (docs/policies.md, "Threshold law").
   double tau_min_intensity = 0.02;
   double tau_max_intensity = 0.2;
   /// Threshold range for depth divergence (nats).
@@ -144,18 +129,18 @@ struct GateInput {
 struct GateDecision {
   bool keep = false;
   GateReason reason = GateReason::kBelowThreshold;
-  Thresholds thresholds;          ///< tau used for this frame (after the cap)
+  Thresholds thresholds;          ///< tau used for this frame (after the cap); set in every mode
   Thresholds uncapped;            ///< tau from the law before the kappa cap
   bool capped_intensity = false;  ///< tau_I was lowered by the kappa cap
   bool capped_depth = false;      ///< tau_D was lowered by the kappa cap
   double pressure = 0.0;          ///< p in [0, 1] of the law (battery + backlog)
-  double gap_s = 0.0;
+  double gap_s = 0.0;             ///< time since the last kept frame, seconds (0 for a first frame)
   /// kBudget: the tau the measure was compared with (NaN before it is known) and the keep
   /// fraction the budget held for this frame.
   double budget_tau = std::numeric_limits<double>::quiet_NaN();
   double budget_keep_fraction = std::numeric_limits<double>::quiet_NaN();
   /// kBudget: what was compared with budget_tau (BudgetDecision::level: the measure, or the path).
-  double budget_level = std::numeric_limits<double>::quiet_NaN();             ///< time since the last kept frame (0 for a first frame)
+  double budget_level = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Thresholds for state of charge b, backlog q and active bound, by the law above. Pure function;
@@ -182,7 +167,7 @@ class FrameGate {
     budget_.reset();
   }
 
-  /// kBudget: SLAM's tracking quality of a processed frame (NaN fields: not measured). Never throws.
+  /// kBudget: SLAM's tracking quality of a processed frame (NaN fields: not measured). No throw.
   void report_tracking(const TrackingQuality& quality) {
     if (options_.tracking_guard) guard_.report(quality);
   }

@@ -1,44 +1,15 @@
-// Active-SLAM motion planner: Algorithm 1 of Saeedi et al. (ICRA 2017).
-//
-// The neighbourhood of the current camera pose is cut into 7 translations (none, up, down, left,
-// right, forward, backward) x 7 rotations (none, roll +/-, pitch +/-, yaw +/-), all in the camera's
-// local frame (x right, y down, z forward): 49 candidate motions. For each candidate the caller
-// predicts what the camera would see there (rendering the SLAM map at the candidate pose; the
-// planner never renders) and measures the divergence of that prediction against its reference,
-// delta_I and delta_D. The planner picks
-//
-//     argmin_c  |delta_I(c) - rho_I M_I| + lambda |delta_D(c) - rho_D M_D|  (+ goal term, below)
-//
-// i.e. the motion whose new information is closest to a chosen fraction rho of the MS bound
-// (M_I, M_D): fast enough to explore, never so fast that tracking fails. With
-// PlanCost::kFlow the new information is measured by the motion-aware measure instead: the
-// expected optical flow F(c) of the candidate motion over the current view (camera pixels), and
-//
-//     argmin_c  |F(c) - rho_F M_F|  (+ goal term)
-//
-// where M_F is the flow the SLAM pipeline tracks (docs/active-slam.md measures it for kinfu).
-//
-// Candidate rules (each candidate ends in exactly one CandidateState):
-//  - kMasked: its translation or rotation is switched off (allowed_translations/rotations; the
-//    fixed-translation mode switches off every translation but "none").
-//  - kOutsideBox: the candidate position leaves `allowed_box_world` (the keep-out constraint of the
-//    paper's note on global planning: the camera stays inside a workspace box).
-//  - kPredictionFailed: the prediction reported ok == false (e.g. a divergence status not ok), a
-//    non-finite value, or (kFlow) no valid flow.
-//  - kLowValid: the prediction's valid fraction (pixels the map could predict) is below
-//    `min_valid_fraction`: the map knows too little there for the divergence to mean anything.
-//  - kEligible / kChosen: everything else competes on the cost.
-// If no candidate is eligible, the fallback rule decides (FallbackRule): by default the candidate
-// with the largest valid fraction among those neither masked, outside the box nor failed (the
-// motion that stays nearest to the known map); kStayStill picks "none/none" when it is not masked
-// or outside the box. If even that leaves nothing, the result has `index == -1` (no motion).
-// Depth term when a prediction has no valid depth divergence (too few normals): delta_D counts as
-// 0, so the term is lambda * rho_D * M_D (no evidence, no reward).
-// Goal term (optional): cost += goal_weight * (1 - cos(angle between the candidate's world-frame
-// displacement and goal_direction_world)); a candidate without translation gets goal_weight * 1.
-// Ties: the lowest candidate index wins (index 0 is none/none).
-//
-// Pure logic: no I/O, no threads, no allocation in plan() (fixed arrays). One planner per camera.
+// Active-SLAM motion planner: Algorithm 1 of Saeedi et al. (ICRA 2017). Of 49 candidate motions
+// (7 translations x 7 rotations in the camera's local frame: x right, y down, z forward) it picks
+// the one whose predicted new information is closest to a fraction rho of the MS bound:
+//   PlanCost::kHistogramKl  argmin_c |delta_I(c) - rho_I M_I| + lambda |delta_D(c) - rho_D M_D|
+//   PlanCost::kFlow         argmin_c |F(c) - rho_F M_F|   (F: expected optical flow, camera px)
+// plus an optional goal term goal_weight * (1 - cos(displacement, goal_direction_world)); a
+// candidate without translation gets goal_weight. The caller predicts each candidate's view (the
+// planner never renders). Each candidate ends in one CandidateState; with none eligible the
+// FallbackRule decides, and index == -1 when even that leaves nothing. A prediction without valid
+// depth counts as delta_D = 0. Ties: the lowest index. Pure logic: no I/O, no threads, no
+// allocation in plan(). One planner per camera. Method and defaults: docs/active-slam.md, "The
+// planner".
 #pragma once
 
 #include <Eigen/Geometry>
@@ -115,12 +86,12 @@ struct CandidatePrediction {
 };
 
 enum class CandidateState : std::uint8_t {
-  kEligible,
-  kChosen,
-  kMasked,
-  kOutsideBox,
-  kPredictionFailed,
-  kLowValid,
+  kEligible,          ///< competed on the cost
+  kChosen,            ///< competed and won (or chosen by the fallback rule)
+  kMasked,            ///< its translation or rotation is switched off (allowed_*)
+  kOutsideBox,        ///< its position leaves allowed_box_world
+  kPredictionFailed,  ///< ok == false, a non-finite value, or (kFlow) no valid flow
+  kLowValid,          ///< valid_fraction < min_valid_fraction: the map knows too little there
 };
 [[nodiscard]] std::string_view to_string(CandidateState s);
 
@@ -150,8 +121,7 @@ struct PlannerOptions {
   double lambda = 1.0;    ///< weight of the depth term; >= 0
   double rho_flow = 0.5;  ///< target fraction of M_F (kFlow); >= 0
   /// M_F (camera pixels, kFlow): the expected flow per frame that the SLAM pipeline tracks; > 0.
-  /// Default: kinfu at 160x120 lost no frame after a true motion of under 6 px of flow in 20
-  /// random-walk runs, and 7 % of the frames above it (docs/active-slam.md).
+  /// Default: measured for kinfu at 160x120 in the synthetic scene (docs/active-slam.md).
   double ms_flow_px = 6.0;
   /// Candidates whose prediction covers less than this fraction of the image are kLowValid.
   double min_valid_fraction = 0.5;

@@ -1,24 +1,14 @@
-// Profile switcher: picks, per kept frame, which Pareto profile the SLAM pipeline should run
-// (DESIGN.md "Profile switching").
-//
-// Profiles are points of a Pareto front with the MS bound (M_I, M_D) they were validated at and
-// their measured metrics. Eligible profiles meet the application's targets (ATE <= max_ate_m, time
-// per frame <= frame_budget_ms). For every kept frame the switcher updates a divergence statistic s
-// (per component: the raw value, or a quantile over the last few kept frames, see
-// DivergenceStatistic) and then:
-//   - s outside the active bound (s_I > M_I or s_D > M_D): switch to the cheapest eligible profile
-//     whose bound covers s ("bound_exceeded"); if none covers it, to the most robust eligible one and
-//     report "out of envelope";
-//   - s inside the active bound: a cheaper eligible profile p whose bound, shrunk by down_margin,
-//     has covered s without a break for down_dwell_s becomes active ("calm"; the cheapest such p);
-//   - never two switches within min_dwell_s (the switch waits; held_by_dwell says so).
-// Commands: force(p) switches at once and freezes automatic switching until release(); changing the
-// targets re-evaluates eligibility at once. Every switch is a SwitchEvent with its reason and the
-// numbers behind it; whether it is free or costs a re-initialisation comes from per-pair costs given
-// as data (what the pipeline's ParamDescription::apply says for the parameters that differ).
-//
-// Pure logic, one thread: commands from another thread (DDS) must be handed to the thread that owns
-// the switcher. update() does not allocate and does not throw.
+// Profile switcher: picks, per kept frame, which Pareto profile the SLAM pipeline runs. Eligible
+// profiles meet the targets (ate_m <= max_ate_m, time_per_frame_ms <= frame_budget_ms). With s the
+// divergence statistic (divergence_statistic.hpp): s outside the active MS bound switches to the
+// cheapest eligible profile whose bound covers s (none: the most robust one, "out of envelope");
+// s well inside a cheaper profile's bound (shrunk by down_margin) for down_dwell_s switches down;
+// never two switches within min_dwell_s (held_by_dwell). force() switches at once and freezes
+// switching until release(); set_targets() re-evaluates eligibility at once. Every switch is a
+// SwitchEvent with its reason, numbers and cost (per-pair costs, given as data).
+// Pure logic: update() neither allocates nor throws. One thread: commands from another thread
+// (DDS) must be handed to the thread that owns the switcher. Method: docs/policies.md, "Profile
+// switcher".
 #pragma once
 
 #include <array>
@@ -84,8 +74,8 @@ inline constexpr const char* kCostMetricNames = "time or energy";
 struct SwitcherOptions {
   /// The statistic s compared with the bounds (divergence_statistic.hpp, the definition the DSE
   /// measures bounds in). Default: the second largest of the last 5 kept frames (nearest-rank 0.75
-  /// quantile of 5), so a single auto-exposure spike (DESIGN.md "The max is fragile") does not
-  /// switch, two within five kept frames do. kRaw reacts to every single frame.
+  /// quantile of 5), so a single auto-exposure spike does not switch, two within five kept frames
+  /// do (docs/policies.md, "Which divergence statistic drives it"). kRaw reacts to every frame.
   DivergenceStatistic statistic = DivergenceStatistic::kWindowQuantile;
   int window_frames = 5;   ///< 1..64
   double quantile = 0.75;  ///< in (0, 1]; nearest rank: the ceil(q * n)-th smallest of n values
@@ -205,6 +195,19 @@ class ProfileSwitcher {
   void recompute_eligibility();
   SwitchEvent make_event(double t_s, SwitchReason reason, std::size_t to) const;
   void apply_switch(SwitchEvent& event, double t_s);
+  /// update(): starts the clock on the first call; time running backwards restarts the dwells.
+  void restart_clocks(double t_s);
+  /// update(): enters or leaves the envelope (switching to the most robust); true when it switched.
+  bool update_envelope(double t_s, bool now_out, bool dwell_ok, SwitchDecision& out);
+  /// update(), s outside the active bound: to `covering` (none: most robust) unless dwell holds.
+  void climb(double t_s,
+             const std::optional<std::size_t>& covering,
+             bool dwell_ok,
+             SwitchDecision& out);
+  /// update(), s inside the active bound: switches down to calm_target() unless dwell holds.
+  void step_down(double t_s, bool dwell_ok, SwitchDecision& out);
+  /// Updates calm_since_s_; the cheapest profile calm for its down dwell, if any.
+  [[nodiscard]] std::optional<std::size_t> calm_target(double t_s);
 
   std::vector<ProfilePoint> profiles_;
   ApplicationTargets targets_;

@@ -1,43 +1,15 @@
-// Tracking guard: closes the loop from SLAM's tracking quality back into the frame gate
-// (DESIGN.md "Frame gate": a closed loop from SLAM's tracking quality, inlier ratio, residual,
-// lost).
-//
-// The SLAM side reports, per processed frame, {inlier_fraction, residual_m, lost}; the gate asks,
-// per received frame, for advice {force_keep, tau_scale, reason}. A report is
-//
-//   hard trouble  when  lost,  or inlier_fraction < min_inlier_fraction,
-//                       or residual_m > max_residual_m;
-//   an early warning when inlier_fraction < (1 - inlier_drop_fraction) * mean,
-//                       mean = running mean of the inlier fraction (exponential, over the last
-//                       ~mean_reports non-lost reports; armed after min_reports_for_drop of them).
-//
-// Hard trouble keeps the next hold_frames received frames whatever tau (force_keep): a tracker
-// that is already failing says that the gap between kept frames was too large for it, only denser
-// frames help it relocalise, and a motion measure cannot say so (the scene may look calm while ICP
-// fails). An early warning lowers tau by soft_tau_scale for the next soft_hold_frames frames: the
-// tracker still works, so the gate stays motion-aware and keeps more only where the measure moves
-// (densifying in proportion rather than all at once). Each bad report re-arms its hold (not
-// cumulative); force wins over the scale, and a report that is both (a fall to below
-// min_inlier_fraction) arms both, so the forced frames taper into lowered-tau ones; a good report
-// does not cut a hold short, so returning to normal takes hold_frames after the last bad report
-// (hysteresis against one lucky frame). The mean is updated after each test with every finite
-// inlier fraction of a non-lost report, so a fall is judged against the level before it and a
-// lasting new level becomes the mean within ~mean_reports.
-//
-// Duty limit: after max_hold_frames guarded frames in a row the guard stays silent
-// (reason kBackoff) for backoff_frames frames, so a pipeline that stays degraded gets at most
-// max_hold_frames / (max_hold_frames + backoff_frames) of the frames from the guard and the rest
-// from the budget (KeepBudget does not charge guarded frames to the budget).
-//
-// "Not measured": NaN (and out-of-range values: inlier fraction outside [0, 1], negative residual)
-// take no part in any rule; a pipeline that reports only NaN and lost = false, or reports nothing,
-// makes the guard a no-op (advice {false, 1, kNone} on every frame).
-//
-// Latency: a report arrives after SLAM processed a kept frame, so the advice acts on the frames
-// received after it; the holds count received frames (advise() calls).
-//
-// Pure logic: no I/O, no threads; report() and advise() neither allocate nor throw. One thread: a
-// report from the SLAM thread must be handed to the thread that owns the guard and the gate.
+// Tracking guard: closes the loop from SLAM's tracking quality back into the frame gate. SLAM
+// reports {inlier_fraction, residual_m, lost} per processed frame; the gate asks for advice
+// {force_keep, tau_scale, reason} per received frame. Hard trouble (lost, inlier_fraction <
+// min_inlier_fraction, residual_m > max_residual_m) forces the next hold_frames frames; an early
+// warning (inlier_fraction < (1 - inlier_drop_fraction) * its running mean) scales tau by
+// soft_tau_scale for soft_hold_frames frames. Each bad report re-arms its hold, a good one does not
+// cut it short; force wins over the scale. After max_hold_frames guarded frames in a row the guard
+// is silent for backoff_frames (kBackoff). NaN or out-of-range values take no part: a pipeline that
+// reports nothing makes the guard a no-op. Holds count received frames (advise() calls).
+// Pure logic: report() and advise() neither allocate nor throw. One thread: a report from the SLAM
+// thread must be handed to the thread that owns the guard and the gate. Method: docs/policies.md,
+// "Closed loop from SLAM" (under "Budget mode").
 #pragma once
 
 #include <cstdint>
@@ -85,6 +57,8 @@ struct TrackingGuardOptions {
   /// 1 disables. 0.3: a fall from 0.8 to below 0.56.
   double inlier_drop_fraction = 0.3;
   /// Time constant of the running mean, in reports (>= 1; weight 1 / mean_reports per report).
+  /// Updated after each test with the finite inlier fraction of every non-lost report, so a fall
+  /// is judged against the level before it.
   double mean_reports = 10.0;
   /// Reports needed before the early warning is armed (>= 1).
   int min_reports_for_drop = 5;

@@ -1,8 +1,9 @@
 // Plain value types shared by the frame gate and the profile switcher.
 //
-// Divergences are information divergences (nats for the KL measures) of a frame against the last
-// frame passed to SLAM (DESIGN.md "Reference frame"); an MS bound is the pair (M_I, M_D) a profile
-// was validated at, in the same units as the divergences it is compared with.
+// Divergences are information divergences (nats for the KL measures) of a frame against its
+// reference frame, the last frame passed to SLAM; an MS bound is the pair (M_I, M_D) a profile was
+// validated at, in the same units as the divergences it is compared with. Measures:
+// docs/divergence.md.
 #pragma once
 
 namespace slamadapt::policies {

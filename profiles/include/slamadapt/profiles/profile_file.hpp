@@ -136,9 +136,32 @@ struct RunSettings {
   [[nodiscard]] bool empty() const { return *this == RunSettings{}; }
 };
 
+/// The camera a file's profiles were measured with (optional `camera:` section; width 0 when
+/// absent): image size in pixels and pinhole intrinsics in pixels at that size.
+struct CameraInfo {
+  int width = 0;
+  int height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  bool operator==(const CameraInfo&) const = default;
+  [[nodiscard]] bool empty() const { return width == 0; }
+  /// "640x480 fx 517.3 fy 516.5 cx 318.6 cy 255.3".
+  [[nodiscard]] std::string describe() const;
+};
+
+/// How far a source's camera may be from a file's for its profiles to apply: focal lengths within
+/// this fraction, principal point within this fraction of the image size (2 %).
+inline constexpr double kCameraTolerance = 0.02;
+
+/// "" when a source with this image size and these intrinsics is the file's camera (within
+/// kCameraTolerance; size exact), else one line naming the file and both cameras. A file without
+/// a camera section gets "FILE: does not say which camera its profiles were measured with".
+[[nodiscard]] std::string camera_mismatch(const CameraInfo& file, const CameraInfo& source,
+                                          const std::string& file_name);
+
 struct ProfileFile {
   std::string pipeline;
   Provenance provenance;
+  CameraInfo camera;
   DivergenceInfo divergence;
   RunSettings run;
   std::vector<std::string> objectives;  ///< metric names; the front is minimal in these

@@ -27,6 +27,7 @@ struct LoadedProfiles {
   std::string from;                   ///< the file loaded, or why none was
   DivergenceInfo divergence;          ///< how the file's bounds were measured (empty when none)
   RunSettings run;                    ///< the file's run settings (empty when none)
+  CameraInfo camera;                  ///< the camera the file was made for (empty when not said)
   std::vector<Diagnostic> warnings;   ///< the loaded file's warnings
 };
 
@@ -41,7 +42,10 @@ struct LoadedProfiles {
 /// `spec`: "none" (no profiles), a profile file (loaded or ProfileFileError with every problem),
 /// a folder (the best file in it for `pipeline` and `source`), or "" (the shipped files). A folder
 /// without a usable file gives no profiles and says so in `from`.
+/// When the file is picked from a folder, a file whose camera section does not fit `camera` (not
+/// empty) is passed over; when none fits, no profiles, and `from` says so naming the files.
 [[nodiscard]] LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeline,
-                                           const std::string& source = "");
+                                           const std::string& source = "",
+                                           const CameraInfo& camera = {});
 
 }  // namespace slamadapt::profiles

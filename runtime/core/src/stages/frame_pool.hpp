@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/core/queue.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::runtime::detail {
 

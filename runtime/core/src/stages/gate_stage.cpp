@@ -1,5 +1,6 @@
 #include "gate_stage.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
@@ -7,24 +8,6 @@
 
 namespace slamadapt::runtime::detail {
 namespace {
-
-DecisionReason to_decision_reason(policies::GateReason r) {
-  switch (r) {
-    case policies::GateReason::kFirstFrame: return DecisionReason::kFirstFrame;
-    case policies::GateReason::kPaused: return DecisionReason::kGatingPaused;
-    case policies::GateReason::kIntensity: return DecisionReason::kIntensityDivergence;
-    case policies::GateReason::kDepth: return DecisionReason::kDepthDivergence;
-    case policies::GateReason::kGap: return DecisionReason::kMaxGap;
-    case policies::GateReason::kBelowThreshold: return DecisionReason::kBelowThreshold;
-    case policies::GateReason::kEveryFrame: return DecisionReason::kEveryFrame;
-    case policies::GateReason::kFixedRateKeep: return DecisionReason::kFixedRateKeep;
-    case policies::GateReason::kFixedRate: return DecisionReason::kFixedRate;
-    case policies::GateReason::kMotion: return DecisionReason::kMotion;
-    case policies::GateReason::kTrackingGuard: return DecisionReason::kTrackingGuard;
-    case policies::GateReason::kBudgetThrottle: return DecisionReason::kBudgetThrottle;
-  }
-  return DecisionReason::kBelowThreshold;
-}
 
 DivergenceOptions engine_options(const RuntimeOptions& o) {
   DivergenceOptions d = o.divergence;
@@ -43,12 +26,14 @@ std::string format(const char* fmt, double a, double b, double c, double d) {
 }  // namespace
 
 GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles,
-                     BatteryReader& battery, FramePool& pool, EventSink& sink, SlamStage& slam)
+                     BatteryReader& battery, FramePool& pool, EventSink& sink,
+                     SlamMailbox& from_slam, SlamStage& slam)
     : options_(options),
       profiles_(profiles),
       battery_(battery),
       pool_(pool),
       sink_(sink),
+      from_slam_(from_slam),
       slam_(slam),
       input_(options.input_queue_capacity),
       input_drops_(256),
@@ -58,7 +43,9 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
       stamps_(options.max_stamp_step_s),
       gate_work_hist_(std::make_unique<LatencyHistogram>()),
       gate_cpu_hist_(std::make_unique<LatencyHistogram>()),
-      decision_hist_(std::make_unique<LatencyHistogram>()) {
+      decision_hist_(std::make_unique<LatencyHistogram>()),
+      combiner_(std::clamp<std::size_t>(options.budget_measures.size(), 1,
+                                        policies::MeasureCombiner::kMaxMeasures)) {
   std::optional<std::size_t> initial;
   if (!options_.initial_profile.empty()) {
     const auto& names = profiles_.names;
@@ -82,7 +69,6 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
   const MeasureSet logged{options_.intensity_measure, Measure::kDepthKl};
   ref_measures_ = path_rule_ ? logged : all;
   prev_measures_ = (budget_mode_ && !path_rule_) ? logged : all;
-  measure_scale_.fill(kNotComputed);
 }
 
 GateStage::~GateStage() {
@@ -199,7 +185,7 @@ void GateStage::publish_state(bool force, bool running) {
   s.out_of_envelope = out_of_envelope_;
   s.paused = gate_.paused();
   s.running = running;
-  s.slam_stalled = slam_.stalled();
+  s.slam_stalled = from_slam_.stalled();
   sink_.post_state(s);
 }
 
@@ -339,7 +325,7 @@ void GateStage::report_switch_event(const policies::SwitchEvent& ev, std::int64_
 void GateStage::absorb_energy() {
   double energy_j = 0.0;
   double t_s = 0.0;
-  if (slam_.take_energy(energy_j, t_s)) {
+  if (from_slam_.take_energy(energy_j, t_s)) {
     battery_.on_frame_processed(stamps_.battery_time(t_s), energy_j);
     frame_energy_total_ += energy_j;
   }
@@ -369,16 +355,12 @@ void GateStage::read_battery(double t_s) {
 
 // SLAM's reports since the last frame: the tracking guard's input and the motion model.
 void GateStage::take_slam_reports() {
-  SlamStage::TrackingReport r;
-  while (slam_.take_report(r)) {
+  SlamMailbox::TrackingReport r;
+  while (from_slam_.take_report(r)) {
     ++reports_taken_;
     gate_.report_tracking(r.quality);
     last_tracking_ = r.quality;
-    if (!r.good) continue;
-    T_prev_good_ = T_last_good_;
-    t_prev_good_ = t_last_good_;
-    T_last_good_ = r.T_world_cam;
-    t_last_good_ = r.t_s;
+    if (r.good) motion_.add_tracked_pose(r.T_world_cam, r.t_s);
   }
 }
 
@@ -390,54 +372,24 @@ void GateStage::wait_for_slam_reports() {
   const std::int64_t deadline =
       steady_ns() + static_cast<std::int64_t>(options_.slam_watchdog_timeout_s * 1e9);
   take_slam_reports();
-  while (reports_taken_ < handed_to_slam_ && steady_ns() < deadline && !slam_.run_stopped()) {
+  while (reports_taken_ < handed_to_slam_ && steady_ns() < deadline && !from_slam_.run_stopped()) {
     std::this_thread::sleep_for(std::chrono::microseconds(100));
     take_slam_reports();
   }
 }
 
-// Constant velocity from SLAM's last two good poses, D = T_prev^-1 T_last over their time step,
-// scaled to the time since the reference: T_ref_cur = D^s, s = (t_cur - t_ref) / (t_last - t_prev)
-// (angle and translation scaled alike). No hint before two poses, or for an implausible s.
+// SLAM's constant-velocity prediction as the divergence engine takes it (no hint before two
+// tracked poses).
 MotionHint GateStage::predicted_motion(double t_ref_s, double t_cur_s) const {
   MotionHint hint;
-  const double dt = t_last_good_ - t_prev_good_;
-  if (!(dt > 0.0) || !std::isfinite(dt)) return hint;
-  const double s = (t_cur_s - t_ref_s) / dt;
-  if (!(s >= 0.0 && s <= 100.0)) return hint;
-  const Eigen::Isometry3d D = T_prev_good_.inverse() * T_last_good_;
-  const Eigen::AngleAxisd aa(D.rotation());
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::AngleAxisd(aa.angle() * s, aa.axis()).toRotationMatrix();
-  T.translation() = D.translation() * s;
-  hint.T_ref_cur = T;
+  if (const auto T = motion_.predict(t_ref_s, t_cur_s)) hint.T_ref_cur = *T;
   return hint;
 }
 
-// One measure: its value in its own units. Several: each divided by its typical value at a keep,
-// the largest ratio (NaN until every measure has a scale: the budget then throttles).
-double GateStage::budget_measure(const Divergence& dv) const {
+std::span<const std::optional<double>> GateStage::budget_values(const Divergence& dv) {
   const auto& ms = options_.budget_measures;
-  if (ms.size() == 1) return dv.value(ms.front()).value_or(kNotComputed);
-  double combined = kNotComputed;
-  for (const Measure m : ms) {
-    const auto v = dv.value(m);
-    const double scale = measure_scale_[static_cast<std::size_t>(m)];
-    if (!v || !(scale > 0.0)) continue;
-    const double r = *v / scale;
-    if (!(combined >= r)) combined = r;
-  }
-  return combined;
-}
-
-void GateStage::learn_measure_scales(const Divergence& dv) {
-  constexpr double kRate = 0.1;  // ~ the last 10 keeps
-  for (const Measure m : options_.budget_measures) {
-    const auto v = dv.value(m);
-    if (!v || !(*v > 0.0) || !std::isfinite(*v)) continue;
-    double& scale = measure_scale_[static_cast<std::size_t>(m)];
-    scale = std::isnan(scale) ? *v : (1.0 - kRate) * scale + kRate * *v;
-  }
+  for (std::size_t i = 0; i < ms.size(); ++i) budget_values_[i] = dv.value(ms[i]);
+  return {budget_values_.data(), ms.size()};
 }
 
 // The switcher sees the divergence of each kept frame (after the first) against the frame kept
@@ -473,153 +425,6 @@ void GateStage::hold_profile_budget() {
   budget_profile_ = active;
   const std::optional<double>& own = profiles_.profiles[active].keep_fraction;
   (void)gate_.set_keep_fraction(own ? *own : options_.gate.budget.keep_fraction);
-}
-
-void GateStage::gate_frame(const InputEntry& entry) {
-  const std::int64_t t0 = steady_ns();
-  const double cpu0_ms = thread_cpu_ms();
-  const Frame& frame = pool_[entry.slot];
-  if (!screen_stamp(entry, frame)) return;
-  if (!have_first_t_) {
-    first_t_s_ = frame.t_s;
-    have_first_t_ = true;
-  }
-  last_t_s_ = frame.t_s;
-  if (slam_.take_reset_request()) {
-    gate_.reset();
-    ref_ = -1;
-  }
-
-  Notice n;
-  n.kind = Notice::Kind::kDecision;
-  FrameDecision& d = n.decision;
-  d.t_s = frame.t_s;
-  d.index = frame.index;
-  d.sequence = entry.sequence;
-
-  int cur = 0;
-  while (cur == ref_ || cur == prev_) ++cur;
-  FrameSignature& sig = signatures_[cur];
-  const DivergenceStatus status = engine_.compute_signature(frame, sig);
-  std::int64_t waited_ns = 0;  // waiting for SLAM is not the gate's work
-  if (budget_mode_ && options_.block_when_full) {
-    const std::int64_t w0 = steady_ns();
-    wait_for_slam_reports();
-    waited_ns = steady_ns() - w0;
-  } else {
-    take_slam_reports();
-  }
-  read_battery(frame.t_s);
-  d.battery_soc = last_soc_;
-
-  RunCounters& counters = sink_.counters();
-  bool keep = false;
-  if (status != DivergenceStatus::kOk) {
-    d.reason = DecisionReason::kInvalidFrame;
-    counters.dropped_invalid.fetch_add(1);
-  } else {
-    policies::Divergence div{kNotComputed, kNotComputed};
-    double measure = kNotComputed;
-    Divergence dv;
-    if (ref_ >= 0) {
-      const FrameSignature& ref = signatures_[ref_];
-      dv = budget_mode_ ? engine_.divergence(sig, ref, predicted_motion(ref.t_s(), frame.t_s),
-                                             ref_measures_)
-                        : engine_.divergence(sig, ref);
-      if (dv.ok()) {
-        if (budget_mode_ && !path_rule_) measure = budget_measure(dv);
-        div.intensity = dv.value(options_.intensity_measure).value_or(kNotComputed);
-        div.depth = dv.depth_valid ? dv.depth : kNotComputed;
-      } else {
-        // A size change (or a new layout): no comparable reference; start over.
-        gate_.reset();
-        ref_ = -1;
-      }
-    }
-    policies::Divergence consecutive{kNotComputed, kNotComputed};
-    if (prev_ >= 0) {
-      const FrameSignature& prev = signatures_[prev_];
-      const Divergence dc = engine_.divergence(
-          sig, prev, path_rule_ ? predicted_motion(prev.t_s(), frame.t_s) : MotionHint{},
-          prev_measures_);
-      if (dc.ok()) {
-        d.delta_I_consecutive = dc.value(options_.intensity_measure).value_or(kNotComputed);
-        d.delta_D_consecutive = dc.depth_valid ? dc.depth : kNotComputed;
-        if (path_rule_) {
-          // The step from the frame before; the budget adds the steps up (BudgetRule::kPath).
-          learn_measure_scales(dc);
-          measure = budget_measure(dc);
-        }
-        consecutive = {d.delta_I_consecutive, d.delta_D_consecutive};
-      }
-    }
-    d.delta_I = div.intensity;
-    d.delta_D = div.depth;
-
-    policies::GateInput in;
-    in.t_s = frame.t_s;
-    in.sequence = entry.sequence;
-    in.divergence = div;
-    in.measure = measure;
-    in.state_of_charge = last_soc_;
-    // Offline playback (block_when_full) waits for SLAM, so a full queue is no pressure there: the
-    // budget gate would otherwise halve its budget on every offline run.
-    in.backlog = (budget_mode_ && options_.block_when_full) ? 0.0 : slam_.backlog();
-    in.active_bound = profiles_.profiles[active_.load()].ms_bound;
-    if (budget_mode_ && options_.profile_keep_fractions) hold_profile_budget();
-    const policies::GateDecision gd = gate_.decide(in);
-    last_tau_ = gd.thresholds;
-    d.tau_I = gd.thresholds.intensity;
-    d.tau_D = gd.thresholds.depth;
-    d.gate_measure = path_rule_ ? gd.budget_level : measure;
-    d.gate_tau = gd.budget_tau;
-    d.keep_fraction = gd.budget_keep_fraction;
-    keep = gd.keep;
-    d.reason = to_decision_reason(gd.reason);
-
-    if (keep) {
-      const bool had_reference = ref_ >= 0;
-      ref_ = cur;  // the kept frame's signature is the new reference; never recomputed
-      if (budget_mode_ && !path_rule_ && dv.ok()) learn_measure_scales(dv);
-      if (options_.switching && had_reference) {
-        update_switcher(frame, options_.switcher_stride == policies::DivergenceStride::kKept
-                                   ? div
-                                   : consecutive);
-      }
-    } else if (d.reason == DecisionReason::kFixedRate) {
-      counters.dropped_fixed.fetch_add(1);
-    } else {
-      counters.dropped_below.fetch_add(1);
-    }
-  }
-  prev_ = cur;
-
-  d.kept = keep;
-  d.active_profile = profiles_.names[active_.load()];
-  if (options_.switching) {
-    const policies::Divergence s = switcher_->statistic();
-    d.switch_stat_I = s.intensity;
-    d.switch_stat_D = s.depth;
-  }
-  d.bound_I = profiles_.profiles[active_.load()].ms_bound.intensity;
-  d.bound_D = profiles_.profiles[active_.load()].ms_bound.depth;
-  const std::int64_t t1 = steady_ns();
-  d.gate_work_ms = ms_between(t0, t1 - waited_ns);
-  d.decision_latency_ms = ms_between(entry.arrival_ns, t1);
-  d.wall_ns = wall_ns();
-  gate_work_hist_->add(d.gate_work_ms);
-  gate_cpu_hist_->add(thread_cpu_ms() - cpu0_ms);
-  decision_hist_->add(d.decision_latency_ms);
-  sink_.post_notice(std::move(n));
-
-  if (!keep) {
-    pool_.release(entry.slot);
-    return;
-  }
-  counters.kept.fetch_add(1);
-  ++handed_to_slam_;
-  slam_.enqueue(SlamEntry{entry.slot, entry.sequence, entry.arrival_ns, active_.load(), frame.t_s,
-                          frame.index});
 }
 
 }  // namespace slamadapt::runtime::detail

@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -17,9 +19,12 @@
 #include "frame_pool.hpp"
 #include "latency_histogram.hpp"
 #include "profile_table.hpp"
+#include "slam_mailbox.hpp"
 #include "slam_stage.hpp"
 #include "stamp_check.hpp"
 #include "slamadapt/policies/frame_gate.hpp"
+#include "slamadapt/policies/measure_combiner.hpp"
+#include "slamadapt/policies/motion_model.hpp"
 #include "slamadapt/policies/profile_switcher.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
@@ -31,7 +36,7 @@ namespace slamadapt::runtime::detail {
 class GateStage {
  public:
   GateStage(const RuntimeOptions& options, const ProfileTable& profiles, BatteryReader& battery,
-            FramePool& pool, EventSink& sink, SlamStage& slam);
+            FramePool& pool, EventSink& sink, SlamMailbox& from_slam, SlamStage& slam);
   GateStage(const GateStage&) = delete;
   GateStage& operator=(const GateStage&) = delete;
   ~GateStage();
@@ -67,8 +72,25 @@ class GateStage {
   void publish_state(bool force, bool running = true);
 
  private:
+  /// One frame's comparisons (gate_frame.cpp): against the reference and the frame before.
+  struct Comparison {
+    Divergence against_reference;
+    policies::Divergence reference{kNotComputed, kNotComputed};    ///< the bounds' quantity
+    policies::Divergence consecutive{kNotComputed, kNotComputed};
+    double measure = kNotComputed;  ///< the budget gate's measure
+  };
+
   void gate_loop();
   void gate_frame(const InputEntry& entry);
+  /// Stamps, the first / last frame time, SLAM's reset request; false when the frame was dropped.
+  [[nodiscard]] bool begin_frame(const InputEntry& entry, const Frame& frame);
+  [[nodiscard]] Comparison compare(const FrameSignature& sig, const Frame& frame, FrameDecision& d);
+  /// The gate's decision and what follows from it (reference, switcher, counters); true: keep.
+  [[nodiscard]] bool decide(const InputEntry& entry, const Frame& frame, const Comparison& c,
+                            int cur, FrameDecision& d);
+  /// Fills the decision's profile and timing columns and posts it.
+  void post_decision(Notice&& n, const InputEntry& entry, std::int64_t t0, double cpu0_ms,
+                     std::int64_t waited_ns);
   /// Checks the frame's stamp (gate_stage_stamps.cpp): false when the frame was dropped for it
   /// (its decision posted, its slot released); reports jumps.
   [[nodiscard]] bool screen_stamp(const InputEntry& entry, const Frame& frame);
@@ -87,15 +109,16 @@ class GateStage {
   void take_slam_reports();
   void wait_for_slam_reports();
   [[nodiscard]] MotionHint predicted_motion(double t_ref_s, double t_cur_s) const;
-  [[nodiscard]] double budget_measure(const Divergence& dv) const;
-  void learn_measure_scales(const Divergence& dv);
+  /// The budget measures' values in dv, in options_.budget_measures' order (into budget_values_).
+  std::span<const std::optional<double>> budget_values(const Divergence& dv);
 
   const RuntimeOptions& options_;
   const ProfileTable& profiles_;
   BatteryReader& battery_;
   FramePool& pool_;
   EventSink& sink_;
-  SlamStage& slam_;
+  SlamMailbox& from_slam_;  ///< what SLAM tells the gate: reports, energy, reset, stall, stop
+  SlamStage& slam_;         ///< the SLAM queue: enqueue, its depth (the backlog)
 
   BoundedQueue<InputEntry> input_;
   BoundedQueue<DropNote> input_drops_;
@@ -126,18 +149,17 @@ class GateStage {
   double frame_energy_total_ = 0.0;
   std::unique_ptr<LatencyHistogram> gate_work_hist_, gate_cpu_hist_, decision_hist_;
 
-  // Budget mode: the motion model from SLAM's last two good poses, and each measure's typical
-  // value at a keep (to combine measures of different units).
+  // Budget mode: the motion model from SLAM's tracked poses, and the combination of measures of
+  // different units (policies).
   bool budget_mode_ = false;
   bool path_rule_ = false;  // budget mode on BudgetRule::kPath
   std::size_t budget_profile_ = static_cast<std::size_t>(-1);  ///< whose budget the gate holds
   std::uint64_t handed_to_slam_ = 0;   // kept frames enqueued for SLAM
   std::uint64_t reports_taken_ = 0;    // SLAM reports consumed
   policies::TrackingQuality last_tracking_;  // of the last report, for the state
-  double t_last_good_ = kNotComputed, t_prev_good_ = kNotComputed;
-  Eigen::Isometry3d T_last_good_ = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d T_prev_good_ = Eigen::Isometry3d::Identity();
-  std::array<double, kMeasureCount> measure_scale_{};
+  policies::ConstantVelocityModel motion_;
+  policies::MeasureCombiner combiner_;
+  std::array<std::optional<double>, policies::MeasureCombiner::kMaxMeasures> budget_values_{};
 };
 
 }  // namespace slamadapt::runtime::detail

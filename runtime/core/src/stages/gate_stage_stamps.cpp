@@ -4,7 +4,7 @@
 #include <string>
 
 #include "gate_stage.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::runtime::detail {
 

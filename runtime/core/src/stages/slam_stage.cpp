@@ -25,7 +25,7 @@ PoseStatus to_pose_status(slam::TrackingStatus s) {
 
 SlamStage::SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeline> pipeline,
                      const ProfileTable& profiles, FramePool& pool, EventSink& sink,
-                     std::function<void(std::string)> stop_run)
+                     SlamMailbox& mailbox, std::function<void(std::string)> stop_run)
     : options_(options),
       pipeline_(std::move(pipeline)),
       pipeline_name_(pipeline_->name()),
@@ -34,7 +34,7 @@ SlamStage::SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeli
       sink_(sink),
       stop_run_(std::move(stop_run)),
       queue_(options.slam_queue_capacity),
-      reports_(16),
+      mailbox_(mailbox),
       frames_per_profile_(profiles.size(), 0),
       slam_hist_(std::make_unique<LatencyHistogram>()),
       pose_hist_(std::make_unique<LatencyHistogram>()) {}
@@ -70,29 +70,14 @@ void SlamStage::enqueue(SlamEntry&& entry) {
   }
 }
 
-void SlamStage::report(TrackingReport&& r) {
-  TrackingReport dropped;
-  (void)reports_.push_drop_oldest(std::move(r), dropped);
-}
-
 double SlamStage::backlog() const {
   return static_cast<double>(queue_.size()) / static_cast<double>(queue_.capacity());
-}
-
-bool SlamStage::take_energy(double& energy_j, double& t_s) {
-  std::lock_guard lock(energy_mutex_);
-  if (energy_pending_frames_ == 0) return false;
-  energy_j = energy_pending_j_;
-  t_s = energy_pending_t_s_;
-  energy_pending_j_ = 0.0;
-  energy_pending_frames_ = 0;
-  return true;
 }
 
 void SlamStage::slam_loop() {
   SlamEntry entry;
   while (queue_.pop(entry) == PopStatus::kValue) {
-    if (run_stopped_) {
+    if (mailbox_.run_stopped()) {
       sink_.post_unprocessed(entry, DecisionReason::kRuntimeStopped, profiles_.names[entry.profile]);
     } else {
       process_one(entry);
@@ -102,7 +87,7 @@ void SlamStage::slam_loop() {
 }
 
 void SlamStage::stop_run(std::string why) {
-  run_stopped_ = true;
+  mailbox_.set_run_stopped();
   stop_run_(std::move(why));
 }
 
@@ -133,7 +118,7 @@ void SlamStage::fault(const std::string& what, const SlamEntry& entry) {
     return;
   }
   ++restarts_;
-  reset_gate_requested_ = true;
+  mailbox_.request_reset();
   AdaptationEvent e;
   e.kind = EventKind::kPipelineRestarted;
   e.t_s = entry.t_s;
@@ -178,51 +163,48 @@ bool SlamStage::prepare_pipeline(const SlamEntry& entry) {
   return true;
 }
 
-void SlamStage::process_one(const SlamEntry& entry) {
-  if (!prepare_pipeline(entry)) return;
-  const Frame& frame = pool_[entry.slot];
-  const std::uint32_t current = current_profile_.load();
-
+// The pipeline's process() under the watchdog's eye: its result, or the error it threw; `stalled`
+// when the watchdog reported the call.
+SlamStage::Call SlamStage::watched_process(const SlamEntry& entry, const Frame& frame) {
+  Call c;
   std::uint64_t call = 0;
-  const std::int64_t t0 = steady_ns();
+  c.t0 = steady_ns();
   {
     std::lock_guard lock(watchdog_mutex_);
     call = ++call_id_;
     busy_call_ = call;
-    busy_since_ns_ = t0;
+    busy_since_ns_ = c.t0;
     busy_index_ = entry.index;
   }
-  slam::TrackResult result;
-  std::string error;
   const double cpu0_ms = thread_cpu_ms();
   try {
-    result = pipeline_->process(frame);
+    c.result = pipeline_->process(frame);
   } catch (const std::exception& ex) {
-    error = std::string("Pipeline::process threw: ") + ex.what();
+    c.error = std::string("Pipeline::process threw: ") + ex.what();
   } catch (...) {
-    error = "Pipeline::process threw a non-standard exception";
+    c.error = "Pipeline::process threw a non-standard exception";
   }
-  const std::int64_t t1 = steady_ns();
-  bool stalled = false;
+  c.t1 = steady_ns();
+  c.cpu_ms = thread_cpu_ms() - cpu0_ms;
   {
     std::lock_guard lock(watchdog_mutex_);
     busy_call_ = 0;
-    stalled = stalled_call_ == call;
+    c.stalled = stalled_call_ == call;
   }
-  stalled_ = false;
-  sink_.counters().processed.fetch_add(1);
-  frames_per_profile_[current] += 1;
+  mailbox_.set_stalled(false);
+  return c;
+}
 
-  Notice n;
-  n.kind = Notice::Kind::kPose;
-  FramePose& p = n.pose;
+// The pose notice's timing and energy columns; the energy is charged to the battery (mailbox).
+void SlamStage::account(const SlamEntry& entry, const Frame& frame, const Call& c,
+                        std::uint32_t current, FramePose& p) {
   p.t_s = frame.t_s;
   p.index = frame.index;
   p.sequence = entry.sequence;
   p.profile = profiles_.names[current];
-  p.slam_ms = ms_between(t0, t1);
-  p.slam_cpu_ms = thread_cpu_ms() - cpu0_ms;
-  p.pose_latency_ms = ms_between(entry.arrival_ns, t1);
+  p.slam_ms = ms_between(c.t0, c.t1);
+  p.slam_cpu_ms = c.cpu_ms;
+  p.pose_latency_ms = ms_between(entry.arrival_ns, c.t1);
   if (frame.T_world_cam_gt) {
     p.has_ground_truth = true;
     p.T_world_cam_gt = *frame.T_world_cam_gt;
@@ -238,41 +220,50 @@ void SlamStage::process_one(const SlamEntry& entry) {
                    ? policies::frame_energy_j(options_.energy_model, m.energy_j_per_frame,
                                               m.time_per_frame_ms)
                    : p.slam_ms * 1e-3 * options_.energy_model.processing_power_w;
-  {
-    std::lock_guard lock(energy_mutex_);
-    energy_pending_j_ += p.energy_j;
-    energy_pending_t_s_ = frame.t_s;
-    ++energy_pending_frames_;
-  }
+  mailbox_.add_energy(p.energy_j, frame.t_s);
+}
 
-  if (error.empty() && !stalled && !result.T_world_cam.matrix().allFinite()) {
+void SlamStage::process_one(const SlamEntry& entry) {
+  if (!prepare_pipeline(entry)) return;
+  const Frame& frame = pool_[entry.slot];
+  const std::uint32_t current = current_profile_.load();
+  Call c = watched_process(entry, frame);
+  sink_.counters().processed.fetch_add(1);
+  frames_per_profile_[current] += 1;
+
+  Notice n;
+  n.kind = Notice::Kind::kPose;
+  FramePose& p = n.pose;
+  account(entry, frame, c, current, p);
+  const slam::TrackResult& result = c.result;
+  if (c.error.empty() && !c.stalled && !result.T_world_cam.matrix().allFinite()) {
     // A NaN pose would poison the trajectory, the motion model and the restart pose: a fault.
-    error = "Pipeline::process returned a pose that is not finite (NaN or inf); result discarded";
+    c.error = "Pipeline::process returned a pose that is not finite (NaN or inf); result discarded";
   }
-  if (!error.empty() || stalled) {
+  if (!c.error.empty() || c.stalled) {
     p.status = PoseStatus::kFailed;
     p.T_world_cam = last_good_pose_;
-    if (error.empty()) {
+    if (c.error.empty()) {
       char buf[160];
       std::snprintf(buf, sizeof buf,
                     "Pipeline::process stalled: took %.3f s (watchdog timeout %.3g s); result "
                     "discarded",
                     p.slam_ms * 1e-3, options_.slam_watchdog_timeout_s);
-      error = buf;
+      c.error = buf;
     }
     p.wall_ns = wall_ns();
     sink_.post_notice(std::move(n));
-    report({{kNotComputed, kNotComputed, true}, frame.t_s, last_good_pose_, false});
-    fault(error, entry);
+    mailbox_.post_report({{kNotComputed, kNotComputed, true}, frame.t_s, last_good_pose_, false});
+    fault(c.error, entry);
     return;
   }
   p.status = to_pose_status(result.status);
   p.T_world_cam = result.T_world_cam;
   p.inlier_fraction = result.quality.inlier_fraction;
   p.residual_m = result.quality.residual_m;
-  report({{result.quality.inlier_fraction, result.quality.residual_m,
-           p.status == PoseStatus::kLost},
-          frame.t_s, result.T_world_cam, p.status != PoseStatus::kLost});
+  mailbox_.post_report({{result.quality.inlier_fraction, result.quality.residual_m,
+                         p.status == PoseStatus::kLost},
+                        frame.t_s, result.T_world_cam, p.status != PoseStatus::kLost});
   if (p.status == PoseStatus::kLost) {
     sink_.counters().tracking_lost.fetch_add(1);
   } else {
@@ -321,7 +312,7 @@ void SlamStage::watchdog_loop() {
     stalled_call_ = busy_call_;
     const std::int64_t index = busy_index_;
     lock.unlock();
-    stalled_ = true;
+    mailbox_.set_stalled(true);
     AdaptationEvent e;
     e.kind = EventKind::kSlamFault;
     e.frame_index = index;

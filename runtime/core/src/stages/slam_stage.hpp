@@ -18,6 +18,7 @@
 #include "frame_pool.hpp"
 #include "latency_histogram.hpp"
 #include "profile_table.hpp"
+#include "slam_mailbox.hpp"
 #include "slamadapt/runtime/core/queue.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/policies/tracking_guard.hpp"
@@ -28,7 +29,7 @@ namespace slamadapt::runtime::detail {
 class SlamStage {
  public:
   SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeline> pipeline,
-            const ProfileTable& profiles, FramePool& pool, EventSink& sink,
+            const ProfileTable& profiles, FramePool& pool, EventSink& sink, SlamMailbox& mailbox,
             std::function<void(std::string)> stop_run);
   SlamStage(const SlamStage&) = delete;
   SlamStage& operator=(const SlamStage&) = delete;
@@ -46,28 +47,9 @@ class SlamStage {
   [[nodiscard]] double backlog() const;
   [[nodiscard]] std::size_t queue_depth() const { return queue_.size(); }
   [[nodiscard]] std::size_t queue_capacity() const { return queue_.capacity(); }
-  [[nodiscard]] bool stalled() const { return stalled_.load(); }
-  /// The SLAM stage asked the runtime to stop (a fault it cannot recover from). Any thread.
-  [[nodiscard]] bool run_stopped() const { return run_stopped_.load(); }
   [[nodiscard]] const std::string& pipeline_name() const { return pipeline_name_; }
   /// After stop(): the pipeline's map as PLY (throws std::logic_error while the thread runs).
   void export_map(const std::string& ply_path) const;
-
-  /// Energy charged for frames processed since the last call (gate thread). False when none.
-  bool take_energy(double& energy_j, double& t_s);
-  /// What the SLAM stage tells the gate after each processed frame: the tracking quality (the
-  /// gate's closed loop) and the last two good poses (its constant-velocity motion prediction).
-  struct TrackingReport {
-    policies::TrackingQuality quality;
-    double t_s = 0.0;
-    Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
-    bool good = false;  ///< the pose is a tracked one (not lost, not failed)
-  };
-  /// The oldest report not taken yet (gate thread). False when none. A full queue drops the oldest.
-  bool take_report(TrackingReport& out) { return reports_.try_pop(out) == PopStatus::kValue; }
-
-  /// True once after each pipeline restart: the gate must forget its reference.
-  bool take_reset_request() { return reset_gate_requested_.exchange(false); }
 
   // After finish():
   [[nodiscard]] std::uint64_t restarts() const { return restarts_; }
@@ -80,12 +62,22 @@ class SlamStage {
 
  private:
   void slam_loop();
+  /// One process() call as the watchdog saw it.
+  struct Call {
+    slam::TrackResult result;
+    std::string error;     ///< what it threw ("" when it returned)
+    bool stalled = false;  ///< the watchdog reported it
+    std::int64_t t0 = 0, t1 = 0;
+    double cpu_ms = 0.0;
+  };
   void process_one(const SlamEntry& entry);
+  Call watched_process(const SlamEntry& entry, const Frame& frame);
+  void account(const SlamEntry& entry, const Frame& frame, const Call& c, std::uint32_t current,
+               FramePose& p);
   bool prepare_pipeline(const SlamEntry& entry);
   void fault(const std::string& what, const SlamEntry& entry);
   void watchdog_loop();
   void stop_run(std::string why);
-  void report(TrackingReport&& r);
   void report_tracking_change(const FramePose& p);
 
   const RuntimeOptions& options_;
@@ -96,7 +88,7 @@ class SlamStage {
   EventSink& sink_;
   std::function<void(std::string)> stop_run_;
   BoundedQueue<SlamEntry> queue_;
-  BoundedQueue<TrackingReport> reports_;
+  SlamMailbox& mailbox_;  ///< what the gate is told (reports, energy, reset, stall, stop)
   std::thread slam_thread_, watchdog_thread_;
 
   // SLAM thread only.
@@ -106,17 +98,9 @@ class SlamStage {
   bool tracking_lost_ = false;       ///< SLAM thread: the last processed frame was lost
   std::uint64_t frames_lost_in_a_row_ = 0;
   std::uint64_t restarts_ = 0;
-  std::atomic<bool> run_stopped_{false};
   std::vector<std::uint64_t> frames_per_profile_;
   std::unique_ptr<LatencyHistogram> slam_hist_, pose_hist_;
   std::unique_ptr<LatencyHistogram> slam_cpu_hist_ = std::make_unique<LatencyHistogram>();
-
-  // SLAM thread -> gate thread.
-  std::mutex energy_mutex_;
-  double energy_pending_j_ = 0.0;
-  double energy_pending_t_s_ = 0.0;
-  int energy_pending_frames_ = 0;
-  std::atomic<bool> reset_gate_requested_{false};
 
   // SLAM thread <-> watchdog.
   std::mutex watchdog_mutex_;
@@ -127,7 +111,6 @@ class SlamStage {
   std::uint64_t stalled_call_ = 0;
   std::int64_t busy_since_ns_ = 0;
   std::int64_t busy_index_ = -1;
-  std::atomic<bool> stalled_{false};
 };
 
 }  // namespace slamadapt::runtime::detail

@@ -1,9 +1,12 @@
 // The closed loop of active_sim.hpp.
 #include "slamadapt/runtime/lab/active_sim.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -25,6 +28,287 @@ double ms_since(Clock::time_point t0) {
 double rotation_angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
 }
+
+/// The planner options of a run: the workspace box defaults to the room shrunk by room_margin_m,
+/// and kFixedTranslation masks every translation but the first.
+pol::PlannerOptions run_planner_options(const ActiveSimOptions& options,
+                                        const Eigen::Vector3d& room) {
+  pol::PlannerOptions po = options.planner_options;
+  if (!po.allowed_box_world) {
+    const Eigen::Vector3d m = Eigen::Vector3d::Constant(options.room_margin_m);
+    po.allowed_box_world = Eigen::AlignedBox3d(m, room - m);
+  }
+  if (options.mode == MotionMode::kFixedTranslation) {
+    for (int t = 1; t < pol::kTranslationCount; ++t)
+      po.allowed_translations[std::size_t(t)] = false;
+  }
+  return po;
+}
+
+/// kFixedTranslation's world step: fixed_translation_step_m horizontally towards the room's centre
+/// from the start pose (along the view direction when the camera starts there); none otherwise.
+std::optional<Eigen::Vector3d> fixed_world_step(const ActiveSimOptions& options,
+                                                const Eigen::Vector3d& room,
+                                                const Eigen::Isometry3d& T_true) {
+  if (options.mode != MotionMode::kFixedTranslation) return std::nullopt;
+  Eigen::Vector3d d = 0.5 * room - T_true.translation();
+  d.z() = 0.0;
+  if (d.norm() < 1e-6) {
+    d = T_true.linear().col(2);
+    d.z() = 0.0;
+  }
+  return options.fixed_translation_step_m * d.normalized();
+}
+
+std::unique_ptr<slam::Pipeline> started_pipeline(const ActiveSimOptions& options,
+                                                 const Eigen::Isometry3d& T_true) {
+  std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
+  pipeline->start(options.pipeline_params, T_true);
+  return pipeline;
+}
+
+RenderOptions camera_render_options(const ActiveSimOptions& options) {
+  RenderOptions ro;
+  ro.width = options.width;
+  ro.height = options.height;
+  ro.colour = false;
+  ro.noise = options.sensor_noise;
+  return ro;
+}
+
+CandidatePredictorOptions predictor_options(const ActiveSimOptions& options) {
+  CandidatePredictorOptions cpo;
+  cpo.method = options.prediction_method;
+  cpo.width = options.width / options.prediction_downscale;
+  cpo.height = options.height / options.prediction_downscale;
+  cpo.intrinsics = Intrinsics{}.scaled(cpo.width / 640.0);
+  cpo.camera_pixels_per_prediction_pixel = double(options.width) / cpo.width;
+  cpo.reference = options.reference;
+  cpo.flow_of_parts = options.flow_of_parts;
+  return cpo;
+}
+
+/// The camera frames' divergence (the paper's two) and the flow of the true motion between them.
+DivergenceOptions frame_divergence_options() {
+  DivergenceOptions frame_divergence;
+  frame_divergence.measures.add(Measure::kFlow);
+  frame_divergence.lowres_factor = 4;
+  return frame_divergence;
+}
+
+using CandidatePoses = std::array<Eigen::Isometry3d, pol::kCandidateCount>;
+
+/// One closed-loop run: the world and the true camera, the SLAM side (pipeline, predictor,
+/// planners) and the result being built. Members are set up in declaration order.
+class ActiveLoop {
+ public:
+  explicit ActiveLoop(const ActiveSimOptions& options)
+      : options_(options),
+        scene_(SyntheticScene::generate(options.preset, options.seed)),
+        room_(scene_.room_size_m()),
+        T_true_(SyntheticTrajectory(options.preset, options.seed).T_world_cam(0.0)),
+        po_(run_planner_options(options, room_)),
+        fixed_step_(fixed_world_step(options, room_, T_true_)),
+        active_(po_),
+        random_(po_, options.seed * 7919u + 17u),
+        pipeline_(started_pipeline(options, T_true_)),
+        ro_(camera_render_options(options)),
+        k_cam_(Intrinsics{}.scaled(options.width / 640.0)),
+        predictor_(*pipeline_, predictor_options(options)),
+        histogram_cost_(po_.cost_measure == pol::PlanCost::kHistogramKl),
+        engine_(frame_divergence_options()),
+        T_true_prev_(T_true_),
+        actuation_rng_(options.seed * 104729u + 3u) {}
+
+  /// Runs every step and the final metrics.
+  ActiveSimResult run() {
+    for (int step = 0; step < options_.steps; ++step) {
+      ActiveStepRecord rec;
+      rec.step = step;
+      rec.t_s = step / options_.rate_hz;
+      const Eigen::Isometry3d T_est = observe(rec);
+      if (step + 1 == options_.steps) {
+        result_.steps.push_back(rec);
+        break;
+      }
+      const auto t_plan = Clock::now();  // the candidates' poses are part of the planning time
+      const CandidatePoses poses = pol::candidate_poses(T_est, po_.steps, fixed_step_);
+      const pol::PlanResult plan = plan_step(rec, T_est, poses, t_plan);
+      record_plan(plan, rec);
+      if (plan.index >= 0) act(T_est, poses[std::size_t(plan.index)], rec);
+      result_.steps.push_back(rec);
+    }
+    finish();
+    return std::move(result_);
+  }
+
+ private:
+  /// Renders the true view, tracks it, and records the outcome and the frame's actual divergence
+  /// from the previous one. Returns the estimated pose.
+  Eigen::Isometry3d observe(ActiveStepRecord& rec) {
+    ro_.noise_seed = options_.seed * 1000003u + std::uint64_t(rec.step);
+    scene_.render(T_true_, k_cam_, frame_, ro_);
+    frame_.t_s = rec.t_s;
+    frame_.index = rec.step;
+
+    const auto t0 = Clock::now();
+    const slam::TrackResult tr = pipeline_->process(frame_);
+    rec.slam_ms = ms_since(t0);
+    rec.status = tr.status;
+    rec.inlier_fraction = tr.quality.inlier_fraction;
+    rec.model_coverage = tr.quality.model_coverage;
+    result_.lost_frames += tr.status == slam::TrackingStatus::kLost;
+    result_.degraded_frames += tr.status == slam::TrackingStatus::kDegraded;
+    const Eigen::Isometry3d T_est = tr.T_world_cam;
+    result_.estimate.push_back(slam::StampedPose::from_isometry(rec.t_s, T_est));
+    result_.truth.push_back(slam::StampedPose::from_isometry(rec.t_s, T_true_));
+
+    if (engine_.compute_signature(frame_, sig_frame_) == DivergenceStatus::kOk && rec.step > 0) {
+      MotionHint hint;
+      hint.T_ref_cur = T_true_prev_.inverse() * T_true_;
+      const Divergence d = engine_.divergence(sig_frame_, sig_prev_, hint);
+      rec.actual_delta_intensity = d.intensity;
+      rec.actual_delta_depth = d.depth;
+      rec.actual_flow_px = d.flow;
+    }
+    std::swap(sig_frame_, sig_prev_);
+    T_true_prev_ = T_true_;
+    return T_est;
+  }
+
+  /// Chooses the next motion among `poses` (rec.plan_ms: the time since `t0`), fills the chosen
+  /// candidate's prediction for the record, and the figure's panel at options.panel_step.
+  pol::PlanResult plan_step(ActiveStepRecord& rec, const Eigen::Isometry3d& T_est,
+                            const CandidatePoses& poses, Clock::time_point t0) {
+    const bool random_walk = options_.planner == PlannerKind::kRandom;
+    std::optional<PredictionPanel> panel;
+    if (rec.step == options_.panel_step) {
+      panel.emplace();
+      panel->step = rec.step;
+    }
+    const pol::PredictFn predict = [&](int index, const Eigen::Isometry3d& pose) {
+      return predictor_.predict(
+          pose, histogram_cost_ || panel, panel ? &panel->images[std::size_t(index)] : nullptr);
+    };
+    pol::PlanResult plan;
+    if (options_.planner == PlannerKind::kActive) {
+      predictor_.begin(T_est, frame_);
+      plan = active_.plan(T_est, poses, predict);
+    } else {
+      plan = random_.plan(poses);
+    }
+    rec.plan_ms = ms_since(t0);
+    plan_ms_sum_ += rec.plan_ms;
+    ++plans_;
+    if (random_walk && (panel || plan.index >= 0)) {
+      predictor_.begin(T_est, frame_);  // for the record and the figure only (not timed)
+    }
+    if (panel && random_walk) {
+      // The figure for the random walk: what Algorithm 1 would have seen.
+      const pol::PlanResult seen = active_.plan(T_est, poses, predict);
+      panel->plan = seen;
+      panel->plan.state = plan.state;
+    }
+    if (plan.index >= 0 && (!histogram_cost_ || random_walk)) {
+      // For the record (not timed): the chosen motion's prediction in every measure.
+      plan.prediction[std::size_t(plan.index)] =
+          predictor_.predict(poses[std::size_t(plan.index)], true);
+    }
+    if (panel) {
+      if (options_.planner == PlannerKind::kActive) panel->plan = plan;
+      result_.panel = std::move(panel);
+    }
+    return plan;
+  }
+
+  void record_plan(const pol::PlanResult& plan, ActiveStepRecord& rec) {
+    rec.chosen = plan.index;
+    rec.fallback = plan.fallback;
+    rec.eligible = plan.eligible;
+    result_.fallback_steps += plan.fallback;
+    if (plan.index < 0) return;
+    const auto k = std::size_t(plan.index);
+    rec.motion = pol::to_string(plan.motion);
+    rec.predicted_delta_intensity = plan.prediction[k].delta_intensity;
+    rec.predicted_delta_depth = plan.prediction[k].delta_depth;
+    rec.predicted_valid_fraction = plan.prediction[k].valid_fraction;
+    rec.predicted_flow_px = plan.prediction[k].flow_px;
+    rec.cost = plan.cost[k];
+  }
+
+  /// Act: the chosen relative motion (estimate to `chosen`) on the true camera, with actuation
+  /// noise; not executed (blocked) when it would leave the room or come too close to a surface.
+  void act(const Eigen::Isometry3d& T_est, const Eigen::Isometry3d& chosen,
+           ActiveStepRecord& rec) {
+    Eigen::Isometry3d T_rel = T_est.inverse() * chosen;
+    if (options_.actuation_sigma_m > 0.0 || options_.actuation_sigma_rad > 0.0) {
+      T_rel = T_rel * actuation_noise();
+    }
+    Eigen::Isometry3d T_next = T_true_ * T_rel;
+    if (fixed_step_) {  // the line is followed in the world frame (an arm's commanded path)
+      T_next.translation() =
+          T_true_.translation() + *fixed_step_ +
+          T_true_.linear() * (T_rel.translation() - T_est.linear().transpose() * *fixed_step_);
+    }
+    const Eigen::Vector3d p = T_next.translation();
+    const bool inside = (p.array() > 0.0).all() && (p.array() < room_.array()).all();
+    if (!inside || scene_.signed_distance(p) < options_.min_clearance_m) {
+      rec.blocked = true;
+      ++result_.blocked_motions;
+    } else {
+      result_.path_length_m += (p - T_true_.translation()).norm();
+      result_.rotation_deg += rotation_angle_deg(T_true_, T_next);
+      T_true_ = T_next;
+    }
+  }
+
+  Eigen::Isometry3d actuation_noise() {
+    Eigen::Isometry3d noise = Eigen::Isometry3d::Identity();
+    const Eigen::Vector3d w(gauss_(actuation_rng_), gauss_(actuation_rng_), gauss_(actuation_rng_));
+    const Eigen::Vector3d v(gauss_(actuation_rng_), gauss_(actuation_rng_), gauss_(actuation_rng_));
+    const Eigen::Vector3d rot = options_.actuation_sigma_rad * w;
+    if (rot.norm() > 0.0) noise.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).matrix();
+    noise.translation() = options_.actuation_sigma_m * v;
+    return noise;
+  }
+
+  void finish() {
+    result_.failed = result_.lost_frames > 0;
+    result_.mean_plan_ms = plans_ > 0 ? plan_ms_sum_ / plans_ : 0.0;
+    result_.ate_rmse_m = slam::compute_ate(result_.truth, result_.estimate).translation_m.rmse;
+    if (options_.map_metrics) {
+      const MapScore score = score_map(*pipeline_, scene_, result_.truth);
+      result_.map_points = score.map_points;
+      result_.rer_mean_m = score.rer_mean_m;
+      result_.rer_rmse_m = score.rer_rmse_m;
+      result_.rcm = score.rcm;
+      result_.map_metrics = score.measured;
+    }
+  }
+
+  const ActiveSimOptions& options_;
+  const SyntheticScene scene_;
+  const Eigen::Vector3d room_;
+  Eigen::Isometry3d T_true_;
+  const pol::PlannerOptions po_;
+  const std::optional<Eigen::Vector3d> fixed_step_;
+  const pol::MotionPlanner active_;
+  pol::RandomWalkPlanner random_;
+  std::unique_ptr<slam::Pipeline> pipeline_;
+  RenderOptions ro_;
+  const Intrinsics k_cam_;
+  CandidatePredictor predictor_;
+  const bool histogram_cost_;
+  const DivergenceEngine engine_;
+  FrameSignature sig_frame_, sig_prev_;
+  Eigen::Isometry3d T_true_prev_;
+  std::mt19937_64 actuation_rng_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
+  ActiveSimResult result_;
+  Frame frame_;
+  double plan_ms_sum_ = 0.0;
+  int plans_ = 0;
+};
 
 }  // namespace
 
@@ -69,200 +353,8 @@ void ActiveSimOptions::validate() const {
 
 ActiveSimResult run_active_sim(const ActiveSimOptions& options) {
   options.validate();
-  const SyntheticScene scene = SyntheticScene::generate(options.preset, options.seed);
-  const SyntheticTrajectory trajectory(options.preset, options.seed);
-  const Eigen::Vector3d room = scene.room_size_m();
-
-  pol::PlannerOptions po = options.planner_options;
-  if (!po.allowed_box_world) {
-    const Eigen::Vector3d m = Eigen::Vector3d::Constant(options.room_margin_m);
-    po.allowed_box_world = Eigen::AlignedBox3d(m, room - m);
-  }
-  Eigen::Isometry3d T_true = trajectory.T_world_cam(0.0);
-  std::optional<Eigen::Vector3d> fixed_step;
-  if (options.mode == MotionMode::kFixedTranslation) {
-    for (int t = 1; t < pol::kTranslationCount; ++t)
-      po.allowed_translations[std::size_t(t)] = false;
-    Eigen::Vector3d d = 0.5 * room - T_true.translation();
-    d.z() = 0.0;
-    if (d.norm() < 1e-6) {
-      d = T_true.linear().col(2);
-      d.z() = 0.0;
-    }
-    fixed_step = options.fixed_translation_step_m * d.normalized();
-  }
-  const pol::MotionPlanner active(po);
-  pol::RandomWalkPlanner random(po, options.seed * 7919u + 17u);
-
-  std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
-  pipeline->start(options.pipeline_params, T_true);
-
-  RenderOptions ro;
-  ro.width = options.width;
-  ro.height = options.height;
-  ro.colour = false;
-  ro.noise = options.sensor_noise;
-  const Intrinsics k_cam = Intrinsics{}.scaled(options.width / 640.0);
-  CandidatePredictorOptions cpo;
-  cpo.method = options.prediction_method;
-  cpo.width = options.width / options.prediction_downscale;
-  cpo.height = options.height / options.prediction_downscale;
-  cpo.intrinsics = Intrinsics{}.scaled(cpo.width / 640.0);
-  cpo.camera_pixels_per_prediction_pixel = double(options.width) / cpo.width;
-  cpo.reference = options.reference;
-  cpo.flow_of_parts = options.flow_of_parts;
-  CandidatePredictor predictor(*pipeline, cpo);
-  const bool histogram_cost = po.cost_measure == pol::PlanCost::kHistogramKl;
-
-  // The camera frames' divergence (the paper's two) and the flow of the true motion between them.
-  DivergenceOptions frame_divergence;
-  frame_divergence.measures.add(Measure::kFlow);
-  frame_divergence.lowres_factor = 4;
-  const DivergenceEngine engine(frame_divergence);
-  FrameSignature sig_frame, sig_prev;
-  Eigen::Isometry3d T_true_prev = T_true;
-  std::mt19937_64 actuation_rng(options.seed * 104729u + 3u);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-
-  ActiveSimResult result;
-  Frame frame;
-  double plan_ms_sum = 0.0;
-  int plans = 0;
-  for (int step = 0; step < options.steps; ++step) {
-    ActiveStepRecord rec;
-    rec.step = step;
-    rec.t_s = step / options.rate_hz;
-    ro.noise_seed = options.seed * 1000003u + std::uint64_t(step);
-    scene.render(T_true, k_cam, frame, ro);
-    frame.t_s = rec.t_s;
-    frame.index = step;
-
-    auto t0 = Clock::now();
-    const slam::TrackResult tr = pipeline->process(frame);
-    rec.slam_ms = ms_since(t0);
-    rec.status = tr.status;
-    rec.inlier_fraction = tr.quality.inlier_fraction;
-    rec.model_coverage = tr.quality.model_coverage;
-    result.lost_frames += tr.status == slam::TrackingStatus::kLost;
-    result.degraded_frames += tr.status == slam::TrackingStatus::kDegraded;
-    const Eigen::Isometry3d T_est = tr.T_world_cam;
-    result.estimate.push_back(slam::StampedPose::from_isometry(rec.t_s, T_est));
-    result.truth.push_back(slam::StampedPose::from_isometry(rec.t_s, T_true));
-
-    if (engine.compute_signature(frame, sig_frame) == DivergenceStatus::kOk && step > 0) {
-      MotionHint hint;
-      hint.T_ref_cur = T_true_prev.inverse() * T_true;
-      const Divergence d = engine.divergence(sig_frame, sig_prev, hint);
-      rec.actual_delta_intensity = d.intensity;
-      rec.actual_delta_depth = d.depth;
-      rec.actual_flow_px = d.flow;
-    }
-    std::swap(sig_frame, sig_prev);
-    T_true_prev = T_true;
-
-    if (step + 1 == options.steps) {
-      result.steps.push_back(rec);
-      break;
-    }
-
-    // --- plan ---
-    t0 = Clock::now();
-    const auto poses = pol::candidate_poses(T_est, po.steps, fixed_step);
-    const bool want_panel = step == options.panel_step;
-    std::optional<PredictionPanel> panel;
-    if (want_panel) {
-      panel.emplace();
-      panel->step = step;
-    }
-    const pol::PredictFn predict = [&](int index, const Eigen::Isometry3d& pose) {
-      return predictor.predict(
-          pose, histogram_cost || panel, panel ? &panel->images[std::size_t(index)] : nullptr);
-    };
-    pol::PlanResult plan;
-    if (options.planner == PlannerKind::kActive) {
-      predictor.begin(T_est, frame);
-      plan = active.plan(T_est, poses, predict);
-    } else {
-      plan = random.plan(poses);
-    }
-    rec.plan_ms = ms_since(t0);
-    plan_ms_sum += rec.plan_ms;
-    ++plans;
-    if (options.planner == PlannerKind::kRandom && (panel || plan.index >= 0)) {
-      predictor.begin(T_est, frame);  // for the record and the figure only (not timed)
-    }
-    if (panel && options.planner == PlannerKind::kRandom) {
-      // The figure for the random walk: what Algorithm 1 would have seen.
-      const pol::PlanResult seen = active.plan(T_est, poses, predict);
-      panel->plan = seen;
-      panel->plan.state = plan.state;
-    }
-    if (plan.index >= 0 && (!histogram_cost || options.planner == PlannerKind::kRandom)) {
-      // For the record (not timed): the chosen motion's prediction in every measure.
-      plan.prediction[std::size_t(plan.index)] =
-          predictor.predict(poses[std::size_t(plan.index)], true);
-    }
-    if (panel) {
-      if (options.planner == PlannerKind::kActive) panel->plan = plan;
-      result.panel = std::move(panel);
-    }
-
-    rec.chosen = plan.index;
-    rec.fallback = plan.fallback;
-    rec.eligible = plan.eligible;
-    result.fallback_steps += plan.fallback;
-    if (plan.index >= 0) {
-      const auto k = std::size_t(plan.index);
-      rec.motion = pol::to_string(plan.motion);
-      rec.predicted_delta_intensity = plan.prediction[k].delta_intensity;
-      rec.predicted_delta_depth = plan.prediction[k].delta_depth;
-      rec.predicted_valid_fraction = plan.prediction[k].valid_fraction;
-      rec.predicted_flow_px = plan.prediction[k].flow_px;
-      rec.cost = plan.cost[k];
-      // --- act: the same relative motion on the true camera, with actuation noise ---
-      Eigen::Isometry3d T_rel = T_est.inverse() * poses[k];
-      if (options.actuation_sigma_m > 0.0 || options.actuation_sigma_rad > 0.0) {
-        Eigen::Isometry3d noise = Eigen::Isometry3d::Identity();
-        const Eigen::Vector3d w(gauss(actuation_rng), gauss(actuation_rng), gauss(actuation_rng));
-        const Eigen::Vector3d v(gauss(actuation_rng), gauss(actuation_rng), gauss(actuation_rng));
-        const Eigen::Vector3d rot = options.actuation_sigma_rad * w;
-        if (rot.norm() > 0.0)
-          noise.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).matrix();
-        noise.translation() = options.actuation_sigma_m * v;
-        T_rel = T_rel * noise;
-      }
-      Eigen::Isometry3d T_next = T_true * T_rel;
-      if (fixed_step) {  // the line is followed in the world frame (an arm's commanded path)
-        T_next.translation() =
-            T_true.translation() + *fixed_step +
-            T_true.linear() * (T_rel.translation() - T_est.linear().transpose() * *fixed_step);
-      }
-      const Eigen::Vector3d p = T_next.translation();
-      const bool inside = (p.array() > 0.0).all() && (p.array() < room.array()).all();
-      if (!inside || scene.signed_distance(p) < options.min_clearance_m) {
-        rec.blocked = true;
-        ++result.blocked_motions;
-      } else {
-        result.path_length_m += (p - T_true.translation()).norm();
-        result.rotation_deg += rotation_angle_deg(T_true, T_next);
-        T_true = T_next;
-      }
-    }
-    result.steps.push_back(rec);
-  }
-  result.failed = result.lost_frames > 0;
-  result.mean_plan_ms = plans > 0 ? plan_ms_sum / plans : 0.0;
-  result.ate_rmse_m = slam::compute_ate(result.truth, result.estimate).translation_m.rmse;
-
-  if (options.map_metrics) {
-    const MapScore score = score_map(*pipeline, scene, result.truth);
-    result.map_points = score.map_points;
-    result.rer_mean_m = score.rer_mean_m;
-    result.rer_rmse_m = score.rer_rmse_m;
-    result.rcm = score.rcm;
-    result.map_metrics = score.measured;
-  }
-  return result;
+  ActiveLoop loop(options);
+  return loop.run();
 }
 
 void write_active_steps_csv(const std::string& csv_path, const ActiveSimResult& result) {

@@ -1,11 +1,4 @@
 // Running many DSE samples: in this process (one at a time) or in worker processes.
-//
-// Worker protocol (one line each way per sample, both in the results-file row format of
-// profiles/dse.hpp, with the header both sides derive from the pipeline and the measures):
-//   parent -> worker stdin:  the sample (a row holding only its point)
-//   worker -> parent:        the finished record's row, on the worker's original stdout
-// A worker runs one sample at a time, so its peak memory and CPU time belong to that sample. A
-// worker that dies or exceeds the timeout is killed and restarted; its sample is recorded as failed.
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -147,6 +140,217 @@ void stop_worker(Worker& w, bool kill_it) {
   w.pid = -1;
 }
 
+// The counts of one run_dse call, kept as samples finish, and the progress line they drive.
+struct Tally {
+  DseSummary& summary;
+  profiles::ResultsFile& results;
+  Progress& progress;
+  std::int64_t done = 0;
+  std::int64_t failed = 0;
+
+  void record(const profiles::SampleRecord& r, int running) {
+    results.append(r);
+    ++summary.ran;
+    ++done;
+    if (!r.ok) {
+      ++summary.failed;
+      ++failed;
+    }
+    progress.update(done, failed, running);
+  }
+};
+
+// The ids of this shard still to run, in order; counts owned and resumed ones into `summary`.
+std::deque<std::int64_t> pending_ids(const DseOptions& options,
+                                     const profiles::ResultsFile& results, DseSummary& summary) {
+  std::deque<std::int64_t> pending;
+  for (std::int64_t id = 0; id < options.budget; ++id) {
+    if (!options.shard.owns(id)) continue;
+    ++summary.owned;
+    if (results.has(id)) {
+      ++summary.resumed;
+    } else {
+      pending.push_back(id);
+    }
+  }
+  return pending;
+}
+
+std::int64_t count_failed(const profiles::ResultsFile& results) {
+  std::int64_t failed = 0;
+  for (const auto& r : results.records()) failed += r.ok ? 0 : 1;
+  return failed;
+}
+
+void run_in_process(const LoadedStream& stream, const profiles::Sampler& sampler,
+                    const DseOptions& options, std::deque<std::int64_t>& pending, Tally& tally) {
+  while (!pending.empty()) {
+    const std::int64_t id = pending.front();
+    pending.pop_front();
+    const profiles::SamplePoint point =
+        sampler.propose(id, options.budget, tally.results.records());
+    tally.record(run_sample(stream, point, options.run), 0);
+  }
+}
+
+// The worker command line: options.worker_command followed by what the worker must share.
+std::vector<std::string> worker_argv(const std::string& source_uri, const DseOptions& options) {
+  std::vector<std::string> argv = options.worker_command;
+  argv.insert(argv.end(), {"--source", source_uri, "--pipeline", options.run.pipeline,
+                           "--cpu-power-w", std::to_string(options.run.cpu_power_w),
+                           "--max-lost-fraction", std::to_string(options.run.max_lost_fraction),
+                           "--time-clock",
+                           options.run.time_clock == SampleRunOptions::Clock::kCpu ? "cpu"
+                                                                                   : "wall"});
+  if (options.max_frames) {
+    argv.insert(argv.end(), {"--max-frames", std::to_string(*options.max_frames)});
+  }
+  if (!options.run.gate.empty()) argv.insert(argv.end(), {"--gate", options.run.gate});
+  {
+    char window[32];
+    std::snprintf(window, sizeof window, "%.17g", options.run.window_s);
+    argv.insert(argv.end(), {"--window-s", window});
+  }
+  return argv;
+}
+
+// The worker processes of one run_dse call.
+// Protocol (one line each way per sample, both in the results-file row format of
+// profiles/dse.hpp, with the header both sides derive from the pipeline and the measures):
+//   parent -> worker stdin:  the sample (a row holding only its point)
+//   worker -> parent:        the finished record's row, on the worker's original stdout
+// A worker runs one sample at a time, so its peak memory and CPU time belong to that sample. A
+// worker that dies or exceeds the timeout is killed and restarted; its sample is recorded as failed.
+class WorkerPool {
+ public:
+  WorkerPool(const profiles::ParamSpace& space, const std::string& source_uri,
+             const DseOptions& options, const profiles::Sampler& sampler,
+             std::deque<std::int64_t>& pending, Tally& tally)
+      : options_(options),
+        sampler_(sampler),
+        pending_(pending),
+        tally_(tally),
+        header_(row_header(options.run)),
+        descriptions_(space.descriptions),
+        argv_(worker_argv(source_uri, options)) {}
+
+  void run() {
+    signal(SIGPIPE, SIG_IGN);  // a dead worker must not kill the parent on write
+    const int count = int(std::min<std::int64_t>(options_.workers, std::int64_t(pending_.size())));
+    for (int i = 0; i < count; ++i) workers_.push_back(spawn_worker(argv_));
+    while (true) {
+      dispatch();
+      if (running() == 0 && pending_.empty()) break;
+      poll_once();
+    }
+    for (Worker& w : workers_) stop_worker(w, false);
+  }
+
+ private:
+  int running() const {
+    return int(std::count_if(workers_.begin(), workers_.end(),
+                             [](const Worker& w) { return w.busy.has_value(); }));
+  }
+
+  void fail_busy(Worker& w, const std::string& why) {
+    profiles::SampleRecord r;
+    r.point = *w.busy;
+    r.ok = false;
+    r.error = why;
+    r.wall_s = std::chrono::duration<double>(Clock::now() - w.started).count();
+    w.busy.reset();
+    tally_.record(r, running());
+  }
+
+  void dispatch() {
+    for (Worker& w : workers_) {
+      if (w.busy || pending_.empty()) continue;
+      if (w.pid < 0) w = spawn_worker(argv_);
+      profiles::SampleRecord request;
+      request.point = sampler_.propose(pending_.front(), options_.budget, tally_.results.records());
+      pending_.pop_front();
+      w.busy = request.point;
+      w.started = Clock::now();
+      if (!write_all(w.to_worker, profiles::format_results_row(request, header_) + "\n")) {
+        stop_worker(w, true);
+        fail_busy(w, "worker process could not be given the sample (it ended at start-up)");
+      }
+    }
+  }
+
+  void poll_once() {
+    std::vector<pollfd> fds;
+    std::vector<Worker*> owners;
+    for (Worker& w : workers_) {
+      if (!w.busy) continue;
+      fds.push_back({w.from_worker, POLLIN, 0});
+      owners.push_back(&w);
+    }
+    const int ready = poll(fds.data(), fds.size(), 250);
+    if (ready < 0 && errno != EINTR) throw std::runtime_error("dse: poll failed");
+    for (std::size_t i = 0; i < fds.size(); ++i) {
+      Worker& w = *owners[i];
+      if (fds[i].revents != 0) {
+        read_from(w);
+        continue;
+      }
+      if (options_.sample_timeout_s > 0.0 &&
+          std::chrono::duration<double>(Clock::now() - w.started).count() >
+              options_.sample_timeout_s) {
+        stop_worker(w, true);
+        w.buffer.clear();
+        fail_busy(w, "timed out after " + std::to_string(options_.sample_timeout_s) + " s");
+      }
+    }
+  }
+
+  void read_from(Worker& w) {
+    char chunk[65536];
+    const ssize_t n = read(w.from_worker, chunk, sizeof chunk);
+    if (n > 0) {
+      w.buffer.append(chunk, std::size_t(n));
+      take_line(w);
+      return;
+    }
+    if (n < 0 && errno == EINTR) return;
+    // EOF: the worker died in the middle of the sample.
+    int status = 0;
+    waitpid(w.pid, &status, 0);
+    w.pid = -1;
+    stop_worker(w, false);
+    w.buffer.clear();
+    fail_busy(w, "worker process " + exit_text(status) + " during the sample");
+  }
+
+  // Records the worker's result once a whole line has arrived.
+  void take_line(Worker& w) {
+    const std::size_t eol = w.buffer.find('\n');
+    if (eol == std::string::npos) return;
+    const std::string line = w.buffer.substr(0, eol);
+    w.buffer.erase(0, eol + 1);
+    profiles::SampleRecord r;
+    try {
+      r = profiles::parse_results_row(line, header_, descriptions_);
+    } catch (const std::exception& e) {
+      r.point = *w.busy;
+      r.ok = false;
+      r.error = std::string("worker sent a malformed result: ") + e.what();
+    }
+    r.point.origin = w.busy->origin;
+    w.busy.reset();
+    tally_.record(r, running());
+  }
+
+  const DseOptions& options_;
+  const profiles::Sampler& sampler_;
+  std::deque<std::int64_t>& pending_;
+  Tally& tally_;
+  const std::vector<std::string> header_;
+  const std::vector<slam::ParamDescription> descriptions_;
+  const std::vector<std::string> argv_;
+  std::vector<Worker> workers_;
+};
+
 }  // namespace
 
 void DseOptions::validate() const {
@@ -174,144 +378,16 @@ DseSummary run_dse(const profiles::ParamSpace& space, const std::string& source_
   const auto start = Clock::now();
   const profiles::Sampler sampler(space, options.sampler);
   DseSummary summary;
-  std::deque<std::int64_t> pending;
-  for (std::int64_t id = 0; id < options.budget; ++id) {
-    if (!options.shard.owns(id)) continue;
-    ++summary.owned;
-    if (results.has(id)) {
-      ++summary.resumed;
-    } else {
-      pending.push_back(id);
-    }
-  }
+  std::deque<std::int64_t> pending = pending_ids(options, results, summary);
   Progress progress(options.progress, summary.owned);
-  std::int64_t done = summary.resumed;
-  std::int64_t failed = 0;
-  for (const auto& r : results.records()) failed += r.ok ? 0 : 1;
-  progress.update(done, failed, 0);
-  auto record_done = [&](const profiles::SampleRecord& r, int running) {
-    results.append(r);
-    ++summary.ran;
-    ++done;
-    if (!r.ok) {
-      ++summary.failed;
-      ++failed;
-    }
-    progress.update(done, failed, running);
-  };
+  Tally tally{summary, results, progress, summary.resumed, count_failed(results)};
+  progress.update(tally.done, tally.failed, 0);
 
   if (options.worker_command.empty()) {
     if (stream == nullptr) throw profiles::DseError("in-process DSE needs a loaded stream");
-    while (!pending.empty()) {
-      const std::int64_t id = pending.front();
-      pending.pop_front();
-      const profiles::SamplePoint point = sampler.propose(id, options.budget, results.records());
-      record_done(run_sample(*stream, point, options.run), 0);
-    }
+    run_in_process(*stream, sampler, options, pending, tally);
   } else {
-    const std::vector<std::string> header = row_header(options.run);
-    const auto descriptions = space.descriptions;
-    std::vector<std::string> argv = options.worker_command;
-    argv.insert(argv.end(), {"--source", source_uri, "--pipeline", options.run.pipeline,
-                             "--cpu-power-w", std::to_string(options.run.cpu_power_w),
-                             "--max-lost-fraction", std::to_string(options.run.max_lost_fraction),
-                             "--time-clock",
-                             options.run.time_clock == SampleRunOptions::Clock::kCpu ? "cpu" : "wall"});
-    if (options.max_frames) {
-      argv.insert(argv.end(), {"--max-frames", std::to_string(*options.max_frames)});
-    }
-    if (!options.run.gate.empty()) argv.insert(argv.end(), {"--gate", options.run.gate});
-    {
-      char window[32];
-      std::snprintf(window, sizeof window, "%.17g", options.run.window_s);
-      argv.insert(argv.end(), {"--window-s", window});
-    }
-    signal(SIGPIPE, SIG_IGN);  // a dead worker must not kill the parent on write
-    const int count = int(std::min<std::int64_t>(options.workers, std::int64_t(pending.size())));
-    std::vector<Worker> workers;
-    for (int i = 0; i < count; ++i) workers.push_back(spawn_worker(argv));
-    auto running = [&] {
-      return int(std::count_if(workers.begin(), workers.end(),
-                               [](const Worker& w) { return w.busy.has_value(); }));
-    };
-    auto fail_busy = [&](Worker& w, const std::string& why) {
-      profiles::SampleRecord r;
-      r.point = *w.busy;
-      r.ok = false;
-      r.error = why;
-      r.wall_s = std::chrono::duration<double>(Clock::now() - w.started).count();
-      w.busy.reset();
-      record_done(r, running());
-    };
-    while (true) {
-      for (Worker& w : workers) {
-        if (w.busy || pending.empty()) continue;
-        if (w.pid < 0) w = spawn_worker(argv);
-        profiles::SampleRecord request;
-        request.point = sampler.propose(pending.front(), options.budget, results.records());
-        pending.pop_front();
-        w.busy = request.point;
-        w.started = Clock::now();
-        if (!write_all(w.to_worker, profiles::format_results_row(request, header) + "\n")) {
-          stop_worker(w, true);
-          fail_busy(w, "worker process could not be given the sample (it ended at start-up)");
-        }
-      }
-      if (running() == 0 && pending.empty()) break;
-      std::vector<pollfd> fds;
-      std::vector<Worker*> owners;
-      for (Worker& w : workers) {
-        if (!w.busy) continue;
-        fds.push_back({w.from_worker, POLLIN, 0});
-        owners.push_back(&w);
-      }
-      const int ready = poll(fds.data(), fds.size(), 250);
-      if (ready < 0 && errno != EINTR) throw std::runtime_error("dse: poll failed");
-      for (std::size_t i = 0; i < fds.size(); ++i) {
-        Worker& w = *owners[i];
-        if (fds[i].revents != 0) {
-          char chunk[65536];
-          const ssize_t n = read(w.from_worker, chunk, sizeof chunk);
-          if (n > 0) {
-            w.buffer.append(chunk, std::size_t(n));
-            const std::size_t eol = w.buffer.find('\n');
-            if (eol != std::string::npos) {
-              const std::string line = w.buffer.substr(0, eol);
-              w.buffer.erase(0, eol + 1);
-              profiles::SampleRecord r;
-              try {
-                r = profiles::parse_results_row(line, header, descriptions);
-              } catch (const std::exception& e) {
-                r.point = *w.busy;
-                r.ok = false;
-                r.error = std::string("worker sent a malformed result: ") + e.what();
-              }
-              r.point.origin = w.busy->origin;
-              w.busy.reset();
-              record_done(r, running());
-            }
-            continue;
-          }
-          if (n < 0 && errno == EINTR) continue;
-          // EOF: the worker died in the middle of the sample.
-          int status = 0;
-          waitpid(w.pid, &status, 0);
-          w.pid = -1;
-          stop_worker(w, false);
-          w.buffer.clear();
-          fail_busy(w, "worker process " + exit_text(status) + " during the sample");
-          continue;
-        }
-        if (options.sample_timeout_s > 0.0 &&
-            std::chrono::duration<double>(Clock::now() - w.started).count() >
-                options.sample_timeout_s) {
-          stop_worker(w, true);
-          w.buffer.clear();
-          fail_busy(w, "timed out after " + std::to_string(options.sample_timeout_s) + " s");
-        }
-      }
-    }
-    for (Worker& w : workers) stop_worker(w, false);
+    WorkerPool(space, source_uri, options, sampler, pending, tally).run();
   }
   progress.finish();
   summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();

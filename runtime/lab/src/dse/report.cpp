@@ -20,59 +20,60 @@ std::string num(double v, const char* format = "%.4g") {
   return buffer;
 }
 
-}  // namespace
+using Rho = std::function<double(const std::string&, const std::string&)>;
 
-std::string dse_report(const std::vector<profiles::SampleRecord>& records,
-                       const std::vector<profiles::Objective>& objectives,
-                       const std::vector<std::string>& measures) {
-  std::ostringstream out;
-  std::size_t ok = 0;
-  for (const auto& r : records) ok += r.ok ? 1 : 0;
-  out << "samples: " << records.size() << " (" << ok << " ok, " << records.size() - ok
-      << " failed)\n\n";
+// One table: a row per measure, a column per statistic, rho(measure, statistic) in the cells.
+void write_rho_table(std::ostringstream& out, const std::string& title,
+                     const std::vector<std::string>& measures, const Rho& rho) {
+  const auto& stats = profiles::bound_statistic_names();
+  out << title << "\n\n| measure |";
+  for (const auto& s : stats) out << " " << s << " |";
+  out << "\n|---|";
+  for (std::size_t s = 0; s < stats.size(); ++s) out << "---|";
+  out << "\n";
+  for (const std::string& m : measures) {
+    out << "| " << m << " |";
+    for (const auto& s : stats) out << " " << num(rho(m, s), "%.3f") << " |";
+    out << "\n";
+  }
+  out << "\n";
+}
 
-  // Which divergence statistic predicts ATE.
+// Which divergence statistic predicts ATE (and tracking loss); `ok` counts successful samples.
+void write_statistic_tables(std::ostringstream& out,
+                            const std::vector<profiles::SampleRecord>& records,
+                            const std::vector<std::string>& measures, std::size_t ok) {
   std::vector<std::size_t> sweep;
   for (std::size_t i = 0; i < records.size(); ++i) {
     if (records[i].point.origin == "default") sweep.push_back(i);
   }
   std::vector<std::size_t> all;
   for (std::size_t i = 0; i < records.size(); ++i) all.push_back(i);
-  const auto& stats = profiles::bound_statistic_names();
-  // One table: a row per measure, a column per statistic, rho(measure, statistic) in the cells.
-  const auto table = [&](const std::string& title,
-                         const std::function<double(const std::string&, const std::string&)>& rho) {
-    out << title << "\n\n| measure |";
-    for (const auto& s : stats) out << " " << s << " |";
-    out << "\n|---|";
-    for (std::size_t s = 0; s < stats.size(); ++s) out << "---|";
-    out << "\n";
-    for (const std::string& m : measures) {
-      out << "| " << m << " |";
-      for (const auto& s : stats) out << " " << num(rho(m, s), "%.3f") << " |";
-      out << "\n";
-    }
-    out << "\n";
-  };
 
-  table("Spearman rank correlation of ATE with the stream's divergence, default configuration "
-        "across drop rates (samples that lost track included, as in fig3_*.png; " +
-            std::to_string(sweep.size()) + " samples):",
-        [&](const std::string& m, const std::string& s) {
-          std::vector<double> x, y;
-          for (std::size_t i : sweep) {
-            const auto it = records[i].divergence.find(m);
-            if (it == records[i].divergence.end() || records[i].frames_processed == 0) continue;
-            x.push_back(profiles::statistic(it->second, s));
-            y.push_back(records[i].ate_m);
-          }
-          return profiles::spearman(x, y);
-        });
-  table("Spearman rank correlation of ATE with the stream's divergence, all successful samples (" +
-            std::to_string(ok) + " samples):",
-        [&](const std::string& m, const std::string& s) {
-          return profiles::ate_rank_correlation(records, m, s, all);
-        });
+  write_rho_table(out,
+                  "Spearman rank correlation of ATE with the stream's divergence, default "
+                  "configuration across drop rates (samples that lost track included, as in "
+                  "fig3_*.png; " +
+                      std::to_string(sweep.size()) + " samples):",
+                  measures, [&](const std::string& m, const std::string& s) {
+                    std::vector<double> x, y;
+                    for (std::size_t i : sweep) {
+                      const auto it = records[i].divergence.find(m);
+                      if (it == records[i].divergence.end() || records[i].frames_processed == 0) {
+                        continue;
+                      }
+                      x.push_back(profiles::statistic(it->second, s));
+                      y.push_back(records[i].ate_m);
+                    }
+                    return profiles::spearman(x, y);
+                  });
+  write_rho_table(out,
+                  "Spearman rank correlation of ATE with the stream's divergence, all successful "
+                  "samples (" +
+                      std::to_string(ok) + " samples):",
+                  measures, [&](const std::string& m, const std::string& s) {
+                    return profiles::ate_rank_correlation(records, m, s, all);
+                  });
 
   // Tracking loss: over every sample that ran SLAM (failed ones included), how the fraction of
   // frames on which tracking was lost ranks with the stream's divergence.
@@ -80,59 +81,66 @@ std::string dse_report(const std::vector<profiles::SampleRecord>& records,
   for (const auto& r : records) {
     if (r.frames_processed > 0 && !r.divergence.empty()) ran.push_back(&r);
   }
-  table("Spearman rank correlation of the tracking-loss fraction (frames lost / frames SLAM got) "
-        "with the stream's divergence, every sample that ran (" +
-            std::to_string(ran.size()) + " samples):",
-        [&](const std::string& m, const std::string& s) {
-          std::vector<double> x, y;
-          for (const auto* r : ran) {
-            const auto it = r->divergence.find(m);
-            if (it == r->divergence.end()) continue;
-            x.push_back(profiles::statistic(it->second, s));
-            y.push_back(double(r->frames_lost) / double(r->frames_processed));
-          }
-          return profiles::spearman(x, y);
-        });
+  write_rho_table(out,
+                  "Spearman rank correlation of the tracking-loss fraction (frames lost / frames "
+                  "SLAM got) with the stream's divergence, every sample that ran (" +
+                      std::to_string(ran.size()) + " samples):",
+                  measures, [&](const std::string& m, const std::string& s) {
+                    std::vector<double> x, y;
+                    for (const auto* r : ran) {
+                      const auto it = r->divergence.find(m);
+                      if (it == r->divergence.end()) continue;
+                      x.push_back(profiles::statistic(it->second, s));
+                      y.push_back(double(r->frames_lost) / double(r->frames_processed));
+                    }
+                    return profiles::spearman(x, y);
+                  });
+}
 
-  // Figure 6: from the default configuration.
+// Figure 6: the fastest and the most accurate samples measured against the default configuration.
+void write_default_comparison(std::ostringstream& out,
+                              const std::vector<profiles::SampleRecord>& records) {
   const profiles::SampleRecord* def = nullptr;
   for (const auto& r : records) {
     if (r.point.id == 0 && r.ok) def = &r;
   }
-  if (def != nullptr) {
-    out << "default configuration (id 0, every frame): ATE " << num(def->ate_m) << " m, "
-        << num(def->time_per_frame_ms) << " ms/frame\n";
-    const profiles::SampleRecord* fastest = nullptr;
-    const profiles::SampleRecord* most_accurate = nullptr;
-    for (const auto& r : records) {
-      if (!r.ok || !std::isfinite(r.ate_m) || !std::isfinite(r.time_per_frame_ms)) continue;
-      if (r.ate_m <= def->ate_m &&
-          (fastest == nullptr || r.time_per_frame_ms < fastest->time_per_frame_ms)) {
-        fastest = &r;
-      }
-      if (r.time_per_frame_ms <= def->time_per_frame_ms &&
-          (most_accurate == nullptr || r.ate_m < most_accurate->ate_m)) {
-        most_accurate = &r;
-      }
-    }
-    if (fastest != nullptr) {
-      out << "fastest at no worse ATE: id " << fastest->point.id << " (k="
-          << fastest->point.keep_every << "): " << num(fastest->time_per_frame_ms)
-          << " ms/frame, ATE " << num(fastest->ate_m) << " m -> "
-          << num(def->time_per_frame_ms / fastest->time_per_frame_ms, "%.2f") << "x faster\n";
-    }
-    if (most_accurate != nullptr) {
-      out << "lowest ATE at no more time: id " << most_accurate->point.id << " (k="
-          << most_accurate->point.keep_every << "): ATE " << num(most_accurate->ate_m) << " m, "
-          << num(most_accurate->time_per_frame_ms) << " ms/frame -> ATE x"
-          << num(most_accurate->ate_m / def->ate_m, "%.2f") << " of the default\n";
-    }
-    out << "\n";
-  } else {
+  if (def == nullptr) {
     out << "the default configuration (id 0) did not run or failed: no figure-6 comparison\n\n";
+    return;
   }
+  out << "default configuration (id 0, every frame): ATE " << num(def->ate_m) << " m, "
+      << num(def->time_per_frame_ms) << " ms/frame\n";
+  const profiles::SampleRecord* fastest = nullptr;
+  const profiles::SampleRecord* most_accurate = nullptr;
+  for (const auto& r : records) {
+    if (!r.ok || !std::isfinite(r.ate_m) || !std::isfinite(r.time_per_frame_ms)) continue;
+    if (r.ate_m <= def->ate_m &&
+        (fastest == nullptr || r.time_per_frame_ms < fastest->time_per_frame_ms)) {
+      fastest = &r;
+    }
+    if (r.time_per_frame_ms <= def->time_per_frame_ms &&
+        (most_accurate == nullptr || r.ate_m < most_accurate->ate_m)) {
+      most_accurate = &r;
+    }
+  }
+  if (fastest != nullptr) {
+    out << "fastest at no worse ATE: id " << fastest->point.id << " (k="
+        << fastest->point.keep_every << "): " << num(fastest->time_per_frame_ms)
+        << " ms/frame, ATE " << num(fastest->ate_m) << " m -> "
+        << num(def->time_per_frame_ms / fastest->time_per_frame_ms, "%.2f") << "x faster\n";
+  }
+  if (most_accurate != nullptr) {
+    out << "lowest ATE at no more time: id " << most_accurate->point.id << " (k="
+        << most_accurate->point.keep_every << "): ATE " << num(most_accurate->ate_m) << " m, "
+        << num(most_accurate->time_per_frame_ms) << " ms/frame -> ATE x"
+        << num(most_accurate->ate_m / def->ate_m, "%.2f") << " of the default\n";
+  }
+  out << "\n";
+}
 
-  // The front.
+void write_front(std::ostringstream& out, const std::vector<profiles::SampleRecord>& records,
+                 const std::vector<profiles::Objective>& objectives,
+                 const std::vector<std::string>& measures, std::size_t ok) {
   const std::vector<std::size_t> front = profiles::pareto_front(records, objectives);
   out << "Pareto front (" << front.size() << " of " << ok << " successful samples; objectives";
   for (auto o : objectives) out << " " << profiles::objective_name(o);
@@ -153,6 +161,21 @@ std::string dse_report(const std::vector<profiles::SampleRecord>& records,
     }
     out << "\n";
   }
+}
+
+}  // namespace
+
+std::string dse_report(const std::vector<profiles::SampleRecord>& records,
+                       const std::vector<profiles::Objective>& objectives,
+                       const std::vector<std::string>& measures) {
+  std::ostringstream out;
+  std::size_t ok = 0;
+  for (const auto& r : records) ok += r.ok ? 1 : 0;
+  out << "samples: " << records.size() << " (" << ok << " ok, " << records.size() - ok
+      << " failed)\n\n";
+  write_statistic_tables(out, records, measures, ok);
+  write_default_comparison(out, records);
+  write_front(out, records, objectives, measures, ok);
   return out.str();
 }
 

@@ -187,6 +187,101 @@ std::vector<profiles::WindowRecord> measure_windows(
   return windows;
 }
 
+// Fixed-rate dropping: SLAM gets frames 0, k, 2k, ... of the stream (k = point.keep_every).
+void run_fixed_rate(const LoadedStream& stream, const profiles::SamplePoint& point,
+                    const SampleRunOptions& options, std::vector<KeptFrame>& kept,
+                    double& slam_ms, double& slam_cpu_ms) {
+  using Clock = std::chrono::steady_clock;
+  std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
+  const Frame& first = stream.frames.front();
+  pipeline->start(point.params, first.T_world_cam_gt.value_or(Eigen::Isometry3d::Identity()));
+  for (std::size_t i = 0; i < stream.frames.size(); i += std::size_t(point.keep_every)) {
+    const Frame& frame = stream.frames[i];
+    const auto t0 = Clock::now();
+    const double c0 = cpu_seconds();
+    const slam::TrackResult result = pipeline->process(frame);
+    slam_cpu_ms += (cpu_seconds() - c0) * 1e3;
+    slam_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    kept.push_back({i, result.T_world_cam, result.status == slam::TrackingStatus::kLost});
+  }
+}
+
+// The sample's SLAM run, gated or at a fixed rate; "" or what went wrong.
+std::string run_slam(const LoadedStream& stream, const profiles::SamplePoint& point,
+                     const SampleRunOptions& options, bool gated, std::vector<KeptFrame>& kept,
+                     double& slam_ms, double& slam_cpu_ms) {
+  std::string error;
+  try {
+    if (gated) {
+      error = run_through_gate(stream, point, options, kept, slam_ms, slam_cpu_ms);
+    } else {
+      run_fixed_rate(stream, point, options, kept, slam_ms, slam_cpu_ms);
+    }
+  } catch (const slam::ParamError& e) {
+    error = std::string("invalid parameters: ") + e.what();
+  } catch (const std::exception& e) {
+    error = "SLAM failed at frame " + std::to_string(kept.size()) + ": " + e.what();
+  }
+  return error;
+}
+
+// Counts the kept and lost frames into `record` and builds the trajectories ATE compares.
+void collect_trajectories(const LoadedStream& stream, const std::vector<KeptFrame>& kept,
+                          profiles::SampleRecord& record, slam::Trajectory& gt,
+                          slam::Trajectory& est) {
+  for (const KeptFrame& k : kept) {
+    const Frame& frame = stream.frames[k.position];
+    ++record.frames_processed;
+    if (k.lost) ++record.frames_lost;
+    est.push_back(slam::StampedPose::from_isometry(frame.t_s, k.T_world_cam));
+    if (frame.T_world_cam_gt) {
+      gt.push_back(slam::StampedPose::from_isometry(frame.t_s, *frame.T_world_cam_gt));
+    }
+  }
+}
+
+// MS parameters of the stream SLAM got: divergence between consecutive kept frames (the
+// switcher's input, stride kept), then the windows. "" or what went wrong.
+std::string measure_divergence(const LoadedStream& stream, const std::vector<KeptFrame>& kept,
+                               const SampleRunOptions& options, profiles::SampleRecord& record) {
+  try {
+    const DivergenceEngine engine(options.divergence);
+    const std::vector<std::string> names = dse_measure_names(options.divergence);
+    std::vector<Measure> measures;
+    for (const std::string& n : names) measures.push_back(*parse_measure(n));
+    std::vector<std::vector<double>> values(measures.size());     // finite values only
+    // One per kept frame after the first: against the previous kept frame (stride kept) and
+    // against the input frame before it (stride consecutive).
+    std::vector<std::vector<double>> per_kept(measures.size());
+    std::vector<std::vector<double>> per_consecutive(measures.size());
+    FrameSignature reference, current, previous_input;
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      const std::size_t position = kept[k].position;
+      (void)engine.compute_signature(stream.frames[position], current);
+      if (k > 0) {
+        const Divergence d = engine.divergence(current, reference);
+        (void)engine.compute_signature(stream.frames[position - 1], previous_input);
+        const Divergence c = engine.divergence(current, previous_input);
+        for (std::size_t m = 0; m < measures.size(); ++m) {
+          const std::optional<double> v = d.value(measures[m]);
+          per_kept[m].push_back(v.value_or(kNaN));
+          if (v) values[m].push_back(*v);
+          per_consecutive[m].push_back(c.value(measures[m]).value_or(kNaN));
+        }
+      }
+      std::swap(reference, current);
+    }
+    for (std::size_t m = 0; m < measures.size(); ++m) {
+      record.divergence[names[m]] = profiles::summarize(values[m]);
+    }
+    record.windows =
+        measure_windows(stream, kept, names, per_kept, per_consecutive, options.window_s);
+  } catch (const std::exception& e) {
+    return std::string("divergence failed: ") + e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 DivergenceOptions SampleRunOptions::all_divergence_measures() {
@@ -279,39 +374,9 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
   double slam_cpu_ms = 0.0;
   std::vector<KeptFrame> kept;
   kept.reserve(stream.frames.size());
-  std::string error;
-  try {
-    if (gated) {
-      error = run_through_gate(stream, point, options, kept, slam_ms, slam_cpu_ms);
-    } else {
-      std::unique_ptr<slam::Pipeline> pipeline = slam::make_pipeline(options.pipeline);
-      const Frame& first = stream.frames.front();
-      pipeline->start(point.params, first.T_world_cam_gt.value_or(Eigen::Isometry3d::Identity()));
-      for (std::size_t i = 0; i < stream.frames.size(); i += std::size_t(point.keep_every)) {
-        const Frame& frame = stream.frames[i];
-        const auto t0 = Clock::now();
-        const double c0 = cpu_seconds();
-        const slam::TrackResult result = pipeline->process(frame);
-        slam_cpu_ms += (cpu_seconds() - c0) * 1e3;
-        slam_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        kept.push_back({i, result.T_world_cam, result.status == slam::TrackingStatus::kLost});
-      }
-    }
-  } catch (const slam::ParamError& e) {
-    error = std::string("invalid parameters: ") + e.what();
-  } catch (const std::exception& e) {
-    error = "SLAM failed at frame " + std::to_string(kept.size()) + ": " + e.what();
-  }
+  std::string error = run_slam(stream, point, options, gated, kept, slam_ms, slam_cpu_ms);
   slam::Trajectory gt, est;
-  for (const KeptFrame& k : kept) {
-    const Frame& frame = stream.frames[k.position];
-    ++record.frames_processed;
-    if (k.lost) ++record.frames_lost;
-    est.push_back(slam::StampedPose::from_isometry(frame.t_s, k.T_world_cam));
-    if (frame.T_world_cam_gt) {
-      gt.push_back(slam::StampedPose::from_isometry(frame.t_s, *frame.T_world_cam_gt));
-    }
-  }
+  collect_trajectories(stream, kept, record, gt, est);
   record.cpu_s = cpu_seconds() - cpu_start;
   const double rapl_j = energy.joules();
   const bool rapl = std::string(energy.source()) == kEnergySourceRapl;
@@ -329,43 +394,8 @@ profiles::SampleRecord run_sample(const LoadedStream& stream, const profiles::Sa
   record.energy_j_per_frame =
       (rapl ? rapl_j : record.cpu_s * options.cpu_power_w) / double(record.frames_in);
 
-  // MS parameters of the stream SLAM got: divergence between consecutive kept frames (the
-  // switcher's input, stride kept), then the windows.
-  try {
-    const DivergenceEngine engine(options.divergence);
-    const std::vector<std::string> names = dse_measure_names(options.divergence);
-    std::vector<Measure> measures;
-    for (const std::string& n : names) measures.push_back(*parse_measure(n));
-    std::vector<std::vector<double>> values(measures.size());     // finite values only
-    // One per kept frame after the first: against the previous kept frame (stride kept) and
-    // against the input frame before it (stride consecutive).
-    std::vector<std::vector<double>> per_kept(measures.size());
-    std::vector<std::vector<double>> per_consecutive(measures.size());
-    FrameSignature reference, current, previous_input;
-    for (std::size_t k = 0; k < kept.size(); ++k) {
-      const std::size_t position = kept[k].position;
-      (void)engine.compute_signature(stream.frames[position], current);
-      if (k > 0) {
-        const Divergence d = engine.divergence(current, reference);
-        (void)engine.compute_signature(stream.frames[position - 1], previous_input);
-        const Divergence c = engine.divergence(current, previous_input);
-        for (std::size_t m = 0; m < measures.size(); ++m) {
-          const std::optional<double> v = d.value(measures[m]);
-          per_kept[m].push_back(v.value_or(kNaN));
-          if (v) values[m].push_back(*v);
-          per_consecutive[m].push_back(c.value(measures[m]).value_or(kNaN));
-        }
-      }
-      std::swap(reference, current);
-    }
-    for (std::size_t m = 0; m < measures.size(); ++m) {
-      record.divergence[names[m]] = profiles::summarize(values[m]);
-    }
-    record.windows =
-        measure_windows(stream, kept, names, per_kept, per_consecutive, options.window_s);
-  } catch (const std::exception& e) {
-    if (error.empty()) error = std::string("divergence failed: ") + e.what();
-  }
+  const std::string divergence_error = measure_divergence(stream, kept, options, record);
+  if (error.empty()) error = divergence_error;
   if (!error.empty()) return finish(error);
 
   try {

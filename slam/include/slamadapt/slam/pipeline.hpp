@@ -15,7 +15,7 @@
 #include <variant>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::slam {
 

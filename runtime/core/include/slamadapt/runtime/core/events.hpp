@@ -1,20 +1,14 @@
 // What the runtime says about itself: its state, its adaptation events, one decision per frame, one
 // pose per processed frame, and the commands it accepts. Plain C++ value types, so that observers
 // (the DDS bridge, the output writers, a user's code) can copy them without pulling in the runtime.
-//
-// Allocation rule (why some fields are fixed-size arrays and others std::string):
-// - FrameDecision, FramePose and RuntimeState are produced on or next to the frame path, many
-//   times per second. They hold no heap memory: names are `Name` (a FixedString, truncated to
-//   kNameCapacity - 1 bytes), so copying them into a ring buffer or a DDS sample never allocates.
-// - AdaptationEvent and Command happen a few times per run (a switch, a fault, an operator's
-//   command). They use std::string for their names and reasons, which keeps them easy to build
-//   and print; the runtime never creates them on the per-frame path in the steady state.
-//
-// Times: `t_s` is always the frame's timestamp on the source's clock (seconds); `wall_ns` is the
-// runtime's wall clock (std::chrono::system_clock, nanoseconds since the Unix epoch), which is what
-// a DDS header stamp wants. Latencies are measured on std::chrono::steady_clock, milliseconds.
-// Divergences are in nats (DESIGN.md); NaN means "not computed" (e.g. a frame dropped before the
-// gate saw it).
+// Allocation: FrameDecision, FramePose and RuntimeState (on or next to the frame path) hold no heap
+// memory (names are `Name`, truncated to kNameCapacity - 1 bytes), so copying them never
+// allocates; AdaptationEvent and Command (a few per run) use std::string.
+// Times: `t_s` is the frame's timestamp on the source's clock (seconds); `wall_ns` is
+// std::chrono::system_clock, nanoseconds since the Unix epoch; latencies are steady_clock,
+// milliseconds. Divergences are in their measure's units (nats for the KL measures, the default);
+// NaN (kNotComputed) means "not computed", e.g. a frame dropped before the gate saw it.
+// Threads and queues: docs/runtime.md, "How the runtime works".
 #pragma once
 
 #include <algorithm>
@@ -145,7 +139,7 @@ struct FrameDecision {
   double delta_I = kNotComputed;  ///< intensity divergence against the reference (last kept) frame
   double delta_D = kNotComputed;  ///< depth divergence against the reference frame
   /// Divergence against the previous frame the gate saw (kept or not), for logs and difficulty
-  /// statistics (DESIGN.md "Reference frame"); the gate does not use it.
+  /// statistics; the gate does not use it.
   double delta_I_consecutive = kNotComputed;
   double delta_D_consecutive = kNotComputed;
   double tau_I = kNotComputed;    ///< intensity threshold in effect for this frame
@@ -309,6 +303,7 @@ enum class EventKind : std::uint8_t {
   kBadStamp,          ///< frames with unusable stamps were dropped (the first, then every 1000th)
   kStampJump,         ///< the stream's clock jumped by more than RuntimeOptions::max_stamp_step_s
   kDdsPeers,          ///< DDS readers of the runtime's topics came or went (reason: how many now)
+  kProfilesWarning,   ///< at start: the profiles may not hold here (e.g. made for another camera)
 };
 
 [[nodiscard]] constexpr std::string_view to_string(EventKind k) {
@@ -331,6 +326,7 @@ enum class EventKind : std::uint8_t {
     case EventKind::kBadStamp: return "bad_stamp";
     case EventKind::kStampJump: return "stamp_jump";
     case EventKind::kDdsPeers: return "dds_peers";
+    case EventKind::kProfilesWarning: return "profiles_warning";
   }
   return "unknown";
 }

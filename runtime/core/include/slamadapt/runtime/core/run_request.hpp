@@ -66,6 +66,8 @@ struct RunRequest {
   std::optional<double> watchdog_s, max_stamp_step_s;
   std::optional<FaultPolicy> on_fault;
   std::optional<std::size_t> input_queue, slam_queue;
+  /// A profile file made for another camera (or that does not say) is refused, not warned about.
+  bool profiles_strict = false;
 
   /// True when any gate option is set (then the file's run: gate is not taken).
   [[nodiscard]] bool gate_given() const;
@@ -75,6 +77,9 @@ struct RunRequest {
 struct ResolvedRun {
   RuntimeOptions options;                 ///< validated
   std::vector<std::string> from_file;     ///< "run.gate budget:photometric", one per value taken
+  /// What the caller should say (console) before running; also in options.start_notes, which the
+  /// runtime posts as profiles_warning events: e.g. the file was made for another camera.
+  std::vector<std::string> warnings;
 };
 
 /// The request alone (no profile file): RuntimeOptions from the request and the defaults.
@@ -87,6 +92,22 @@ struct ResolvedRun {
 [[nodiscard]] ResolvedRun resolve_run(const RunRequest& request,
                                       const profiles::LoadedProfiles& file,
                                       double stream_fps = 30.0);
+
+/// "" when some profile meets `targets` by its own measured metrics (ate_m <= max_ate_m and
+/// time_per_frame_ms <= frame_budget_ms; the switcher's eligibility rule) or no target is set;
+/// else one line saying which target nothing meets and the nearest profile.
+[[nodiscard]] std::string unmet_targets(const std::vector<profiles::Profile>& profiles,
+                                        const policies::ApplicationTargets& targets);
+
+/// resolve_run with the stream's rate and camera from `source`: a file made for another camera
+/// (profiles::camera_mismatch) is a warning, or refused with request.profiles_strict. A source that
+/// does not know its image size yet (width 0: a DDS camera before its first image) is not checked.
+[[nodiscard]] ResolvedRun resolve_run(const RunRequest& request,
+                                      const profiles::LoadedProfiles& file,
+                                      const SourceInfo& source);
+
+/// The camera of `source` as a profile file records it.
+[[nodiscard]] profiles::CameraInfo camera_of(const SourceInfo& source);
 
 /// True for "dds" and "dds-px4": the battery comes from the DDS bridge (dds/dds_runtime.hpp).
 [[nodiscard]] bool battery_from_dds(const std::string& battery_spec);

@@ -1,36 +1,15 @@
-// The runtime: sits between a camera (or any frame source) and a SLAM pipeline, drops frames that
-// carry too little new information for the battery and the SLAM backlog, switches the pipeline
-// between Pareto profiles when the motion gets harder or easier, and tells observers what it does.
-//
-//   push(Frame&&) ─▶ input queue ─▶ gate thread ───────────▶ SLAM queue ─▶ SLAM thread ─▶ poses
-//   (any thread,     (bounded,      divergence vs the last    (bounded,     owns the pipeline,
-//    never waits)     drop oldest)  kept frame, FrameGate,    drop oldest)  applies profile switches
-//                                   ProfileSwitcher, battery               at frame boundaries
-//                         │                 │                                   │
-//                         └──── decisions, poses, events, state ──▶ notifier thread ─▶ observers
-//
-// Threads: the runtime owns four, in three stages that each own their state (core/src/stages/):
-// the gate stage (gate thread), the SLAM stage (SLAM thread and its watchdog) and the event sink
-// (notifier thread); they share only the frame pool and the sink. Every thread is joined by stop()
-// (or the destructor). Observers are called on the notifier thread only, never on the frame path, so a
-// slow observer cannot stall a frame (its queue drops the oldest frame notice and counts it in
-// RunSummary::notices_dropped; adaptation events are never dropped).
-//
-// Frame buffers are pooled: push() swaps the caller's frame into a pool slot and hands back the
-// buffers of a frame the runtime has finished with, so a caller that refills the same Frame object
-// in its capture callback reaches a steady state with no allocation. The gate keeps the divergence
-// signature of the last kept frame (the reference), never the frame itself, and never recomputes it.
-//
-// Full policies (RuntimeOptions::block_when_full): live (default) — the input and SLAM queues drop
-// their oldest frame when full (reasons kInputQueueFull / kSlamQueueFull); offline playback —
-// push() and the gate wait for room, so every frame is gated and every kept frame processed.
-//
-// Faults: a Pipeline::process that throws, or that has not returned after
-// `slam_watchdog_timeout_s`, is reported (EventKind::kSlamFault); then the pipeline is restarted at
-// the last good pose (FaultPolicy::kRestartPipeline, up to `max_pipeline_restarts`) or the run stops
-// with a summary (kStop). A stalled call cannot be cancelled in C++: the watchdog reports it while it
-// runs, frames keep being gated (and dropped when the SLAM queue is full), and the result of the
-// stalled call is discarded when it returns.
+// The runtime: sits between a frame source and a SLAM pipeline, drops frames that carry too little
+// new information for the battery and the SLAM backlog, switches the pipeline between Pareto
+// profiles, and tells observers what it does. push() (any thread) -> input queue -> gate thread
+// (divergence, FrameGate, ProfileSwitcher, battery, commands) -> SLAM queue -> SLAM thread (owns
+// the pipeline, applies profile switches at frame boundaries) -> notifier thread -> observers; a
+// watchdog thread reports stalled process() calls. stop() (or the destructor) joins every thread
+// and drains the queues. Observers run on the notifier thread only: a slow one cannot stall a frame
+// (frame notices drop oldest, counted; events are never dropped). Queues are bounded: live, a full
+// queue drops its oldest frame; block_when_full (offline), push() and the gate wait. A caller that
+// refills one Frame reaches a steady state without allocation. A SLAM fault (a throw, or a call
+// past slam_watchdog_timeout_s) is reported, then FaultPolicy applies. Method: docs/runtime.md,
+// "How the runtime works" and "Faults".
 #pragma once
 
 #include <atomic>
@@ -51,7 +30,7 @@
 #include "slamadapt/profiles/profile_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/core/events.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 
@@ -126,7 +105,8 @@ struct RuntimeOptions {
   /// clock jump is no time spent on the battery).
   double max_stamp_step_s = 10.0;
 
-  /// A process() call running longer than this is reported as stalled (seconds, > 0).
+  /// A process() call running longer than this is reported as stalled (seconds, > 0). It cannot be
+  /// cancelled: frames keep being gated meanwhile and its result is discarded when it returns.
   double slam_watchdog_timeout_s = 5.0;
   FaultPolicy on_slam_fault = FaultPolicy::kRestartPipeline;
   int max_pipeline_restarts = 10;  ///< after this many restarts a further fault stops the run
@@ -143,6 +123,9 @@ struct RuntimeOptions {
   /// Frame notices (decisions, poses) waiting for observers; full: drop oldest (live) or wait.
   std::size_t notice_queue_capacity = 4096;
 
+  /// Posted as profiles_warning events right after the started event (e.g. the profile file was
+  /// made for another camera: run_request.hpp).
+  std::vector<std::string> start_notes;
   /// Throws std::invalid_argument naming every field that is out of range (one line each).
   void validate() const;
 };

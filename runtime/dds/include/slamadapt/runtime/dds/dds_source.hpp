@@ -24,7 +24,7 @@
 #include <string>
 
 #include "slamadapt/runtime/dds/dds.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
 namespace slamadapt::runtime {
@@ -32,8 +32,9 @@ namespace slamadapt::runtime {
 struct DdsSourceOptions {
   DdsOptions dds;
   std::string colour_topic = "rt/camera/color/image_raw";
-  /// Depth registered to colour (DESIGN.md's frame convention): the aligned topic of the
-  /// RealSense ROS 2 driver (align_depth.enable), not its raw depth/image_rect_raw.
+  /// Depth registered to colour (a Frame's depth image lies on the colour camera's pixel grid):
+  /// the aligned topic of the RealSense ROS 2 driver (align_depth.enable), not its raw
+  /// depth/image_rect_raw.
   std::string depth_topic = "rt/camera/aligned_depth_to_color/image_raw";
   std::string camera_info_topic = "rt/camera/color/camera_info";
   /// true: intrinsics from camera_info_topic (frames refused until one arrives); false: `intrinsics`.

@@ -1,41 +1,15 @@
-// Information divergence between RGB-D frames: how much new information a frame carries relative to
-// a reference frame (Saeedi et al., ICRA 2017, eq. 5-10), plus the variants that real data needs.
-//
-// Measures (all KL divergences are KL(current || reference) in nats):
-//  - intensity KL (eq. 5): 256-bin grey-level histograms, each smoothed with a pseudo-count s per
-//    bin.
-//  - depth KL (eq. 6-10): surface normals from the back-projected depth image, binned on the unit
-//    sphere (rings theta_i = pi i/N, i = 1..N; M_i = floor(2N sin theta_i) + 1 bins at phi_j = 2 pi
-//    j/M_i, j = 1..M_i); a normal n adds w = (n.v - cos a)/(1 - cos a) to every bin centre v within
-//    angle a of it; smoothed like intensity.
-//  - intensity EMD: earth mover's distance between the (unsmoothed) grey-level histograms, in grey
-//    levels (1-D EMD = L1 distance of the cumulative histograms).
-//  - windowed intensity KL: the image is cut into a grid of windows; the mean of the per-window
-//    smoothed KL divergences.
-//  - exposure-normalised intensity KL: each histogram is re-binned so that its mean (and, by
-//    default, its standard deviation) are fixed before the smoothed KL, which removes auto-exposure
-//    steps.
-//
-// Motion-aware measures (histograms do not change under a roll and do change at exposure steps,
-// DESIGN.md "What tracking needs"). All work on one shared low-resolution level of the frame: grey
-// and depth block means over lowres_factor x lowres_factor pixels (640x480 -> 80x60):
-//  - photometric residual: current ~ a * reference + b fitted by least squares, mean |residual| in
-//    grey levels (an exposure step, a pure gain/offset change, gives ~0).
-//  - geometric residual: mean |z_cur - z_ref| / z_ref, and the fraction of pixels that moved.
-//  - expected optical flow: mean pixel displacement that a predicted motion (MotionHint: SLAM's
-//    constant-velocity prediction, or a gyro's rate) causes, in full-resolution pixels.
-//  - coarse alignment: a few Gauss-Newton steps of direct photometric alignment, coarse to fine
-//    up to 40x30; its motion estimate as expected flow (same definition) and as T_ref_cur.
-//
-// Use on the frame path: a DivergenceEngine (immutable after construction, so one engine may serve
-// several threads) computes a FrameSignature (all histograms, normalised, with their logarithms;
-// the low-resolution level and the alignment's pyramid) once per frame into the signature's own
-// buffers; the divergence of two signatures is then a few dot products, or a few passes over
-// 80x60 pixels for the motion measures. Keep the reference frame's signature while it is the
-// reference; swap signatures (std::swap, no allocation) when the current frame becomes the
-// reference. After the first frame of a given size neither call allocates. Failures on this path
-// are values (DivergenceStatus), never exceptions. The exact brute-force reference implementation
-// (the test oracle) is in divergence_exact.hpp.
+// Information divergence between RGB-D frames: how much new information a frame carries relative
+// to a reference frame (Saeedi et al., ICRA 2017, eq. 5-10), plus the variants real data needs.
+// Measures (Measure; unit on each): KL(current || reference) in nats (intensity, depth, windowed,
+// exposure-normalised), intensity EMD in grey levels, and motion-aware measures on one shared
+// low-resolution level (photometric residual in grey levels, geometric residual as relative depth,
+// expected flow of a MotionHint and coarse alignment in full-resolution pixels).
+// Frame path: a DivergenceEngine is immutable after construction (one engine may serve several
+// threads); it computes a FrameSignature once per frame into the signature's own buffers. Keep the
+// reference's signature while it is the reference; std::swap signatures (no allocation) when the
+// current frame becomes it. After the first frame of a given size neither call allocates; failures
+// are values (DivergenceStatus), never exceptions. The brute-force test oracle is
+// divergence_exact.hpp. Method and measurements: docs/divergence.md.
 #pragma once
 
 #include <Eigen/Core>
@@ -49,7 +23,7 @@
 #include <string_view>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::runtime {
 
@@ -142,9 +116,8 @@ struct DivergenceOptions {
   /// Central differences use neighbours this many pixels away (1 = the immediate neighbours). >= 1.
   int difference_step_px = 1;
   /// Normals are computed on every stride-th pixel in x and in y (1 = every pixel). >= 1.
-  /// The default keeps delta_D within the 1 ms budget at 640x480, stride 2 does not
-  /// (docs/BENCHMARKS.md); docs/divergence.md measures what it does to delta_D against stride 1
-  /// (same ordering of frame pairs, a positive offset). The exact reference uses the same sampling.
+  /// The default keeps delta_D within its 1 ms budget at 640x480 (docs/BENCHMARKS.md; its effect
+  /// on delta_D: docs/divergence.md). The exact reference uses the same sampling.
   int normal_stride_px = 4;
   /// Depth KL is reported (depth_valid) only when both frames have at least this many normals.
   int min_valid_normals = 50;

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/divergence/divergence.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::runtime::exact {
 

@@ -27,7 +27,7 @@
 #include <memory>
 
 #include "slamadapt/policies/motion_planner.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 
 namespace slamadapt::runtime {

@@ -39,7 +39,7 @@
 
 #include "slamadapt/policies/motion_planner.hpp"
 #include "slamadapt/runtime/lab/active_predict.hpp"
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/synthetic.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 #include "slamadapt/slam/trajectory.hpp"

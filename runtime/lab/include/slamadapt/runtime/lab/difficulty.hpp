@@ -2,12 +2,12 @@
 // max, mean, variance), plus percentiles, for every divergence measure, between consecutive frames
 // and between frames k apart (frame skips). What `slamadapt difficulty SOURCE` prints.
 //
-// For skip k the pairs are (frame t, reference frame t - k) for every t >= k, so skip 1 is the
-// consecutive-frame divergence that DESIGN.md says difficulty statistics use. A pair whose
-// divergence cannot be computed (see DivergenceStatus) is counted in `invalid_pairs`; a depth
-// divergence without enough normals in either frame is counted in `no_depth_pairs` and left out of
-// the depth statistics (it is no evidence either way). Statistics follow dse_stats.hpp (population
-// variance, linear-interpolation percentiles).
+// For skip k the pairs are (frame t, reference frame t - k) for every t >= k; skip 1 is the
+// consecutive-frame divergence of Table I. A pair whose divergence cannot be computed (see
+// DivergenceStatus) is counted in `invalid_pairs`; a depth divergence without enough normals in
+// either frame is counted in `no_depth_pairs` and left out of the depth statistics (no evidence
+// either way). Statistics follow dse_stats.hpp (population variance, linear-interpolation
+// percentiles), in each measure's units. Runs on the calling thread. Docs: docs/difficulty.md.
 #pragma once
 
 #include <cstdint>

@@ -1,43 +1,15 @@
 // Executing a design space exploration: run the SLAM pipeline on a stream at a frame-drop rate,
 // measure the objectives and the stream's MS parameters, over many samples, in parallel worker
-// processes, appending every finished sample to the results file. The sampling, the front and the
-// file formats are in slamadapt/profiles/dse.hpp; this is the part that needs frames and SLAM.
-//
-// What one sample measures (run_sample):
-// - the stream SLAM gets: frames 0, k, 2k, ... of the loaded frames (k = keep_every; `gate`
-//   empty), or the frames the runtime's budget gate keeps at keep fraction 1/k (`gate` a budget
-//   spec: the gate in the loop — a real offline Runtime with that gate, switching off, one profile
-//   with the sample's parameters, a full battery, the backlog terms at 0 as in gate-eval);
-// - MS parameters: statistics (max, mean, variance, p50, p95, p99) of the divergence between
-//   consecutive frames of that stream, for every divergence measure (DESIGN.md: "The max is
-//   fragile" — the quantiles are recorded beside the max);
-// - windows (bounds from windows, DESIGN.md "Profile switching"): the stream cut into windows of
-//   `window_s` of stream time; per window its input, kept and lost frames, its relative pose error
-//   (estimated vs true motion from its first to its last kept frame: m and deg), and for every
-//   measure and every statistic of profiles::window_statistic_candidates() the largest value the
-//   run-time statistic (policies::RunningStatistic, the switcher's own code, fed with each kept
-//   frame's divergence against the previous kept frame from the start of the run) took at the
-//   window's kept frames. A profile's bound is then a quantile of that over the windows it tracked
-//   (profiles::window_bound);
-// - ATE: RMSE after rigid alignment (slam::compute_ate) of the poses of the frames SLAM got against
-//   their ground truth; the pipeline starts at the ground-truth pose of the first frame;
-// - time per frame: mean time of Pipeline::process per frame SLAM got, as CPU time of the process
-//   (default: on a machine shared with other work, wall time measures the others too) or as wall
-//   time (`time_clock`); the wall time is recorded either way;
-// - memory: peak resident memory during the run above the level just before it (Linux: the
-//   process's high-water mark is reset through /proc/self/clear_refs before the run; NaN when that
-//   is not possible). Meaningful per sample only when one sample runs per process at a time, which
-//   is what the worker processes guarantee;
-// - energy: MEASURED where the machine allows — the Linux powercap/RAPL package counters over the
-//   run (runtime/sources/energy_meter.hpp; the whole package's energy, so with more than one worker
-//   a sample's figure includes the others' work), when every counter is readable; MODELLED
-//   otherwise — CPU time of the process during the run (all threads, user + system) x
-//   `cpu_power_w`. Either way divided by the frames of the stream before dropping (so that
-//   dropping frames saves energy per input frame). The profile file's provenance.energy_source
-//   says which ("rapl" | "modelled"); this machine has no /sys/class/powercap: modelled.
-// A sample fails (recorded with the reason, never dropped) when the pipeline throws, the worker
-// process dies or times out, fewer than 3 poses associate with ground truth, or tracking is lost on
-// more than `max_lost_fraction` of the frames SLAM got (its metrics are then still recorded).
+// processes (one sample each at a time), appending every finished sample to the results file.
+// Sampling, front and file formats are in slamadapt/profiles/dse.hpp; this part needs frames and
+// SLAM. One sample (run_sample): SLAM gets frames 0, k, 2k, ... (or those a budget gate keeps at
+// 1/k); recorded are the MS parameters (statistics of consecutive-frame divergence of that
+// stream), per window its RPE and the run-time statistic's largest value (bounds from windows),
+// ATE (m), time per frame (ms, CPU or wall), peak memory (MiB; NaN when not measurable) and energy
+// per input frame (J; RAPL when readable, else CPU time x cpu_power_w). A sample fails (recorded
+// with the reason, never dropped) when the pipeline throws, the worker dies or times out, fewer
+// than 3 poses have ground truth, or tracking is lost on more than max_lost_fraction of its frames.
+// Each figure's definition: docs/dse.md, "What one sample measures" and "Bounds from windows".
 #pragma once
 
 #include <cstdint>
@@ -79,12 +51,12 @@ struct SampleRunOptions {
   /// The divergence measures recorded as MS parameters: all of them by default.
   DivergenceOptions divergence = all_divergence_measures();
   /// Empty: fixed-rate dropping. A budget gate spec (check_budget_gate_spec, e.g.
-  /// "budget:photometric"): the runtime's gate at keep fraction 1/keep_every picks the frames.
+  /// "budget:photometric"): the runtime's gate at keep fraction 1/keep_every picks the frames (an
+  /// offline Runtime: switching off, one profile, a full battery, backlog terms at 0).
   std::string gate;
-  /// Window length for window bounds, seconds of stream time (> 0). Default 1 s: 30 input frames
-  /// at 30 Hz, 10-30 kept ones at budgets 1/3-1, several windows per sample even on a 240-frame
-  /// stream (8 s), and short enough that one exposure step or fast swing is one window's event
-  /// (docs/dse.md "Bounds from windows").
+  /// Window length for window bounds, seconds of stream time (> 0). Default 1 s: several windows
+  /// per sample even on a 240-frame stream, short enough that one exposure step or fast swing is
+  /// one window's event (docs/dse.md, "Bounds from windows").
   double window_s = 1.0;
 
   [[nodiscard]] static DivergenceOptions all_divergence_measures();
@@ -95,8 +67,8 @@ struct SampleRunOptions {
 /// Names of the measures recorded (to_string of each, in Measure order): results-file columns.
 [[nodiscard]] std::vector<std::string> dse_measure_names(const DivergenceOptions& options);
 
-/// Runs one sample in this process (see the header comment). Never throws for a SLAM failure: the
-/// record says it failed and why.
+/// Runs one sample in this process (what it records: the top of this file). Never throws for a
+/// SLAM failure: the record says it failed and why.
 [[nodiscard]] profiles::SampleRecord run_sample(const LoadedStream& stream,
                                                 const profiles::SamplePoint& point,
                                                 const SampleRunOptions& options);

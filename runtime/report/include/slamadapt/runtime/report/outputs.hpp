@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/core/events.hpp"
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 
 namespace slamadapt::runtime {

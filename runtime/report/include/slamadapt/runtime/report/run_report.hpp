@@ -45,6 +45,8 @@ struct RunReportOptions {
 struct RunOutcome {
   AccuracyResult accuracy;
   std::string tracking_line;  ///< "tracking: never lost (150 processed frames)"
+  /// "targets: met" / "targets: MISSED: ..." ("" without targets); summary.json "targets" too.
+  std::string targets_line;
   std::vector<std::string> write_errors;
 };
 

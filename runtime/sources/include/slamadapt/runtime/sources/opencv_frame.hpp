@@ -10,7 +10,7 @@
 
 #include <opencv2/core/mat.hpp>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::runtime {
 

@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 
 namespace slamadapt::runtime {
 

@@ -14,7 +14,7 @@
 // `colour=0|1`, `max_frames=N`; datasets also take their camera's own calibration: `fx=..&fy=..&
 // cx=..&cy=..` or `calibration=FILE` (the calibration.txt that `record` writes) and
 // `depth_scale=UNITS_PER_METRE`. A plain folder (no scheme) is read as `tum:FOLDER`. Every number is
-// read by parse_number (slamadapt/slam/parse_number.hpp). An unknown scheme or key, a bad value, or a missing path throws
+// read by parse_number (slamadapt/base/parse_number.hpp). An unknown scheme or key, a bad value, or a missing path throws
 // SourceError naming the string and what is wrong. See docs/sources.md.
 #pragma once
 
@@ -26,7 +26,7 @@
 #include <string>
 #include <string_view>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
 namespace slamadapt::runtime {
@@ -87,6 +87,9 @@ struct SourceOptions {
   /// Datasets: depth image units per metre (TUM and ICL-NUIM 5000; RealSense, Kinect v2 and
   /// 7-Scenes 1000), > 0. Key `depth_scale`.
   double depth_scale = 5000.0;
+  /// Datasets: a TUM trajectory file to use as the ground truth instead of the folder's
+  /// groundtruth.txt (key `groundtruth`; a missing file is an error). Empty: groundtruth.txt.
+  std::string groundtruth_file;
   /// Datasets: undistort colour (and the intensity made from it) with the preset's distortion,
   /// keeping the preset's pinhole matrix. No effect for presets without distortion.
   bool undistort = false;

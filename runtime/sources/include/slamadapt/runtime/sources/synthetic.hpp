@@ -26,7 +26,7 @@
 #include <string>
 #include <string_view>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
 namespace slamadapt::runtime {

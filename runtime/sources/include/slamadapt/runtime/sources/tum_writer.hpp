@@ -13,7 +13,7 @@
 #include <fstream>
 #include <memory>
 
-#include "slamadapt/slam/frame.hpp"
+#include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
 namespace slamadapt::runtime {

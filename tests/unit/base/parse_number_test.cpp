@@ -1,6 +1,6 @@
 // The one strict number parser: whole-text decimal numbers, finite, in the rule's range; every
 // refusal names what was read and what was expected.
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 #include <gtest/gtest.h>
 

@@ -13,7 +13,7 @@
 #include <string_view>
 #include <vector>
 
-namespace slamadapt::runtime {
+namespace slamadapt {
 
 class OutputFile {
  public:
@@ -63,4 +63,4 @@ void finish_stream(std::FILE* stream, const std::string& name, bool close);
 /// file) on its own line: "could not write 2 files:\n  a.txt: ...\n  b.csv: ...".
 void throw_write_errors(const std::vector<std::string>& errors);
 
-}  // namespace slamadapt::runtime
+}  // namespace slamadapt

@@ -1,5 +1,5 @@
 // Checked output files (see output_file.hpp).
-#include "slamadapt/runtime/core/output_file.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-namespace slamadapt::runtime {
+namespace slamadapt {
 namespace {
 
 std::string errno_text(int e) { return std::strerror(e); }
@@ -127,4 +127,4 @@ void throw_write_errors(const std::vector<std::string>& errors) {
   throw std::runtime_error(text);
 }
 
-}  // namespace slamadapt::runtime
+}  // namespace slamadapt

@@ -1,4 +1,4 @@
-#include "slamadapt/slam/parse_number.hpp"
+#include "slamadapt/base/parse_number.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -1,0 +1,52 @@
+// make-profiles from a plain recording with no motion capture (its groundtruth.txt removed): a
+// reference run, a few DSE samples over the shipped joint space, a front with run: and camera
+// sections, which `run --profiles-strict` then loads for that recording and runs as measured.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "spawn_program.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
+
+int run(const std::vector<std::string>& args, const fs::path& dir) {
+  fs::create_directories(dir);
+  return slamadapt::test::wait_exit(slamadapt::test::spawn_program(kProgram, args, dir));
+}
+
+TEST(MakeProfiles, APlainRecordingGivesAFileThatRunLoadsAndRunsAsMeasured) {
+  const fs::path dir = slamadapt::test::scratch_dir("plain");
+  const fs::path rec = dir / "recording";
+  ASSERT_EQ(run({"record", "synthetic:handheld?frames=40", "-o", rec.string()}, dir / "record"), 0)
+      << slamadapt::test::slurp(dir / "record" / "stderr.txt");
+  fs::remove(rec / "groundtruth.txt");  // no motion capture
+  const fs::path out = dir / "profiles";
+  ASSERT_EQ(run({"make-profiles", rec.string(), "-o", out.string(), "--budget", "3", "--seed", "2",
+                 "--in-process", "--no-progress"},
+                dir / "make"),
+            0)
+      << slamadapt::test::slurp(dir / "make" / "stderr.txt");
+  EXPECT_TRUE(fs::exists(out / "reference" / "trajectory.txt"));
+  const std::string front = slamadapt::test::slurp(out / "front.yaml");
+  EXPECT_NE(front.find("camera: {width: 320, height: 240"), std::string::npos) << front;
+  EXPECT_NE(front.find("run: {gate: \"budget\""), std::string::npos) << front;
+  EXPECT_NE(front.find("errors against the pipeline's defaults at every frame"), std::string::npos)
+      << front;
+
+  ASSERT_EQ(run({"run", "--source", rec.string(), "--profiles", (out / "front.yaml").string(),
+                 "--profiles-strict", "--quiet", "--no-plot", "-o", (dir / "run").string()},
+                dir / "runlog"),
+            0)
+      << slamadapt::test::slurp(dir / "runlog" / "stderr.txt");
+  const auto summary = nlohmann::json::parse(slamadapt::test::slurp(dir / "run" / "summary.json"));
+  EXPECT_EQ(summary.at("gate").get<std::string>().rfind("budget", 0), 0u) << summary.at("gate");
+  EXPECT_FALSE(summary.at("profiles_file_decided").empty());
+}
+
+}  // namespace
