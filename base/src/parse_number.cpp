@@ -79,6 +79,25 @@ double parse_number(std::string_view text, std::string_view what, const NumberRu
   return *value;
 }
 
+double parse_duration_s(std::string_view text, std::string_view what) {
+  double unit = 1.0;
+  std::string_view number = text;
+  if (!number.empty()) {
+    const char last = number.back();
+    if (last == 's' || last == 'm' || last == 'h') {
+      unit = last == 'h' ? 3600.0 : last == 'm' ? 60.0 : 1.0;
+      number.remove_suffix(1);
+    }
+  }
+  const std::optional<double> value = to_number(number);
+  if (!value || !(*value >= 0.0) || !std::isfinite(*value * unit)) {
+    throw std::invalid_argument(std::string(what) + " '" + std::string(text) +
+                                "': expected a duration >= 0: seconds, or a number then s, m or h "
+                                "(90, 90s, 30m, 1.5h)");
+  }
+  return *value * unit;
+}
+
 std::int64_t parse_integer(std::string_view text, std::string_view what, NumberRule rule) {
   rule.integer = true;
   std::string_view digits = text;

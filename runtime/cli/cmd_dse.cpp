@@ -172,6 +172,7 @@ runtime::DseOptions checked_dse_options(const DseArgs& a) {
       a.time_clock == "cpu" ? runtime::SampleRunOptions::Clock::kCpu : runtime::SampleRunOptions::Clock::kWall;
   options.sample_timeout_s = a.sample_timeout_s;
   options.progress = !a.no_progress;
+  options.time_budget_s = a.time_budget_s;
   if (a.max_frames > 0) options.max_frames = a.max_frames;
   if (a.max_frames < 0) throw DseError("--max-frames must be >= 0");
   if (!a.in_process) {
@@ -300,6 +301,11 @@ void run_dse_command(const DseArgs& given) {
       runtime::run_dse(space, a.source, options, results, stream ? &*stream : nullptr);
   std::cerr << "dse: " << summary.ran << " samples run (" << summary.failed << " failed), "
             << summary.resumed << " resumed, " << summary.wall_s << " s\n";
+  if (summary.left > 0) {
+    std::cerr << "dse: the time budget ran out: " << summary.left
+              << " samples left; the front is of the samples done (run again with the same -o to "
+                 "resume)\n";
+  }
   profiles::Provenance provenance = dse_provenance(given, space, description);
   provenance.method += "; errors against " + reference;
   write_outputs(results.records(), output, provenance, a.out, descriptions);

@@ -58,6 +58,7 @@ void add_make_profiles_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--in-process", a->in_process, "run samples in this process (no workers)");
   cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
+  add_time_budget(cmd, a->time_budget_s);
   cmd->callback([a, cmd] {
     DseArgs args = *a;
     if (args.in_process && cmd->count("--workers") == 0) args.workers = 1;  // one sample at a time

@@ -53,6 +53,7 @@ struct DseArgs {
   /// "" (the source's ground truth), "auto" or a TUM trajectory file: what errors are measured
   /// against (dse_reference.cpp).
   std::string reference;
+  double time_budget_s = 0.0;  ///< --time-budget: no sample started after it (0: none)
   OutputArgs output;
 };
 
@@ -67,6 +68,9 @@ std::string apply_reference(DseArgs& a);
 /// Adds `dse`'s own flags (space, source, sampler, workers, sample runs; not the output flags) to
 /// `cmd`, each filling `args` (which must outlive the parse).
 void add_dse_options(CLI::App* cmd, DseArgs& args);
+
+/// --time-budget DURATION ("30m", "90s", "1.5h", seconds) into `target`.
+void add_time_budget(CLI::App* cmd, double& target);
 
 /// Adds the flags of the front, plots and report (shared by dse and dse-report) to `cmd`.
 void add_output_options(CLI::App* cmd, OutputArgs& args);

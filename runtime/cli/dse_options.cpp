@@ -6,6 +6,21 @@
 
 namespace slamadapt::cli {
 
+void add_time_budget(CLI::App* cmd, double& target) {
+  cmd->add_option_function<std::string>(
+         "--time-budget",
+         [&target](const std::string& text) {
+           try {
+             target = parse_duration_s(text, "--time-budget");
+           } catch (const std::invalid_argument& e) {
+             throw CLI::ValidationError(e.what());
+           }
+         },
+         "start no sample after this long (90s, 30m, 1.5h); the front is written from the "
+         "samples done, a run again with the same -o resumes the rest")
+      ->default_str("none");
+}
+
 void add_dse_options(CLI::App* cmd, DseArgs& a) {
   cmd->add_option("--space", a.space, "parameter-space YAML (docs/dse.md)")->required();
   cmd->add_option("--source", a.source, "dataset source string, e.g. tum:PATH")->required();
@@ -38,6 +53,7 @@ void add_dse_options(CLI::App* cmd, DseArgs& a) {
                   "every frame, run first: no motion capture needed) or a TUM trajectory FILE")
       ->default_str("the source's ground truth");
   cmd->add_flag("--no-progress", a.no_progress, "no progress bar");
+  add_time_budget(cmd, a.time_budget_s);
 }
 
 void add_output_options(CLI::App* cmd, OutputArgs& o) {

@@ -49,4 +49,30 @@ TEST(MakeProfiles, APlainRecordingGivesAFileThatRunLoadsAndRunsAsMeasured) {
   EXPECT_FALSE(summary.at("profiles_file_decided").empty());
 }
 
+TEST(MakeProfiles, ATimeBudgetStopsAndARunAgainResumes) {
+  const fs::path dir = slamadapt::test::scratch_dir("budget");
+  const fs::path rec = dir / "recording";
+  ASSERT_EQ(run({"record", "synthetic:handheld?frames=30", "-o", rec.string()}, dir / "record"), 0)
+      << slamadapt::test::slurp(dir / "record" / "stderr.txt");
+  const fs::path out = dir / "profiles";
+  const std::vector<std::string> args = {"make-profiles", rec.string(), "-o", out.string(),
+                                         "--budget", "3", "--reference", "none", "--in-process",
+                                         "--no-progress"};
+  std::vector<std::string> short_run = args;
+  short_run.insert(short_run.end(), {"--time-budget", "0.001s"});
+  ASSERT_EQ(run(short_run, dir / "first"), 0) << slamadapt::test::slurp(dir / "first" / "stderr.txt");
+  const std::string first = slamadapt::test::slurp(dir / "first" / "stderr.txt");
+  EXPECT_NE(first.find("the time budget ran out"), std::string::npos) << first;
+  ASSERT_EQ(run(args, dir / "second"), 0) << slamadapt::test::slurp(dir / "second" / "stderr.txt");
+  EXPECT_TRUE(fs::exists(out / "front.yaml"));
+  EXPECT_EQ(slamadapt::test::lines_of(out / "samples.csv").size(), 4u);  // header + 3 samples
+}
+
+TEST(MakeProfiles, ABadTimeBudgetIsRefusedNamingTheOption) {
+  const fs::path dir = slamadapt::test::scratch_dir("badbudget");
+  EXPECT_NE(run({"make-profiles", "x", "-o", (dir / "o").string(), "--time-budget", "3x"}, dir), 0);
+  EXPECT_NE(slamadapt::test::slurp(dir / "stderr.txt").find("--time-budget '3x'"), std::string::npos)
+      << slamadapt::test::slurp(dir / "stderr.txt");
+}
+
 }  // namespace

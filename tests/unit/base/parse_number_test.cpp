@@ -91,4 +91,20 @@ TEST(FormatNumber, IsShortAndReadsBack) {
   }
 }
 
+TEST(ParseDuration, SecondsMinutesHours) {
+  EXPECT_DOUBLE_EQ(slamadapt::parse_duration_s("90", "d"), 90.0);
+  EXPECT_DOUBLE_EQ(slamadapt::parse_duration_s("90s", "d"), 90.0);
+  EXPECT_DOUBLE_EQ(slamadapt::parse_duration_s("30m", "d"), 1800.0);
+  EXPECT_DOUBLE_EQ(slamadapt::parse_duration_s("1.5h", "d"), 5400.0);
+  EXPECT_DOUBLE_EQ(slamadapt::parse_duration_s("0", "d"), 0.0);
+  for (const char* bad : {"", "s", "-1m", "3x", "1e400h", "nan", "inf", " 3m", "3 m", "3mm"}) {
+    EXPECT_THROW((void)slamadapt::parse_duration_s(bad, "--time-budget"), std::invalid_argument) << bad;
+  }
+  try {
+    (void)slamadapt::parse_duration_s("3x", "--time-budget");
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--time-budget '3x'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace

@@ -60,6 +60,10 @@ struct NumberRule {
                                          NumberRule rule = NumberRule::integer_from(
                                              double(std::numeric_limits<std::int64_t>::min())));
 
+/// A duration in seconds from "90", "90s", "30m" or "1.5h" (a number >= 0, then s, m or h;
+/// no unit: seconds). Throws std::invalid_argument naming `what`, e.g. "--time-budget '3x'".
+[[nodiscard]] double parse_duration_s(std::string_view text, std::string_view what);
+
 /// Shortest text that parse_number reads back as `value` ("0.5", "30", "1e-06").
 [[nodiscard]] std::string format_number(double value);
 

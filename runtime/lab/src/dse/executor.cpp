@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <optional>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -147,6 +148,15 @@ struct Tally {
   Progress& progress;
   std::int64_t done = 0;
   std::int64_t failed = 0;
+  std::optional<Clock::time_point> deadline;  ///< no sample is started after it
+
+  /// Past the time budget: the pending samples are left (counted in summary.left).
+  bool out_of_time(std::deque<std::int64_t>& pending) {
+    if (!deadline || Clock::now() < *deadline || pending.empty()) return false;
+    summary.left += std::int64_t(pending.size());
+    pending.clear();
+    return true;
+  }
 
   void record(const profiles::SampleRecord& r, int running) {
     results.append(r);
@@ -184,7 +194,7 @@ std::int64_t count_failed(const profiles::ResultsFile& results) {
 
 void run_in_process(const LoadedStream& stream, const profiles::Sampler& sampler,
                     const DseOptions& options, std::deque<std::int64_t>& pending, Tally& tally) {
-  while (!pending.empty()) {
+  while (!pending.empty() && !tally.out_of_time(pending)) {
     const std::int64_t id = pending.front();
     pending.pop_front();
     const profiles::SamplePoint point =
@@ -263,6 +273,7 @@ class WorkerPool {
   }
 
   void dispatch() {
+    if (tally_.out_of_time(pending_)) return;
     for (Worker& w : workers_) {
       if (w.busy || pending_.empty()) continue;
       if (w.pid < 0) w = spawn_worker(argv_);
@@ -363,6 +374,9 @@ void DseOptions::validate() const {
   }
   if (max_frames && *max_frames < 2) throw profiles::DseError("--max-frames must be >= 2");
   if (!(sample_timeout_s >= 0.0)) throw profiles::DseError("--sample-timeout must be >= 0");
+  if (!(time_budget_s >= 0.0) || !std::isfinite(time_budget_s)) {
+    throw profiles::DseError("--time-budget must be a finite duration >= 0");
+  }
   sampler.validate();
   try {
     run.validate();
@@ -380,7 +394,11 @@ DseSummary run_dse(const profiles::ParamSpace& space, const std::string& source_
   DseSummary summary;
   std::deque<std::int64_t> pending = pending_ids(options, results, summary);
   Progress progress(options.progress, summary.owned);
-  Tally tally{summary, results, progress, summary.resumed, count_failed(results)};
+  Tally tally{summary, results, progress, summary.resumed, count_failed(results), std::nullopt};
+  if (options.time_budget_s > 0.0) {
+    tally.deadline = start + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(options.time_budget_s));
+  }
   progress.update(tally.done, tally.failed, 0);
 
   if (options.worker_command.empty()) {

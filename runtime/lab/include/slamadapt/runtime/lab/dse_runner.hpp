@@ -87,6 +87,9 @@ struct DseOptions {
   /// then be 1; used by tests and by --workers 1 --in-process).
   std::vector<std::string> worker_command;
   bool progress = true;           ///< a progress bar with ETA on stderr
+  /// Wall seconds after which no new sample is started (0: none); the samples running finish, the
+  /// rest are left for a resumed run (DseSummary::left).
+  double time_budget_s = 0.0;
   /// Throws profiles::DseError naming the option.
   void validate() const;
 };
@@ -96,6 +99,7 @@ struct DseSummary {
   std::int64_t resumed = 0;   ///< already in the results file (not run again)
   std::int64_t ran = 0;       ///< run now
   std::int64_t failed = 0;    ///< of those, failed
+  std::int64_t left = 0;      ///< not started: the time budget ran out (a resumed run takes them)
   double wall_s = 0.0;
 };
 
