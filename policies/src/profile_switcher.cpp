@@ -170,8 +170,7 @@ void ProfileSwitcher::recompute_eligibility() {
   eligible_.assign(profiles_.size(), false);
   bool any = false;
   for (std::size_t i = 0; i < profiles_.size(); ++i) {
-    const ProfileMetrics& m = profiles_[i].metrics;
-    eligible_[i] = m.ate_m <= targets_.max_ate_m && m.time_per_frame_ms <= targets_.frame_budget_ms;
+    eligible_[i] = meets_targets(profiles_[i].metrics, targets_);
     any = any || eligible_[i];
   }
   none_eligible_ = !any;

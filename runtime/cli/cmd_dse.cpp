@@ -16,6 +16,7 @@
 #include "slamadapt/profiles/dse.hpp"
 #include "slamadapt/profiles/dse_front.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
+#include "slamadapt/runtime/core/run_request.hpp"
 #include "slamadapt/runtime/lab/dse_runner.hpp"
 #include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
@@ -218,10 +219,8 @@ std::string probe_source_description(const std::string& source, profiles::Camera
   if (!first.T_world_cam_gt) {
     throw DseError(source + ": the source has no ground truth, so ATE cannot be measured");
   }
-  const runtime::SourceInfo& info = probe_source->info();
-  *camera = {info.width, info.height, info.intrinsics.fx, info.intrinsics.fy, info.intrinsics.cx,
-             info.intrinsics.cy};
-  return info.description;
+  *camera = runtime::camera_of(probe_source->info());
+  return probe_source->info().description;
 }
 
 /// How the samples were made, for the front's provenance: dataset, method (sampler, drop rates,

@@ -48,8 +48,7 @@ std::string run_reference(const DseArgs& a) {
   std::fprintf(stderr, "dse: reference: the pipeline's defaults at every frame over %s\n",
                a.source.c_str());
   runtime::RunReport report(rt, ro);
-  const runtime::RunOutcome outcome = report.finish(rt.run_source(*source), source.get());
-  (void)outcome;
+  (void)report.finish(rt.run_source(*source), source.get());
   return trajectory.string();
 }
 

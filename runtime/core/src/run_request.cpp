@@ -110,7 +110,7 @@ std::string unmet_targets(const std::vector<profiles::Profile>& profiles,
   const profiles::Profile* best = nullptr;
   for (const profiles::Profile& p : profiles) {
     const policies::ProfileMetrics& m = p.metrics;
-    if (m.ate_m <= targets.max_ate_m && m.time_per_frame_ms <= targets.frame_budget_ms) return {};
+    if (policies::meets_targets(m, targets)) return {};
     if (best == nullptr || (ate ? m.ate_m < best->metrics.ate_m
                                 : m.time_per_frame_ms < best->metrics.time_per_frame_ms)) {
       best = &p;

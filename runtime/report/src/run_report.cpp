@@ -47,11 +47,11 @@ class ProgressLine final : public RuntimeObserver {
 
 unsigned long long u(std::uint64_t v) { return static_cast<unsigned long long>(v); }
 
-void print_counts(FILE* f, const RunReportOptions& what, const RunSummary& s,
+void print_counts(FILE* f, const RunReportOptions& options, const RunSummary& s,
                   const std::vector<profiles::Profile>& profs) {
   const auto& c = s.counters;
   auto pct = [&](std::uint64_t n) { return c.frames_in ? 100.0 * double(n) / double(c.frames_in) : 0.0; };
-  std::fprintf(f, "slamadapt run: %s — %s%s\n", what.source.c_str(),
+  std::fprintf(f, "slamadapt run: %s — %s%s\n", options.source.c_str(),
                std::string(to_string(s.stop_reason)).c_str(),
                s.stop_detail.empty() ? "" : (" (" + s.stop_detail + ")").c_str());
   std::fprintf(f, "  frames: %llu in, %llu kept (%.1f%%), %llu processed; dropped: %llu below "
@@ -59,8 +59,8 @@ void print_counts(FILE* f, const RunReportOptions& what, const RunSummary& s,
                u(c.frames_in), u(c.kept_by_gate), pct(c.kept_by_gate), u(c.processed),
                u(c.dropped_below_threshold), u(c.dropped_input_queue_full),
                u(c.dropped_slam_queue_full), u(c.dropped_invalid), u(c.dropped_fixed_rate));
-  std::fprintf(f, "  profiles (%s)%s:", what.profiles_from.c_str(),
-               what.default_profile
+  std::fprintf(f, "  profiles (%s)%s:", options.profiles_from.c_str(),
+               options.default_profile
                    ? " — single profile 'default' = the pipeline's default parameters"
                    : "");
   for (std::size_t i = 0; i < profs.size(); ++i) {
@@ -116,7 +116,6 @@ nlohmann::json check_targets(const RuntimeOptions& o, const std::vector<profiles
 struct RunReport::Impl {
   Runtime& runtime;
   RunReportOptions options;
-  const RunReportOptions& what = options;
   std::shared_ptr<RunRecorder> recorder;
   std::shared_ptr<ProgressLine> progress;
   EnergyMeasurement machine_energy{0.0};  // RAPL, if readable; else the battery model's
@@ -126,11 +125,11 @@ struct RunReport::Impl {
   nlohmann::json summary_extra(const FrameSource* source, bool interrupted, double energy_j,
                                bool rapl) const {
     const RuntimeOptions& o = runtime.options();
-    nlohmann::json extra = {{"source", what.source},
-                            {"pipeline", what.pipeline},
-                            {"profiles_file", what.profiles_from},
-                            {"profiles_file_decided", what.from_file},
-                            {"default_profile", what.default_profile},
+    nlohmann::json extra = {{"source", options.source},
+                            {"pipeline", options.pipeline},
+                            {"profiles_file", options.profiles_from},
+                            {"profiles_file_decided", options.from_file},
+                            {"default_profile", options.default_profile},
                             {"realtime", !o.block_when_full},
                             {"gate", gate_spec(o)},  // as run, defaults resolved
                             // what the profiles' bounds were compared in
@@ -189,7 +188,7 @@ struct RunReport::Impl {
     }
     if (options.plot) {
       PlotOptions po;
-      po.title = what.source;
+      po.title = options.source;
       po.events_jsonl = recorder->paths().events_jsonl;
       if (const Measure m = runtime.options().intensity_measure; m != Measure::kIntensityKl) {
         po.intensity_label = "delta_I: measure '" + std::string(to_string(m)) +
@@ -207,7 +206,7 @@ struct RunReport::Impl {
   void print(const RunSummary& s, const RunOutcome& out, double energy_j, bool rapl) const {
     FILE* f = options.print_to;
     if (f == nullptr) return;
-    print_counts(f, what, s, runtime.profiles());
+    print_counts(f, options, s, runtime.profiles());
     const AccuracyResult& acc = out.accuracy;
     if (acc.available) {
       std::fprintf(f, "  accuracy: ATE %.4f m RMSE over %zu poses", acc.ate_rmse_m, acc.ate_pairs);

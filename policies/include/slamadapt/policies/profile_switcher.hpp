@@ -61,6 +61,11 @@ struct ApplicationTargets {
   void validate() const;  ///< throws std::invalid_argument, one line per broken rule
 };
 
+/// The eligibility rule: the profile's measured ATE and SLAM time meet the targets.
+[[nodiscard]] inline bool meets_targets(const ProfileMetrics& m, const ApplicationTargets& t) {
+  return m.ate_m <= t.max_ate_m && m.time_per_frame_ms <= t.frame_budget_ms;
+}
+
 /// Which metric makes a profile "cheaper".
 enum class CostMetric {
   kTimePerFrame,    ///< time_per_frame_ms
