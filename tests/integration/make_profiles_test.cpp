@@ -75,4 +75,30 @@ TEST(MakeProfiles, ABadTimeBudgetIsRefusedNamingTheOption) {
       << slamadapt::test::slurp(dir / "stderr.txt");
 }
 
+TEST(MakeProfiles, ABadReferenceIsRefusedBeforeAnySampleRuns) {
+  const fs::path dir = slamadapt::test::scratch_dir("badref");
+  const fs::path rec = dir / "recording";
+  ASSERT_EQ(run({"record", "synthetic:handheld?frames=5", "-o", rec.string()}, dir / "record"), 0);
+  EXPECT_NE(run({"make-profiles", rec.string(), "-o", (dir / "a").string(), "--reference",
+                 (dir / "missing.txt").string()},
+                dir / "missing"),
+            0);
+  EXPECT_NE(slamadapt::test::slurp(dir / "missing" / "stderr.txt").find("no such file"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "a" / "samples.csv"));
+  EXPECT_NE(run({"make-profiles", "synthetic:handheld?frames=5", "-o", (dir / "b").string()},
+                dir / "synthetic"),
+            0);
+  EXPECT_NE(slamadapt::test::slurp(dir / "synthetic" / "stderr.txt").find("needs a dataset folder"),
+            std::string::npos);
+  // The source key behind --reference: a groundtruth file that is not there is named.
+  EXPECT_NE(run({"run", "--source", "tum:" + rec.string() + "?groundtruth=/nonexistent/gt.txt",
+                 "--quiet"},
+                dir / "key"),
+            0);
+  EXPECT_NE(slamadapt::test::slurp(dir / "key" / "stderr.txt").find("/nonexistent/gt.txt"),
+            std::string::npos)
+      << slamadapt::test::slurp(dir / "key" / "stderr.txt");
+}
+
 }  // namespace
