@@ -59,6 +59,7 @@ int synthetic_camera_role() {
     if (a.current_count > 0 && b.current_count > 0) break;
     std::this_thread::sleep_for(10ms);
   }
+  if (!slamadapt::test::wait_for_go_file()) return 2;
   std::this_thread::sleep_for(200ms);
   auto source = open_source("synthetic:handheld?frames=" + std::to_string(frames) +
                             "&width=160&height=120");
@@ -141,8 +142,12 @@ TEST(DdsCameraInfo, FramesAreRefusedUntilCameraInfoThenCarryItsK) {
   o.camera_info_topic = "rt/info_test/camera_info";
   o.idle_timeout_s = 5.0;
   const auto source = make_dds_source(o);
-  slamadapt::test::ChildProcess camera(
-      "synthetic_camera", {{"DDS_PREFIX", "info_test"}, {"DDS_FRAMES", "30"}, {"DDS_INFO_FROM", "8"}});
+  const fs::path go = slamadapt::test::scratch_dir("camera") / "go";
+  slamadapt::test::ChildProcess camera("synthetic_camera", {{"DDS_PREFIX", "info_test"},
+                                                            {"DDS_FRAMES", "30"},
+                                                            {"DDS_INFO_FROM", "8"},
+                                                            {"DDS_GO_FILE", go.string()}});
+  ASSERT_TRUE(slamadapt::test::go_when_matched(*source, go)) << "the camera's writers never matched";
   Frame f;
   int skipped = 0, frames = 0;
   std::string reason;

@@ -1,16 +1,19 @@
 // The DDS frame source against a second process publishing ROS 2 sensor_msgs/Image colour and
 // depth the way a camera driver does (rgb8 / bgr8 + 16UC1 mm), paired by stamp; and kept frames
-// republished (rgb8 + 32FC1) read back through the same source. Domains 56..57.
+// republished (rgb8 + 32FC1) read back through the same source; the start and idle timeouts.
+// Domains 56..59.
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <thread>
 #include <vector>
 
 #include "dds_test_util.hpp"
 #include "sensor_msgs.h"
+#include "test_data.hpp"
 #include "slamadapt/runtime/dds/dds_source.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 
@@ -43,13 +46,7 @@ int camera_role() {
   const dds_entity_t cw = dds_create_writer(p, ct, q, nullptr);
   const dds_entity_t dw = dds_create_writer(p, dt, q, nullptr);
   dds_delete_qos(q);
-  for (int i = 0; i < 500; ++i) {  // wait for the source's readers
-    dds_publication_matched_status_t a{}, b{};
-    dds_get_publication_matched_status(cw, &a);
-    dds_get_publication_matched_status(dw, &b);
-    if (a.current_count > 0 && b.current_count > 0) break;
-    std::this_thread::sleep_for(10ms);
-  }
+  if (!slamadapt::test::wait_for_go_file()) return 2;
   std::vector<std::uint8_t> colour(kW * kH * 3), depth(kW * kH * 2);
   const auto send = [&](dds_entity_t w, double t, const char* enc, std::vector<std::uint8_t>& data,
                         std::uint32_t step) {
@@ -93,12 +90,15 @@ void expect_frames_from_camera(int domain, const std::string& encoding) {
   o.dds = slamadapt::test::loopback_options(domain);
   o.colour_topic = "rt/cam/color";
   o.depth_topic = "rt/cam/depth";
-  o.idle_timeout_s = 3.0;
+  o.idle_timeout_s = 3.0;  // the camera's start is waited for by start_timeout_s (30 s)
   o.max_difference_s = 0.001;
   o.use_camera_info = false;  // intrinsics given (camera_info: dds_camera_info_test)
   const auto source = make_dds_source(o);
+  const std::filesystem::path go = slamadapt::test::scratch_dir("camera") / "go";
   slamadapt::test::ChildProcess camera("camera", {{"DDS_DOMAIN", std::to_string(domain)},
-                                                  {"DDS_ENCODING", encoding}});
+                                                  {"DDS_ENCODING", encoding},
+                                                  {"DDS_GO_FILE", go.string()}});
+  ASSERT_TRUE(slamadapt::test::go_when_matched(*source, go)) << "the camera's writers never matched";
   Frame frame;
   for (int f = 0; f < 3; ++f) {
     const PullResult r = source->next(frame);
@@ -140,6 +140,7 @@ TEST(DdsSource, RepublishedKeptFramesReadBackThroughTheSource) {
   so.colour_topic = po.dds.topic(dds_topics::kKeptColour);
   so.depth_topic = po.dds.topic(dds_topics::kKeptDepth);
   so.idle_timeout_s = 0.2;
+  so.start_timeout_s = 0.2;  // each attempt publishes again
   so.use_camera_info = false;
   const auto source = make_dds_source(so);
   Frame f;
@@ -160,6 +161,21 @@ TEST(DdsSource, RepublishedKeptFramesReadBackThroughTheSource) {
   EXPECT_EQ(got.colour(2, 2).g, 60);
   EXPECT_FLOAT_EQ(got.depth_m(0, 0), 1.5f);
   EXPECT_TRUE(std::isnan(got.depth_m(1, 1)));
+}
+
+TEST(DdsSource, BeforeTheFirstImageTheStartTimeoutIsWaitedNotTheIdleOne) {
+  DdsSourceOptions o;
+  o.dds = slamadapt::test::loopback_options(59);
+  o.colour_topic = "rt/nobody/color";
+  o.depth_topic = "rt/nobody/depth";
+  o.use_camera_info = false;
+  o.idle_timeout_s = 0.1;
+  o.start_timeout_s = 1.0;
+  const auto source = make_dds_source(o);
+  Frame frame;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(source->next(frame).status, PullStatus::kEnd);
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 1s) << "ended at the idle timeout";
 }
 
 TEST(DdsSource, UriWithUnknownKeyIsRefusedWithItsName) {

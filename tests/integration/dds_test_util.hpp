@@ -4,6 +4,7 @@
 //
 // A test file registers its child roles with SLAMADAPT_DDS_CHILD_ROLES: a static initializer runs
 // the role named in the environment and exits before GoogleTest starts, so a child never runs tests.
+// A child that publishes to a best-effort reader of the test waits for the go file (wait_for_go_file).
 // Domain ids: this engineer's tests use 40..79 only (other DDS tests may run at the same time).
 #pragma once
 
@@ -18,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <stdexcept>
@@ -25,6 +27,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/dds/dds.hpp"
+#include "slamadapt/runtime/dds/dds_source.hpp"
 
 extern char** environ;
 
@@ -152,6 +155,37 @@ class ChildProcess {
   int fd_ = -1;
   std::string buffer_;
 };
+
+/// The go-file handshake for a child that publishes to a best-effort reader in the test (which
+/// drops what a writer sends before it has matched that writer): the test starts the child with
+/// DDS_GO_FILE=PATH and creates PATH once its readers have matched the child's writers
+/// (dds_source_publishers); the child waits for it before its first sample. Without DDS_GO_FILE
+/// the child goes at once. false when the file never came.
+inline bool wait_for_go_file(std::chrono::milliseconds timeout = std::chrono::minutes(2)) {
+  const char* go = std::getenv("DDS_GO_FILE");
+  if (go == nullptr) return true;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!std::filesystem::exists(go)) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    usleep(10000);
+  }
+  return true;
+}
+
+/// Test side of the handshake: waits (up to `timeout`) until `source`'s colour and depth readers
+/// have each matched a writer, then creates `go`. false on timeout.
+inline bool go_when_matched(const runtime::FrameSource& source, const std::filesystem::path& go,
+                            std::chrono::milliseconds timeout = std::chrono::minutes(2)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const auto p = runtime::dds_source_publishers(source);
+    if (p && p->colour > 0 && p->depth > 0) break;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    usleep(10000);
+  }
+  std::ofstream(go).put('\n');
+  return true;
+}
 
 /// Runs the child role named by SLAMADAPT_DDS_CHILD (if any) and exits with its return value.
 inline int run_child_role_if_asked(const std::map<std::string, std::function<int()>>& roles) {

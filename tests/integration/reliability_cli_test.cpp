@@ -177,9 +177,21 @@ TEST(ReliabilityCli, RealTimeWaitInAGapEndsAtTheFirstSigint) {
   const pid_t pid = spawn({"run", "--source", "tum:" + tum.string(), "--realtime",
                            "--max-stamp-step", "1e6", "--out", out.string()},  // wait the gap
                           dir);
-  ASSERT_TRUE(wait_until([&] { return lines_of(out / "frames.csv").size() > 3; }, 60s))
-      << slurp(dir / "stderr.txt");
-  std::this_thread::sleep_for(2s);  // 11 frames take 0.37 s: the source now waits in the gap
+  // The source waits in the gap once frame 10 (t = 10/30 s), the last one before it, is out: the
+  // newest frame is never overwritten in the playback queue, so it reaches frames.csv however slow
+  // the runtime is.
+  const auto row_of_frame_10 = [&] {
+    const std::string index_and_stamp = ",10,0.333333,";  // sequence,index,t_s,...
+    for (const auto& line : lines_of(out / "frames.csv")) {
+      const auto comma = line.find(',');
+      if (comma != std::string::npos &&
+          line.compare(comma, index_and_stamp.size(), index_and_stamp) == 0) {
+        return true;
+      }
+    }
+    return false;
+  };
+  ASSERT_TRUE(wait_until(row_of_frame_10, 120s)) << slurp(dir / "stderr.txt");
   kill(pid, SIGINT);
   ASSERT_EQ(wait_exit_within(pid, 20s), 0) << slurp(dir / "stderr.txt");
   const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));

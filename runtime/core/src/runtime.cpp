@@ -317,7 +317,7 @@ class Runtime::Impl {
           if (skipped++ == 0) first_skip = r.reason;
         } else if (r.status == PullStatus::kEnd) {
           reason = StopReason::kSourceEnded;
-          detail = source.info().uri;
+          detail = source.info().uri + (r.reason.empty() ? std::string() : ": " + r.reason);
           if (pushed == 0 && skipped > 0) {  // not one usable frame: that is a failure
             reason = StopReason::kSourceFailed;
             detail = "no usable frame: all " + std::to_string(skipped) +

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
 #include "dds_core.hpp"
+#include "slamadapt/base/parse_number.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "dds_mapping.hpp"
 
@@ -29,6 +31,7 @@ void DdsSourceOptions::validate() const {
     throw std::invalid_argument("dds source: max_difference must be >= 0 seconds");
   }
   if (!(idle_timeout_s >= 0.0)) throw std::invalid_argument("dds source: idle_timeout must be >= 0");
+  if (!(start_timeout_s >= 0.0)) throw std::invalid_argument("dds source: start_timeout must be >= 0");
   if (pending_per_topic < 1) throw std::invalid_argument("dds source: pending_per_topic must be >= 1");
   if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
     throw std::invalid_argument("dds source: fx and fy must be > 0");
@@ -132,10 +135,22 @@ class DdsFrameSource final : public FrameSource {
       }
       if (try_pair(frame)) return {PullStatus::kFrame, {}};
       if (!skip_reason_.empty()) continue;
-      const double waited =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (options_.idle_timeout_s > 0.0 && waited >= options_.idle_timeout_s) {
-        return {PullStatus::kEnd, {}};
+      // Before the first image the start timeout runs from the call; after it, the idle timeout
+      // runs from the later of the call and the first image.
+      const auto now = std::chrono::steady_clock::now();
+      const bool started = counters_.colour_images + counters_.depth_images > 0;
+      if (started && !first_image_at_) first_image_at_ = now;
+      const auto since = started ? std::max(start, *first_image_at_) : start;
+      const double waited = std::chrono::duration<double>(now - since).count();
+      const double limit = started ? options_.idle_timeout_s : options_.start_timeout_s;
+      if (limit > 0.0 && waited >= limit) {
+        if (started) return {PullStatus::kEnd, {}};
+        const DdsSourcePublishers p = publishers();
+        return {PullStatus::kEnd, "no image on " + options_.colour_topic + " or " +
+                                      options_.depth_topic + " within start_timeout (" +
+                                      format_number(options_.start_timeout_s) +
+                                      " s; publishers matched: colour " + std::to_string(p.colour) +
+                                      ", depth " + std::to_string(p.depth) + ")"};
       }
       dds_attach_t triggered[2];
       dds_waitset_wait(waitset_.get(), triggered, 2, DDS_MSECS(50));
@@ -153,6 +168,9 @@ class DdsFrameSource final : public FrameSource {
     return c;
   }
   const DdsSourceCounters& dds_counters() const { return counters_; }
+  DdsSourcePublishers publishers() const {
+    return {matched_writers(colour_), matched_writers(depth_)};
+  }
 
  private:
   struct Stream {
@@ -160,6 +178,12 @@ class DdsFrameSource final : public FrameSource {
     std::deque<Pending> pending;
     std::vector<Pending> spare;  ///< recycled buffers
   };
+
+  static std::uint32_t matched_writers(const Stream& s) {
+    dds_subscription_matched_status_t m{};
+    return dds_get_subscription_matched_status(s.reader.get(), &m) == DDS_RETCODE_OK ? m.current_count
+                                                                                      : 0;
+  }
 
   void open(Stream& s, const std::string& name, dds_attach_t tag) {
     Qos q;
@@ -342,6 +366,7 @@ class DdsFrameSource final : public FrameSource {
   std::uint32_t camera_info_width_ = 0, camera_info_height_ = 0;
   bool have_camera_info_ = false;
   bool bad_camera_info_said_ = false;
+  std::optional<std::chrono::steady_clock::time_point> first_image_at_;  ///< idle timeout from here
   SourceInfo info_;
   DdsSourceCounters counters_;
   std::string skip_reason_;
@@ -377,6 +402,12 @@ namespace {
 const DdsSourceCounters* dds_source_counters(const FrameSource& source) {
   const auto* s = dynamic_cast<const DdsFrameSource*>(&source);
   return s != nullptr ? &s->dds_counters() : nullptr;
+}
+
+std::optional<DdsSourcePublishers> dds_source_publishers(const FrameSource& source) {
+  const auto* s = dynamic_cast<const DdsFrameSource*>(&source);
+  if (s == nullptr) return std::nullopt;
+  return s->publishers();
 }
 
 std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::string& target,
@@ -415,10 +446,13 @@ std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::
   take("idle_timeout", [&](const std::string& v) {
     o.idle_timeout_s = parse_double(uri, "idle_timeout", v);
   });
+  take("start_timeout", [&](const std::string& v) {
+    o.start_timeout_s = parse_double(uri, "start_timeout", v);
+  });
   if (!params.empty()) {
     throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first +
                       "' for dds (known: ns, config, colour_topic, depth, camera_info, fx, fy, cx, cy, "
-                      "max_difference, idle_timeout)");
+                      "max_difference, idle_timeout, start_timeout)");
   }
   try {
     o.validate();

@@ -30,6 +30,7 @@ struct RealTimeSource::State {
   std::size_t size = 0;
   bool stop = false;       // set by the destructor or interrupt()
   bool finished = false;   // the producer pushed kEnd / kFailed and exited
+  bool pulled = false;     // the consumer has called next(): the schedule may start
   SourceCounters counters;
   std::thread producer;
 
@@ -69,6 +70,11 @@ struct RealTimeSource::State {
           if (started) {
             std::lock_guard lock(mutex);
             ++counters.gaps_skipped;
+          }
+          if (!started) {  // the first frame waits for the consumer's first pull
+            std::unique_lock lock(mutex);
+            changed.wait(lock, [&] { return pulled || stop; });
+            if (stop) return;
           }
           started = true;  // the schedule (re)starts from this frame
           t0_wall = Clock::now();
@@ -121,6 +127,10 @@ const SourceInfo& RealTimeSource::info() const { return state_->info; }
 PullResult RealTimeSource::next(Frame& frame) {
   State& s = *state_;
   std::unique_lock lock(s.mutex);
+  if (!s.pulled) {
+    s.pulled = true;
+    s.changed.notify_all();
+  }
   s.changed.wait(lock, [&] { return s.size > 0 || s.stop; });
   if (s.size == 0) return {PullStatus::kEnd, "interrupted"};
   State::Slot& slot = s.ring[s.head];

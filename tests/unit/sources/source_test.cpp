@@ -99,6 +99,20 @@ TEST(RealTimePlayback, SlowConsumerLosesFramesAndTheyAreCounted) {
   EXPECT_EQ(indices.back(), total - 1);
 }
 
+TEST(RealTimePlayback, AConsumerThatStartsLateLosesNoFramesToItsStartUp) {
+  SourceOptions options;
+  options.playback = PlaybackMode::kRealTime;
+  options.queue_capacity = 8;
+  const int total = 12;
+  auto source = open_source(std::string(kSmallScene) + "&frames=" + std::to_string(total), options);
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // 18 frame times before the first pull
+  Frame frame;
+  int taken = 0;
+  while (source->next(frame).status == PullStatus::kFrame) ++taken;
+  EXPECT_EQ(taken, total);
+  EXPECT_EQ(source->counters().untaken, 0) << "the clock started before the consumer did";
+}
+
 TEST(RealTimePlayback, DestroyingMidStreamJoinsPromptly) {
   SourceOptions options;
   options.playback = PlaybackMode::kRealTime;

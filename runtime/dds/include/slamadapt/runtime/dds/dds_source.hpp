@@ -15,12 +15,16 @@
 // URI form (for open_source once registered as the `dds:` scheme):
 //   dds:DOMAIN?colour_topic=rt/camera/color/image_raw&depth=rt/camera/aligned_depth_to_color/image_raw
 //              &camera_info=rt/camera/color/camera_info&config=FILE&max_difference=0.005
-//              &idle_timeout=5     (or &fx=..&fy=..&cx=..&cy=.. instead of camera_info)
+//              &idle_timeout=5&start_timeout=30   (or &fx=..&fy=..&cx=..&cy=.. instead of camera_info)
+// Timeouts: before the first image arrives, next() waits up to `start_timeout_s` (a camera driver
+// may start after slamadapt); once images have come, it ends the stream after `idle_timeout_s`
+// without a complete frame.
 #pragma once
 
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "slamadapt/runtime/dds/dds.hpp"
@@ -42,8 +46,11 @@ struct DdsSourceOptions {
   Intrinsics intrinsics;
   /// Largest |stamp_colour - stamp_depth| of a pair, seconds (>= 0).
   double max_difference_s = 0.005;
-  /// next() returns kEnd after this long without a complete frame (seconds; 0 = wait forever).
+  /// next() returns kEnd after this long without a complete frame once images have arrived
+  /// (seconds; 0 = wait forever).
   double idle_timeout_s = 5.0;
+  /// Before the first image of either topic: how long next() waits for one (seconds; 0 = forever).
+  double start_timeout_s = 30.0;
   /// Unpaired images kept per topic while waiting for a partner (>= 1).
   std::size_t pending_per_topic = 8;
   /// Frame::colour is filled for rgb8/bgr8 input when true.
@@ -69,6 +76,14 @@ struct DdsSourceCounters {
 
 /// Counters of a source made by make_dds_source (nullptr for any other source).
 [[nodiscard]] const DdsSourceCounters* dds_source_counters(const FrameSource& source);
+
+/// Writers the source's colour and depth readers have matched now (DDS subscription-matched
+/// status): data from a writer is accepted only once it is matched here.
+struct DdsSourcePublishers {
+  std::uint32_t colour = 0, depth = 0;
+};
+/// std::nullopt for a source not made by make_dds_source.
+[[nodiscard]] std::optional<DdsSourcePublishers> dds_source_publishers(const FrameSource& source);
 
 /// The `dds:` scheme for open_source: `target` is the domain id, `params` the URI's keys (keys it
 /// uses are erased; a key it does not know throws SourceError naming it).

@@ -1,5 +1,6 @@
 // Real-time playback: frames of a recorded source delivered at their recorded times, whether or not
-// the consumer is ready, like a live camera.
+// the consumer keeps up, like a live camera. The clock starts at the consumer's first next() (the
+// first frame is read ahead and waits for it), so a slow start-up loses no frames.
 //
 //   producer thread (owned, joined)              consumer (caller of next())
 //   inner.next() -> wait until t0 + (t - t_first)/speed -> push ─▶ [ring of `capacity` slots] ─▶ pop
@@ -23,7 +24,8 @@ namespace slamadapt::runtime {
 
 class RealTimeSource final : public FrameSource {
  public:
-  /// Starts the producer thread at once; the schedule starts from the first frame produced.
+  /// Starts the producer thread at once; it reads the first frame ahead, and the schedule starts
+  /// from it at the first next().
   RealTimeSource(std::unique_ptr<FrameSource> inner, const SourceOptions& options);
   /// Stops and joins the producer thread.
   ~RealTimeSource() override;

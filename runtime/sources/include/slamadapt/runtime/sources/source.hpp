@@ -60,7 +60,7 @@ enum class PullStatus {
 
 struct PullResult {
   PullStatus status = PullStatus::kEnd;
-  std::string reason;  ///< empty for kFrame / kEnd
+  std::string reason;  ///< empty for kFrame; for kEnd, empty or why it ended (a DDS start timeout)
 };
 
 class FrameSource {
