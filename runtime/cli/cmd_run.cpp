@@ -23,6 +23,7 @@
 #include "commands.hpp"
 #include "run_args.hpp"
 #include "run_demo.hpp"
+#include "slamadapt/base/threads.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 #include "slamadapt/runtime/dds/dds_runtime.hpp"
@@ -105,6 +106,12 @@ void run(RunArgs a) {
   }
   a.request.battery = a.battery.empty() ? "sim" : a.battery;
   (void)runtime::resolve_run(a.request);  // bad options are refused before the source is opened
+  if (a.threads) a.set.push_back("threads=" + std::to_string(*a.threads));
+  // Threads made from here on (the source's, DDS's, the runtime's) start on the gate side's CPUs;
+  // the SLAM side pins its own threads (RuntimeOptions::cpu_affinity).
+  if (const std::string error = pin_this_thread(a.request.cpu_affinity.gate); !error.empty()) {
+    throw std::runtime_error("--cpu-affinity: " + error);
+  }
 
   runtime::SourceOptions so;
   so.playback = a.request.realtime ? runtime::PlaybackMode::kRealTime

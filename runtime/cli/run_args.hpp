@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@ struct RunArgs {
   std::string map_ply;
   std::int64_t max_frames = 0;  ///< 0: all
   std::vector<std::string> set;
+  std::optional<int> threads;  ///< --threads: SLAM worker threads for every profile (set threads=N)
   bool quiet = false;
   bool no_plot = false;
   DdsCliOptions dds;             ///< --dds, --domain, --ns, --dds-config, --dds-security

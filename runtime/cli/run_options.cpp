@@ -6,6 +6,7 @@
 #include <string>
 
 #include "number_option.hpp"
+#include "slamadapt/base/threads.hpp"
 #include "run_args.hpp"
 #include "run_demo.hpp"
 #include "slamadapt/runtime/core/gate_spec.hpp"
@@ -216,6 +217,23 @@ void add_runtime_options(CLI::App* cmd, RunArgs& a) {
              "under --realtime, not charged to the battery")
       ->default_str(format_number(defaults.max_stamp_step_s));
   cmd->add_option("--set", a.set, "Pipeline parameter for every profile, NAME=VALUE (repeatable)");
+  add_number(cmd, "--threads", a.threads, NumberRule::integer_in(0, 64),
+             "SLAM worker threads for every profile (0 = all cores; the pipeline's `threads` "
+             "parameter, after --set)")
+      ->default_str("each profile's (shipped: 1; default profile: 0)");
+  cmd->add_option_function<std::string>(
+         "--cpu-affinity",
+         [&r](const std::string& text) {
+           try {
+             r.cpu_affinity = parse_cpu_affinity(text);
+           } catch (const std::invalid_argument& e) {
+             throw CLI::ValidationError(std::string("--cpu-affinity: ") + e.what());
+           }
+         },
+         "CPUs of the runtime's sides, e.g. gate=0,slam=1-3: gate = gate stage, notifier, source "
+         "and DDS threads; slam = SLAM thread and its workers")
+      ->type_name("SPEC")
+      ->default_str("unpinned");
   cmd->add_flag("--quiet", a.quiet, "No progress line");
   add_dds_options(cmd, a.dds, true, "runtime");
   cmd->add_flag("--dds-commands", a.dds_commands,

@@ -154,7 +154,7 @@ int battery_role() {
   const BatteryInput layout = env_or("DDS_LAYOUT", "ros2") == "px4" ? BatteryInput::kPx4BatteryStatus
                                                                     : BatteryInput::kRos2BatteryState;
   DdsBatteryPublisher pub(o, layout);
-  if (!pub.wait_for_reader(5s)) {
+  if (!pub.wait_for_reader(60s)) {
     emit({{"error", "no reader"}});
     return 1;
   }
@@ -177,15 +177,26 @@ int battery_role() {
     emit({{"sent", v}});
     ++step;
     // The bridge keeps only the latest sample: with DDS_STEP_FILE, wait until the test has seen
-    // this one (it writes the step number into the file), else give it 100 ms.
+    // this one (it writes the step number into the file), sending it again every 100 ms (the topic
+    // is best-effort, and the reader may not have matched this writer yet: the writer seeing the
+    // reader says nothing of that); else give it 100 ms.
     if (step_file.empty()) {
       std::this_thread::sleep_for(100ms);
     } else {
-      const auto until = std::chrono::steady_clock::now() + 10s;
+      const auto until = std::chrono::steady_clock::now() + 120s;
+      auto resend = std::chrono::steady_clock::now() + 100ms;
       while (std::chrono::steady_clock::now() < until) {
         std::ifstream in(step_file);
         int seen = 0;
         if (in >> seen && seen >= step) break;
+        if (std::chrono::steady_clock::now() >= resend) {
+          if (v == "absent") {
+            pub.publish(s);
+          } else {
+            pub.publish(s, std::stof(v));
+          }
+          resend += 100ms;
+        }
         std::this_thread::sleep_for(5ms);
       }
     }
@@ -420,27 +431,27 @@ void expect_battery_moves_gate(int domain, const char* layout) {
                                  {"DDS_LAYOUT", layout},
                                  {"DDS_VALUES", "0.95,0.15,57"},
                                  {"DDS_STEP_FILE", step_file}});
-  // Waits are upper bounds (10 s): under ThreadSanitizer on a loaded 2-core machine a sample can take
-  // more than 3 s to match and arrive.
+  // Waits are upper bounds: under ThreadSanitizer on a loaded 2-core machine a sample can take
+  // more than 3 s to match and arrive; the child sends each value until it is seen.
   slamadapt::policies::GateOptions gate_options;
   const slamadapt::policies::MsBound bound{1.0, 1.0};
-  ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.95");
-  ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 10s));
-  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 10s))
+  ASSERT_EQ(next_json(child, 60s).value("sent", ""), "0.95");
+  ASSERT_TRUE(wait_until([&] { return bridge.latest_battery().has_value(); }, 60s));
+  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.95) < 1e-6; }, 60s))
       << "soc " << bridge.latest_battery()->soc;
   const DdsBatteryReading full = *bridge.latest_battery();
   seen(1);
   const double tau_full =
       slamadapt::policies::compute_thresholds(gate_options, full.soc, 0.0, bound).thresholds.intensity;
-  ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.15");
-  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.15) < 1e-6; }, 10s));
+  ASSERT_EQ(next_json(child, 60s).value("sent", ""), "0.15");
+  ASSERT_TRUE(wait_until([&] { return std::abs(bridge.latest_battery()->soc - 0.15) < 1e-6; }, 60s));
   const double tau_low = slamadapt::policies::compute_thresholds(gate_options,
                                                                  bridge.latest_battery()->soc, 0.0,
                                                                  bound).thresholds.intensity;
   EXPECT_GT(tau_low, tau_full) << "a drained battery must raise the gate's threshold";
   seen(2);
-  ASSERT_EQ(next_json(child, 10s).value("sent", ""), "57");
-  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_invalid >= 1; }, 10s));
+  ASSERT_EQ(next_json(child, 60s).value("sent", ""), "57");
+  ASSERT_TRUE(wait_until([&] { return bridge.stats().battery_invalid >= 1; }, 60s));
   EXPECT_NEAR(bridge.latest_battery()->soc, 0.15, 1e-6) << "an invalid sample changed the value";
   EXPECT_NE(bridge.stats().last_battery_problem.find("57"), std::string::npos);
   seen(3);
@@ -455,19 +466,28 @@ TEST(DdsBattery, UnknownPercentageIsReportedAsUnknownNotAsEmpty) {
   DdsBridgeOptions bo;
   bo.dds = loopback_options(47);
   DdsBridge bridge(bo);
-  ChildProcess child("battery", {{"DDS_DOMAIN", "47"}, {"DDS_VALUES", "0.5,nan"}});
-  ASSERT_EQ(next_json(child, 10s).value("sent", ""), "0.5");
-  ASSERT_EQ(next_json(child, 10s).value("sent", ""), "nan");
-  // Wait for the NaN sample itself, not for a count of two: the battery topic is best-effort, and
-  // a sample written right after the writer saw the reader can be lost before the reader has matched
-  // the writer (seen on a bare Debian CI run: 1 of 2 samples arrived).
+  // The child sends each value until the test says it has seen it (DDS_STEP_FILE): the battery
+  // topic is best-effort, and a sample written before the reader matched the writer is lost.
+  const std::string step_file = (slamadapt::test::scratch_dir("battery") / "step").string();
+  ChildProcess child("battery", {{"DDS_DOMAIN", "47"}, {"DDS_VALUES", "0.5,nan"},
+                                 {"DDS_STEP_FILE", step_file}});
+  ASSERT_EQ(next_json(child, 60s).value("sent", ""), "0.5");
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto b = bridge.latest_battery();
+        return b.has_value() && b->known() && std::abs(b->soc - 0.5) < 1e-6;
+      },
+      60s));
+  std::ofstream(step_file) << 1;
+  ASSERT_EQ(next_json(child, 60s).value("sent", ""), "nan");
   ASSERT_TRUE(wait_until(
       [&] {
         const auto b = bridge.latest_battery();
         return b.has_value() && !b->known();
       },
-      10s))
+      60s))
       << "NaN percentage means unknown";
+  std::ofstream(step_file) << 2;
   EXPECT_EQ(bridge.stats().battery_invalid, 0u);
   EXPECT_EQ(child.wait(5s), 0);
 }

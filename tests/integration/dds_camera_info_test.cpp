@@ -52,7 +52,7 @@ int synthetic_camera_role() {
   const dds_entity_t iw = writer(&sensor_msgs_msg_dds__CameraInfo__desc, prefix + "/camera_info");
   dds_delete_qos(q);
   // Wait for the source's readers (best-effort: what is written before they match is lost).
-  for (int i = 0; i < 1000; ++i) {
+  for (int i = 0; i < 12000; ++i) {
     dds_publication_matched_status_t a{}, b{};
     dds_get_publication_matched_status(cw, &a);
     dds_get_publication_matched_status(dw, &b);

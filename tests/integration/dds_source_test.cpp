@@ -46,7 +46,14 @@ int camera_role() {
   const dds_entity_t cw = dds_create_writer(p, ct, q, nullptr);
   const dds_entity_t dw = dds_create_writer(p, dt, q, nullptr);
   dds_delete_qos(q);
-  if (!slamadapt::test::wait_for_go_file()) return 2;
+  for (int i = 0; i < 12000; ++i) {  // the writers see the source's readers (they send to them)
+    dds_publication_matched_status_t a{}, b{};
+    dds_get_publication_matched_status(cw, &a);
+    dds_get_publication_matched_status(dw, &b);
+    if (a.current_count > 0 && b.current_count > 0) break;
+    std::this_thread::sleep_for(10ms);
+  }
+  if (!slamadapt::test::wait_for_go_file()) return 2;  // and the readers see the writers
   std::vector<std::uint8_t> colour(kW * kH * 3), depth(kW * kH * 2);
   const auto send = [&](dds_entity_t w, double t, const char* enc, std::vector<std::uint8_t>& data,
                         std::uint32_t step) {

@@ -159,8 +159,9 @@ class ChildProcess {
 /// The go-file handshake for a child that publishes to a best-effort reader in the test (which
 /// drops what a writer sends before it has matched that writer): the test starts the child with
 /// DDS_GO_FILE=PATH and creates PATH once its readers have matched the child's writers
-/// (dds_source_publishers); the child waits for it before its first sample. Without DDS_GO_FILE
-/// the child goes at once. false when the file never came.
+/// (dds_source_publishers); the child waits for its writers' publication-matched status and then
+/// for this file before its first sample (a match is seen on each side on its own). Without
+/// DDS_GO_FILE the child goes at once. false when the file never came.
 inline bool wait_for_go_file(std::chrono::milliseconds timeout = std::chrono::minutes(2)) {
   const char* go = std::getenv("DDS_GO_FILE");
   if (go == nullptr) return true;

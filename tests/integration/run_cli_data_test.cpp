@@ -118,7 +118,10 @@ TEST(RunCli, SigintEndsARealTimeRunWithAllOutputs) {
                                    "--realtime", "--out", (dir / "out").string(), "--quiet"};
   args.insert(args.end(), kCheapSlam.begin(), kCheapSlam.end());
   const pid_t pid = spawn(args, dir);
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // < 8 s of recorded stream
+  // Running (rows on disk, so its signal handlers are in place), and well before the 8 s stream ends.
+  ASSERT_TRUE(slamadapt::test::wait_until([&] { return line_count(dir / "out" / "frames.csv") > 3; },
+                                          std::chrono::seconds(60)))
+      << slurp(dir / "stderr.txt");
   kill(pid, SIGINT);
   ASSERT_EQ(wait_exit(pid), 0) << slurp(dir / "stderr.txt");
   const auto summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));

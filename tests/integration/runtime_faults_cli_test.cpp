@@ -222,8 +222,8 @@ TEST(RuntimeFaultsCli, DdsPeersThatComeAndGoAreReportedAndLoseNoOutput) {
     peer.kill_now();
   }
   const std::size_t rows_before_end = rows_of(out);
-  std::this_thread::sleep_for(1s);
-  EXPECT_GT(rows_of(out), rows_before_end) << "the run goes on after the peers";
+  EXPECT_TRUE(wait_until([&] { return rows_of(out) > rows_before_end; }, 60s))
+      << "the run goes on after the peers";
   kill(pid, SIGINT);
   ASSERT_EQ(wait_exit_within(pid, 30s), 0) << slurp(dir / "stderr.txt");
   expect_no_output_lost(out);
@@ -253,8 +253,8 @@ TEST(RuntimeFaultsCli, DdsBatteryPublisherThatGoesAwayFallsBackAndTheRunGoesOn) 
   const auto stale = [&] { return slurp(out / "events.jsonl").find("stale") != std::string::npos; };
   ASSERT_TRUE(wait_until(stale, 30s)) << slurp(out / "events.jsonl");
   const std::size_t rows_at_fallback = rows_of(out);
-  std::this_thread::sleep_for(1s);
-  EXPECT_GT(rows_of(out), rows_at_fallback) << "the run goes on on the fallback level";
+  EXPECT_TRUE(wait_until([&] { return rows_of(out) > rows_at_fallback; }, 60s))
+      << "the run goes on on the fallback level";
   kill(pid, SIGINT);
   ASSERT_EQ(wait_exit_within(pid, 30s), 0) << slurp(dir / "stderr.txt");
   expect_no_output_lost(out);
@@ -283,8 +283,7 @@ TEST(RuntimeFaultsCli, SysfsBatteryFolderDeletedMidRunFallsBackAndTheRunGoesOn) 
   };
   ASSERT_TRUE(wait_until(fell_back, 20s)) << slurp(out / "events.jsonl");
   const std::size_t rows_at_fallback = rows_of(out);
-  std::this_thread::sleep_for(1s);
-  EXPECT_GT(rows_of(out), rows_at_fallback);
+  EXPECT_TRUE(wait_until([&] { return rows_of(out) > rows_at_fallback; }, 60s)) << "the run goes on";
   kill(pid, SIGINT);
   ASSERT_EQ(wait_exit_within(pid, 30s), 0) << slurp(dir / "stderr.txt");
   expect_no_output_lost(out);

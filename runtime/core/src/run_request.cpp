@@ -81,6 +81,7 @@ void apply_run(const RunRequest& r, RuntimeOptions& o) {
   if (r.on_fault) o.on_slam_fault = *r.on_fault;
   if (r.input_queue) o.input_queue_capacity = *r.input_queue;
   if (r.slam_queue) o.slam_queue_capacity = *r.slam_queue;
+  o.cpu_affinity = r.cpu_affinity;
   if (is_sim_battery(r.battery)) o.energy_model = parse_simulated_battery(r.battery);
 }
 

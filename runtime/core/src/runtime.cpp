@@ -121,6 +121,9 @@ void RuntimeOptions::validate() const {
        "slam_queue_capacity: must be in [1, 1024]");
   rule(max_stamp_step_s > 0.0 && !std::isnan(max_stamp_step_s),
        "max_stamp_step_s: must be > 0");
+  if (const std::string cpus = affinity_problem(cpu_affinity); !cpus.empty()) {
+    problems << "RuntimeOptions.cpu_affinity: " << cpus << "\n";
+  }
   rule(slam_watchdog_timeout_s > 0.0 && std::isfinite(slam_watchdog_timeout_s),
        "slam_watchdog_timeout_s: must be > 0 and finite");
   rule(max_pipeline_restarts >= 0, "max_pipeline_restarts: must be >= 0");
@@ -210,7 +213,7 @@ class Runtime::Impl {
       sink_.post_event(std::move(e));
     }
     gate_.publish_state(true);
-    sink_.start();
+    sink_.start(options_.cpu_affinity.gate);
     slam_.start();
     gate_.start();
   }

@@ -1,5 +1,6 @@
 #include "slamadapt/runtime/report/run_report.hpp"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "slamadapt/runtime/report/run_traces.hpp"
 #include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/base/parse_number.hpp"
+#include "slamadapt/base/threads.hpp"
 
 namespace slamadapt::runtime {
 namespace {
@@ -46,6 +48,12 @@ class ProgressLine final : public RuntimeObserver {
 };
 
 unsigned long long u(std::uint64_t v) { return static_cast<unsigned long long>(v); }
+
+/// The process's peak resident set so far, MB (getrusage: ru_maxrss is in KiB on Linux).
+double peak_rss_mb() {
+  rusage r{};
+  return getrusage(RUSAGE_SELF, &r) == 0 ? double(r.ru_maxrss) / 1024.0 : 0.0;
+}
 
 void print_counts(FILE* f, const RunReportOptions& options, const RunSummary& s,
                   const std::vector<profiles::Profile>& profs) {
@@ -141,7 +149,11 @@ struct RunReport::Impl {
                                           {"min_dwell_s", o.switcher.min_dwell_s}}},
                             {"interrupted", interrupted},
                             {"rows_written", recorder->rows_written()},
-                            {"energy_source", machine_energy.source()}};
+                            {"energy_source", machine_energy.source()},
+                            {"cpu_affinity", o.cpu_affinity.empty()
+                                                 ? nlohmann::json(nullptr)
+                                                 : nlohmann::json(to_string(o.cpu_affinity))},
+                            {"memory", {{"peak_rss_mb", peak_rss_mb()}}}};
     if (source != nullptr) {
       extra["camera"] = camera_of(source->info()).describe();
       extra["source_untaken"] = source->counters().untaken;

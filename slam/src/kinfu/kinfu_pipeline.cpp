@@ -1,7 +1,10 @@
 // KinfuPipeline: the frame loop of the built-in pipeline (preprocess, track, fuse, shift, raycast),
 // loss and recovery, parameter changes, rendering and map export. Tracking itself is in icp.cpp,
 // the parameter table in kinfu_params.cpp, image and PLY output in map_output.cpp.
+#include <pthread.h>
+#include <sched.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_scheduler_observer.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -10,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 
@@ -46,6 +50,42 @@ double rotation_angle_deg(const Eigen::Matrix3f& R) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
+/// Puts the arena's worker threads on the CPUs of the thread that calls process() (Pipeline's
+/// contract): `follow()` takes the caller's affinity, each worker entering the arena takes it.
+class FollowCallerCpus final : public tbb::task_scheduler_observer {
+ public:
+  explicit FollowCallerCpus(tbb::task_arena& arena) : tbb::task_scheduler_observer(arena) {
+    observe(true);
+  }
+  ~FollowCallerCpus() override { observe(false); }
+
+  void follow() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0) return;
+    std::lock_guard lock(mutex_);
+    if (have_ && CPU_EQUAL(&set, &cpus_)) return;
+    cpus_ = set;
+    have_ = true;
+  }
+
+  void on_scheduler_entry(bool is_worker) override {
+    if (!is_worker) return;
+    cpu_set_t set;
+    {
+      std::lock_guard lock(mutex_);
+      if (!have_) return;
+      set = cpus_;
+    }
+    (void)pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  }
+
+ private:
+  std::mutex mutex_;
+  cpu_set_t cpus_{};
+  bool have_ = false;
+};
+
 }  // namespace
 
 struct KinfuPipeline::Impl {
@@ -53,6 +93,7 @@ struct KinfuPipeline::Impl {
   KinfuConfig config = KinfuConfig::defaults();  ///< in effect; params() is made from it
 
   std::unique_ptr<tbb::task_arena> arena;
+  std::unique_ptr<FollowCallerCpus> arena_cpus;  ///< observes `arena`; destroyed before it
   int arena_threads = -1;
 
   bool started = false;
@@ -80,8 +121,11 @@ struct KinfuPipeline::Impl {
 
   void ensure_arena() {
     if (arena && arena_threads == config.threads) return;
+    arena_cpus.reset();
     arena = config.threads > 0 ? std::make_unique<tbb::task_arena>(config.threads)
                                : std::make_unique<tbb::task_arena>();
+    arena->initialize();
+    arena_cpus = std::make_unique<FollowCallerCpus>(*arena);
     arena_threads = config.threads;
   }
 
@@ -454,6 +498,7 @@ void KinfuPipeline::start(const ParamSet& params, const Eigen::Isometry3d& T_wor
 
 TrackResult KinfuPipeline::process(const Frame& frame) {
   TrackResult res;
+  impl_->arena_cpus->follow();
   impl_->arena->execute([&] { res = impl_->process(frame); });
   return res;
 }

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "slamadapt/base/threads.hpp"
+
 namespace slamadapt::runtime::detail {
 
 FrameCounters RunCounters::snapshot() const {
@@ -33,7 +35,13 @@ void EventSink::add_observer(std::shared_ptr<RuntimeObserver> observer) {
   if (observer) observers_.push_back(std::move(observer));
 }
 
-void EventSink::start() { notifier_ = std::thread([this] { notifier_loop(); }); }
+void EventSink::start(const std::vector<int>& cpus) {
+  notifier_ = std::thread([this, cpus] {
+    name_this_thread("sa-notify");
+    (void)pin_this_thread(cpus);  // checked by RuntimeOptions::validate
+    notifier_loop();
+  });
+}
 
 void EventSink::finish() {
   events_.close();

@@ -39,7 +39,8 @@ class EventSink {
 
   /// Before start().
   void add_observer(std::shared_ptr<RuntimeObserver> observer);
-  void start();
+  /// Starts the notifier thread, pinned to `cpus` (none: unpinned).
+  void start(const std::vector<int>& cpus = {});
   /// Delivers what is pending and joins the notifier. Nothing may be posted afterwards.
   void finish();
 

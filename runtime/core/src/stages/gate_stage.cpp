@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <thread>
 
+#include "slamadapt/base/threads.hpp"
+
 namespace slamadapt::runtime::detail {
 namespace {
 
@@ -82,7 +84,11 @@ void GateStage::add_command_inbox(std::shared_ptr<CommandInbox> inbox) {
 
 void GateStage::start() {
   last_state_ns_ = steady_ns();
-  thread_ = std::thread([this] { gate_loop(); });
+  thread_ = std::thread([this] {
+    name_this_thread("sa-gate");
+    (void)pin_this_thread(options_.cpu_affinity.gate);  // checked by RuntimeOptions::validate
+    gate_loop();
+  });
 }
 
 void GateStage::join() {

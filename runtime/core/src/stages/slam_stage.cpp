@@ -7,6 +7,7 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "slamadapt/base/threads.hpp"
 #include "slamadapt/policies/battery.hpp"
 
 namespace slamadapt::runtime::detail {
@@ -42,8 +43,18 @@ SlamStage::SlamStage(const RuntimeOptions& options, std::unique_ptr<slam::Pipeli
 SlamStage::~SlamStage() { finish(); }
 
 void SlamStage::start() {
-  watchdog_thread_ = std::thread([this] { watchdog_loop(); });
-  slam_thread_ = std::thread([this] { slam_loop(); });
+  // Pinning is checked by RuntimeOptions::validate; the pipeline's workers follow the SLAM
+  // thread's CPUs (slam::Pipeline's contract).
+  watchdog_thread_ = std::thread([this] {
+    name_this_thread("sa-watchdog");
+    (void)pin_this_thread(options_.cpu_affinity.slam);
+    watchdog_loop();
+  });
+  slam_thread_ = std::thread([this] {
+    name_this_thread("sa-slam");
+    (void)pin_this_thread(options_.cpu_affinity.slam);
+    slam_loop();
+  });
 }
 
 void SlamStage::finish() {

@@ -120,7 +120,8 @@ class Pipeline {
   virtual void start(const ParamSet& params, const Eigen::Isometry3d& T_world_cam0) = 0;
 
   /// Processes one frame. Bad frames (no valid depth, a size change) are not exceptions: they come
-  /// back as kLost/kDegraded with a note, and the pipeline stays usable.
+  /// back as kLost/kDegraded with a note, and the pipeline stays usable. Worker threads a pipeline
+  /// uses run on the CPUs of the thread that calls process() (its affinity when it is called).
   [[nodiscard]] virtual TrackResult process(const Frame& frame) = 0;
 
   /// Applies a new parameter set before the next frame. Validates all of it first (ParamError, and

@@ -68,6 +68,8 @@ struct RunRequest {
   std::optional<std::size_t> input_queue, slam_queue;
   /// A profile file made for another camera (or that does not say) is refused, not warned about.
   bool profiles_strict = false;
+  /// Where the runtime's threads run (RuntimeOptions::cpu_affinity); empty: unpinned.
+  CpuAffinity cpu_affinity;
 
   /// True when any gate option is set (then the file's run: gate is not taken).
   [[nodiscard]] bool gate_given() const;

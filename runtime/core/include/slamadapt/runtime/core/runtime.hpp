@@ -31,6 +31,7 @@
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/core/events.hpp"
 #include "slamadapt/base/frame.hpp"
+#include "slamadapt/base/threads.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 #include "slamadapt/slam/pipeline.hpp"
 
@@ -122,6 +123,11 @@ struct RuntimeOptions {
   double state_period_s = 0.5;
   /// Frame notices (decisions, poses) waiting for observers; full: drop oldest (live) or wait.
   std::size_t notice_queue_capacity = 4096;
+
+  /// Where the runtime's threads run (threads.hpp): gate = the gate stage and the notifier, slam =
+  /// the SLAM thread, its watchdog and the pipeline's worker threads (they follow the SLAM
+  /// thread's CPUs). Empty: unpinned. Every CPU must be one the process may use (validate()).
+  CpuAffinity cpu_affinity;
 
   /// Posted as profiles_warning events right after the started event (e.g. the profile file was
   /// made for another camera: run_request.hpp).
