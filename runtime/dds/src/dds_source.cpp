@@ -372,32 +372,11 @@ class DdsFrameSource final : public FrameSource {
   std::string skip_reason_;
 };
 
-double parse_double(const std::string& uri, const std::string& key, const std::string& value) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != value.size() || value.empty()) {
-    throw SourceError("source '" + uri + "': key '" + key + "' wants a number, got '" + value + "'");
-  }
-  return v;
-}
-
 }  // namespace
 
 std::unique_ptr<FrameSource> make_dds_source(const DdsSourceOptions& options) {
   return std::make_unique<DdsFrameSource>(options);
 }
-
-// open_source learns the `dds:` scheme when this library is loaded (any program that links
-// slamadapt::dds); register_dds_source_scheme() does the same explicitly.
-void register_dds_source_scheme() { register_source_scheme("dds", &open_dds_source); }
-namespace {
-[[maybe_unused]] const bool dds_scheme_registered = (register_dds_source_scheme(), true);
-}  // namespace
 
 const DdsSourceCounters* dds_source_counters(const FrameSource& source) {
   const auto* s = dynamic_cast<const DdsFrameSource*>(&source);
@@ -408,60 +387,6 @@ std::optional<DdsSourcePublishers> dds_source_publishers(const FrameSource& sour
   const auto* s = dynamic_cast<const DdsFrameSource*>(&source);
   if (s == nullptr) return std::nullopt;
   return s->publishers();
-}
-
-std::unique_ptr<FrameSource> open_dds_source(const std::string& uri, const std::string& target,
-                                             std::map<std::string, std::string>& params) {
-  DdsSourceOptions o;
-  if (target.empty()) {
-    throw SourceError("source '" + uri + "': give the DDS domain id explicitly, e.g. dds:0");
-  }
-  o.dds.domain_id = int(parse_double(uri, "domain", target));
-  const auto take = [&](const char* key, auto&& apply) {
-    if (const auto it = params.find(key); it != params.end()) {
-      apply(it->second);
-      params.erase(it);
-    }
-  };
-  take("ns", [&](const std::string& v) { o.dds.ns = v; });
-  take("config", [&](const std::string& v) { o.dds.config_file = v; });
-  // colour_topic: through open_source, `colour=` is every scheme's load-colour flag (0/1).
-  take("colour", [&](const std::string& v) { o.colour_topic = v; });
-  take("colour_topic", [&](const std::string& v) { o.colour_topic = v; });
-  take("color_topic", [&](const std::string& v) { o.colour_topic = v; });
-  take("depth", [&](const std::string& v) { o.depth_topic = v; });
-  take("camera_info", [&](const std::string& v) { o.camera_info_topic = v; });
-  int given = 0;
-  take("fx", [&](const std::string& v) { o.intrinsics.fx = parse_double(uri, "fx", v); ++given; });
-  take("fy", [&](const std::string& v) { o.intrinsics.fy = parse_double(uri, "fy", v); ++given; });
-  take("cx", [&](const std::string& v) { o.intrinsics.cx = parse_double(uri, "cx", v); ++given; });
-  take("cy", [&](const std::string& v) { o.intrinsics.cy = parse_double(uri, "cy", v); ++given; });
-  if (given != 0 && given != 4) {
-    throw SourceError("source '" + uri + "': give all of fx, fy, cx, cy (or none: CameraInfo)");
-  }
-  o.use_camera_info = given == 0;
-  take("max_difference", [&](const std::string& v) {
-    o.max_difference_s = parse_double(uri, "max_difference", v);
-  });
-  take("idle_timeout", [&](const std::string& v) {
-    o.idle_timeout_s = parse_double(uri, "idle_timeout", v);
-  });
-  take("start_timeout", [&](const std::string& v) {
-    o.start_timeout_s = parse_double(uri, "start_timeout", v);
-  });
-  if (!params.empty()) {
-    throw SourceError("source '" + uri + "': unknown option '" + params.begin()->first +
-                      "' for dds (known: ns, config, colour_topic, depth, camera_info, fx, fy, cx, cy, "
-                      "max_difference, idle_timeout, start_timeout)");
-  }
-  try {
-    o.validate();
-    return make_dds_source(o);
-  } catch (const std::invalid_argument& e) {
-    throw SourceError("source '" + uri + "': " + e.what());
-  } catch (const DdsError& e) {
-    throw SourceError("source '" + uri + "': " + e.what());
-  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,11 +1,6 @@
 // KinfuPipeline: the frame loop of the built-in pipeline (preprocess, track, fuse, shift, raycast),
 // loss and recovery, parameter changes, rendering and map export. Tracking itself is in icp.cpp,
 // the parameter table in kinfu_params.cpp, image and PLY output in map_output.cpp.
-#include <pthread.h>
-#include <sched.h>
-#include <tbb/task_arena.h>
-#include <tbb/task_scheduler_observer.h>
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -13,7 +8,6 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <string>
 
@@ -24,6 +18,7 @@
 #include "slamadapt/slam/kinfu.hpp"
 #include "slamadapt/slam/params.hpp"
 #include "tsdf_volume.hpp"
+#include "worker_cpus.hpp"
 
 namespace slamadapt::slam {
 namespace {
@@ -50,51 +45,13 @@ double rotation_angle_deg(const Eigen::Matrix3f& R) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
-/// Puts the arena's worker threads on the CPUs of the thread that calls process() (Pipeline's
-/// contract): `follow()` takes the caller's affinity, each worker entering the arena takes it.
-class FollowCallerCpus final : public tbb::task_scheduler_observer {
- public:
-  explicit FollowCallerCpus(tbb::task_arena& arena) : tbb::task_scheduler_observer(arena) {
-    observe(true);
-  }
-  ~FollowCallerCpus() override { observe(false); }
-
-  void follow() {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0) return;
-    std::lock_guard lock(mutex_);
-    if (have_ && CPU_EQUAL(&set, &cpus_)) return;
-    cpus_ = set;
-    have_ = true;
-  }
-
-  void on_scheduler_entry(bool is_worker) override {
-    if (!is_worker) return;
-    cpu_set_t set;
-    {
-      std::lock_guard lock(mutex_);
-      if (!have_) return;
-      set = cpus_;
-    }
-    (void)pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-  }
-
- private:
-  std::mutex mutex_;
-  cpu_set_t cpus_{};
-  bool have_ = false;
-};
-
 }  // namespace
 
 struct KinfuPipeline::Impl {
   std::vector<ParamDescription> descriptions = kinfu_param_descriptions();
   KinfuConfig config = KinfuConfig::defaults();  ///< in effect; params() is made from it
 
-  std::unique_ptr<tbb::task_arena> arena;
-  std::unique_ptr<FollowCallerCpus> arena_cpus;  ///< observes `arena`; destroyed before it
-  int arena_threads = -1;
+  detail::WorkerArena arena;
 
   bool started = false;
   detail::TsdfVolume volume;
@@ -119,15 +76,7 @@ struct KinfuPipeline::Impl {
 
   [[nodiscard]] float mu() const { return detail::effective_mu(config); }
 
-  void ensure_arena() {
-    if (arena && arena_threads == config.threads) return;
-    arena_cpus.reset();
-    arena = config.threads > 0 ? std::make_unique<tbb::task_arena>(config.threads)
-                               : std::make_unique<tbb::task_arena>();
-    arena->initialize();
-    arena_cpus = std::make_unique<FollowCallerCpus>(*arena);
-    arena_threads = config.threads;
-  }
+  void ensure_arena() { arena.ensure(config.threads); }
 
   void place_volume(const Eigen::Isometry3d& T_world_cam) {
     const double s = config.volume_size_m;
@@ -447,7 +396,7 @@ struct KinfuPipeline::Impl {
     const bool resample = config.volume_resolution != old.volume_resolution ||
                           config.volume_size_m != old.volume_size_m || config.mu_m != old.mu_m;
     if (resample) {
-      arena->execute([&] {
+      arena.execute([&] {
         volume.resample(config.volume_resolution, float(config.volume_size_m),
                         detail::effective_mu(old), detail::effective_mu(config));
       });
@@ -492,14 +441,14 @@ void KinfuPipeline::start(const ParamSet& params, const Eigen::Isometry3d& T_wor
   s.input_width = 0;
   s.input_height = 0;
   s.live[0].cam = Camera{};
-  s.arena->execute([&] { s.place_volume(T_world_cam0); });
+  s.arena.execute([&] { s.place_volume(T_world_cam0); });
   s.started = true;
 }
 
 TrackResult KinfuPipeline::process(const Frame& frame) {
   TrackResult res;
-  impl_->arena_cpus->follow();
-  impl_->arena->execute([&] { res = impl_->process(frame); });
+  impl_->arena.follow_caller();
+  impl_->arena.execute([&] { res = impl_->process(frame); });
   return res;
 }
 
@@ -518,7 +467,7 @@ double KinfuPipeline::render(const Eigen::Isometry3d& T_world_cam, const Intrins
   const Eigen::Isometry3f T = (s.T_world_vol.inverse() * T_world_cam).cast<float>();
   const Camera cam{float(intrinsics.fx), float(intrinsics.fy), float(intrinsics.cx),
                    float(intrinsics.cy), w, h};
-  s.arena->execute([&] {
+  s.arena.execute([&] {
     s.volume.raycast(cam, T, s.mu(), kRaycastNear_m, float(s.config.depth_cutoff_m) + s.mu(),
                      s.render_view);
   });
@@ -534,7 +483,7 @@ void KinfuPipeline::export_map(const std::string& ply_path) const {
 KinfuStats KinfuPipeline::stats() const {
   KinfuStats st = impl_->stats;
   if (impl_->started) {
-    impl_->arena->execute([&] { st.observed_voxels = impl_->volume.observed_voxels(); });
+    impl_->arena.execute([&] { st.observed_voxels = impl_->volume.observed_voxels(); });
   }
   return st;
 }
