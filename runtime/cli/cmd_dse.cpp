@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -70,9 +71,19 @@ profiles::WindowTarget window_target(const OutputArgs& args) {
   return profiles::WindowTarget{args.window_target_m, args.window_target_deg};
 }
 
+/// `text` with every absolute path cut to its last component ("tum:/home/me/data/fr1" ->
+/// "tum:.../fr1"): a front names its data and command, never the machine it was made on.
+std::string without_machine_paths(const std::string& text) {
+  static const std::regex absolute(R"((^|[\s:=,'"(])/(?:[^\s,?&'"()]*/)*([^\s,?&'"()/]*))");
+  return std::regex_replace(text, absolute, "$1.../$2");
+}
+
 void write_outputs(const std::vector<profiles::SampleRecord>& records, const OutputArgs& args,
-                   const profiles::Provenance& provenance, const fs::path& out,
+                   profiles::Provenance provenance, const fs::path& out,
                    const std::vector<slam::ParamDescription>& descriptions) {
+  provenance.dataset = without_machine_paths(provenance.dataset);
+  provenance.method = without_machine_paths(provenance.method);
+  provenance.command = without_machine_paths(provenance.command);
   const std::vector<profiles::Objective> objectives = profiles::parse_objectives(args.objectives);
   std::vector<std::string> measures = runtime::dse_measure_names(
       runtime::SampleRunOptions::all_divergence_measures());

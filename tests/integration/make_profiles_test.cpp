@@ -36,6 +36,9 @@ TEST(MakeProfiles, APlainRecordingGivesAFileThatRunLoadsAndRunsAsMeasured) {
   const std::string front = slamadapt::test::slurp(out / "front.yaml");
   EXPECT_NE(front.find("camera: {width: 320, height: 240"), std::string::npos) << front;
   EXPECT_NE(front.find("run: {gate: \"budget\""), std::string::npos) << front;
+  const std::string machine = std::string(SLAMADAPT_BINARY_DIR);  // the recording is under it
+  EXPECT_EQ(front.find(machine), std::string::npos) << "a machine path in the front:\n" << front;
+  EXPECT_NE(front.find(".../recording"), std::string::npos) << front;
   EXPECT_NE(front.find("errors against the pipeline's defaults at every frame"), std::string::npos)
       << front;
 
