@@ -40,6 +40,7 @@ case "$mode" in
     cmake --preset asan >/dev/null
     cmake --build build/asan -j "$jobs"
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    export LSAN_OPTIONS="suppressions=$PWD/tests/support/lsan.supp"
     if [ "$mode" = asan-all ]; then skip='^$'; else skip="$long"; fi
     ctest --preset asan -j "$jobs" --timeout 600 -E "$skip"
     ctest --preset asan-data -j "$jobs" --timeout 600

@@ -12,10 +12,12 @@
 #include <mutex>
 #include <utility>
 
+#include "slamadapt/base/threads.hpp"
+
 namespace slamadapt::slam::detail {
 
 /// Puts the arena's worker threads on the CPUs of the thread that calls process() (Pipeline's
-/// contract): `follow()` takes the caller's affinity, each worker entering the arena takes it.
+/// contract): `follow()` is given the caller's affinity, each worker entering the arena takes it.
 class FollowCallerCpus final : public tbb::task_scheduler_observer {
  public:
   explicit FollowCallerCpus(tbb::task_arena& arena) : tbb::task_scheduler_observer(arena) {
@@ -23,12 +25,8 @@ class FollowCallerCpus final : public tbb::task_scheduler_observer {
   }
   ~FollowCallerCpus() override { observe(false); }
 
-  void follow() {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0) return;
+  void follow(const cpu_set_t& set) {
     std::lock_guard lock(mutex_);
-    if (have_ && CPU_EQUAL(&set, &cpus_)) return;
     cpus_ = set;
     have_ = true;
   }
@@ -58,12 +56,22 @@ class WorkerArena {
     if (arena_ && threads_ == threads) return;
     cpus_.reset();
     arena_ = threads > 0 ? std::make_unique<tbb::task_arena>(threads) : std::make_unique<tbb::task_arena>();
-    arena_->initialize();
-    cpus_ = std::make_unique<FollowCallerCpus>(*arena_);
     threads_ = threads;
   }
-  /// The workers take the calling thread's CPUs (process() calls it before its work).
-  void follow_caller() { cpus_->follow(); }
+  /// The workers take the calling thread's CPUs (process() calls it before its work). The observer
+  /// is made only once a caller runs on fewer CPUs than the process started with: unpinned runs
+  /// never have one (oneTBB frees an observer's proxy late, which LeakSanitizer reports).
+  void follow_caller() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (pthread_getaffinity_np(pthread_self(), sizeof set, &set) != 0) return;
+    if (!cpus_) {
+      if (CPU_COUNT(&set) >= int(slamadapt::process_cpus().size())) return;
+      arena_->initialize();
+      cpus_ = std::make_unique<FollowCallerCpus>(*arena_);
+    }
+    cpus_->follow(set);
+  }
   template <class F>
   void execute(F&& f) const {
     arena_->execute(std::forward<F>(f));
