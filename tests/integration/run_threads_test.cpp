@@ -21,13 +21,15 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
 
-/// Thread name (comm) -> Cpus_allowed_list, for every thread of `pid` (later names win).
+/// Thread name (comm) -> Cpus_allowed_list, for every thread of `pid` (later names win); the
+/// main thread (tid = pid) as "main", whatever its name.
 std::map<std::string, std::string> thread_cpus(pid_t pid) {
   std::map<std::string, std::string> out;
   std::error_code ec;
   for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
     std::string name;
     std::ifstream(task.path() / "comm") >> name;
+    if (task.path().filename() == std::to_string(pid)) name = "main";
     std::ifstream status(task.path() / "status");
     for (std::string line; std::getline(status, line);) {
       if (line.rfind("Cpus_allowed_list:", 0) == 0) {
@@ -64,7 +66,7 @@ TEST(RunThreads, EachSidesThreadsRunOnItsCpusAndTheSummarySaysSo) {
   EXPECT_EQ(seen["sa-watchdog"], slam);
   EXPECT_EQ(seen["sa-gate"], gate);
   EXPECT_EQ(seen["sa-notify"], gate);
-  EXPECT_EQ(seen["slamadapt"], gate) << "the main thread (it reads the source) is on the gate side";
+  EXPECT_EQ(seen["main"], gate) << "the main thread (it reads the source) is on the gate side";
   kill(pid, SIGINT);
   ASSERT_EQ(slamadapt::test::wait_exit_within(pid, 60s), 0) << slamadapt::test::slurp(dir / "stderr.txt");
   const auto summary = nlohmann::json::parse(slamadapt::test::slurp(out / "summary.json"));
