@@ -41,7 +41,10 @@ case "$mode" in
     cmake --build build/asan -j "$jobs"
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     export LSAN_OPTIONS="suppressions=$PWD/tests/support/lsan.supp"
-    if [ "$mode" = asan-all ]; then skip='^$'; else skip="$long"; fi
+    # Also left to the Release stage: the live DDS run whose ATE depends on how many frames SLAM
+    # keeps up with (under ASan on a busy machine 52 of 87 frames, 0.061 m; it passes at 0.05 m
+    # when idle). The tsan stage leaves it out for the same reason.
+    if [ "$mode" = asan-all ]; then skip='^$'; else skip="$long|^DdsCameraInfo\.ADdsSourceWithCameraInfoRunsSlam\$"; fi
     ctest --preset asan -j "$jobs" --timeout 600 -E "$skip"
     ctest --preset asan-data -j "$jobs" --timeout 600
     ;;
