@@ -6,13 +6,13 @@
 #include <signal.h>
 
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "slamadapt/base/threads.hpp"
 #include "spawn_program.hpp"
+#include "thread_cpus.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -21,21 +21,12 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 const std::string kProgram = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
 
-/// Thread name (comm) -> Cpus_allowed_list, for every thread of `pid` (later names win); the
-/// main thread (tid = pid) as "main", whatever its name.
+/// Thread name -> Cpus_allowed_list for every thread of `pid` (later names win); the main thread
+/// (tid = pid) as "main", whatever its name.
 std::map<std::string, std::string> thread_cpus(pid_t pid) {
   std::map<std::string, std::string> out;
-  std::error_code ec;
-  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
-    std::string name;
-    std::ifstream(task.path() / "comm") >> name;
-    if (task.path().filename() == std::to_string(pid)) name = "main";
-    std::ifstream status(task.path() / "status");
-    for (std::string line; std::getline(status, line);) {
-      if (line.rfind("Cpus_allowed_list:", 0) == 0) {
-        out[name] = line.substr(line.find_first_not_of(" \t", 18));
-      }
-    }
+  for (const auto& t : slamadapt::test::thread_cpus_of(std::to_string(pid))) {
+    out[t.tid == std::to_string(pid) ? "main" : t.name] = t.cpus;
   }
   return out;
 }

@@ -4,30 +4,16 @@
 #include <sched.h>
 #include <unistd.h>
 
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <thread>
 
 #include "kinfu_scene.hpp"
 #include "slamadapt/base/threads.hpp"
 #include "slamadapt/slam/kinfu.hpp"
+#include "thread_cpus.hpp"
 
 namespace slamadapt::slam {
 namespace {
-
-/// Cpus_allowed_list of every thread of this process but `except` (a tid).
-std::vector<std::string> other_threads_cpus(pid_t except) {
-  std::vector<std::string> out;
-  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
-    if (task.path().filename() == std::to_string(except)) continue;
-    std::ifstream status(task.path() / "status");
-    for (std::string line; std::getline(status, line);) {
-      if (line.rfind("Cpus_allowed_list:", 0) == 0) out.push_back(line.substr(line.find_first_not_of(" \t", 18)));
-    }
-  }
-  return out;
-}
 
 TEST(KinfuThreads, WorkersFollowTheCpusOfTheThreadThatCallsProcess) {
 #if defined(SLAMADAPT_TSAN)
@@ -45,7 +31,8 @@ TEST(KinfuThreads, WorkersFollowTheCpusOfTheThreadThatCallsProcess) {
                 test::BoxRoom::path_pose(0));
     for (int i = 0; i < 4; ++i) (void)kinfu.process(room.render(test::BoxRoom::path_pose(i), 160, 120, i / 30.0));
     // The main thread (gtest's) is not pinned: a thread on `cpu` but this caller is a worker.
-    for (const auto& cpus : other_threads_cpus(pid_t(gettid()))) pinned_workers += cpus == std::to_string(cpu);
+    const std::string self = std::to_string(gettid());
+    for (const auto& t : test::thread_cpus_of("self")) pinned_workers += t.tid != self && t.cpus == std::to_string(cpu);
   });
   caller.join();
   EXPECT_GE(pinned_workers, 1u) << "no worker took CPU " << cpu;
