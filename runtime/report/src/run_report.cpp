@@ -1,6 +1,5 @@
 #include "slamadapt/runtime/report/run_report.hpp"
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +17,7 @@
 #include "slamadapt/runtime/sources/energy_meter.hpp"
 #include "slamadapt/base/parse_number.hpp"
 #include "slamadapt/base/threads.hpp"
+#include "slamadapt/slam/metrics.hpp"
 
 namespace slamadapt::runtime {
 namespace {
@@ -48,12 +48,6 @@ class ProgressLine final : public RuntimeObserver {
 };
 
 unsigned long long u(std::uint64_t v) { return static_cast<unsigned long long>(v); }
-
-/// The process's peak resident set so far, MB (getrusage: ru_maxrss is in KiB on Linux).
-double peak_rss_mb() {
-  rusage r{};
-  return getrusage(RUSAGE_SELF, &r) == 0 ? double(r.ru_maxrss) / 1024.0 : 0.0;
-}
 
 void print_counts(FILE* f, const RunReportOptions& options, const RunSummary& s,
                   const std::vector<profiles::Profile>& profs) {
@@ -153,7 +147,7 @@ struct RunReport::Impl {
                             {"cpu_affinity", o.cpu_affinity.empty()
                                                  ? nlohmann::json(nullptr)
                                                  : nlohmann::json(to_string(o.cpu_affinity))},
-                            {"memory", {{"peak_rss_mb", peak_rss_mb()}}}};
+                            {"memory", {{"peak_rss_mb", double(slam::peak_memory_bytes()) / (1024.0 * 1024.0)}}}};
     if (source != nullptr) {
       extra["camera"] = camera_of(source->info()).describe();
       extra["source_untaken"] = source->counters().untaken;
