@@ -219,6 +219,12 @@ TEST(RuntimeFaultsCli, DdsPeersThatComeAndGoAreReportedAndLoseNoOutput) {
   {
     ChildProcess peer("monitor", {{"DDS_DOMAIN", std::to_string(kDomain)}, {"DDS_STATES", "1000000"}});
     EXPECT_NE(peer.next_line(20s).find("state"), std::string::npos);
+    // Killed once the run has reported it (the run looks every 200 ms), so the run's report of it
+    // does not depend on how fast this machine is.
+    const auto third_seen = [&] {
+      return slurp(out / "events.jsonl").find("matched so far: 3") != std::string::npos;
+    };
+    EXPECT_TRUE(wait_until(third_seen, 20s)) << slurp(out / "events.jsonl");
     peer.kill_now();
   }
   const std::size_t rows_before_end = rows_of(out);
