@@ -163,7 +163,8 @@ void run(RunArgs a) {
   if (dds) dds->stop();
   report.finish(summary, source.get(), g_interrupted.load());
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
-      summary.stop_reason == runtime::StopReason::kSlamFault) {
+      summary.stop_reason == runtime::StopReason::kSlamFault ||
+      summary.stop_reason == runtime::StopReason::kProfilesRefused) {
     throw std::runtime_error("run ended early: " + std::string(to_string(summary.stop_reason)) +
                              ": " + summary.stop_detail + " (outputs and summary were written)");
   }

@@ -1,7 +1,9 @@
 // The `dds:` source with sensor_msgs/CameraInfo, on loopback (domain 158): frames are refused until
 // a CameraInfo has arrived (said once), then they carry its K; and end to end, `slamadapt run
 // --source dds:...` on a camera that publishes images and CameraInfo runs SLAM (ATE against the
-// camera's ground truth). The camera is a second process rendering the synthetic scene.
+// camera's ground truth); a profile file made for another camera is warned about at the first
+// frame, and refused there with --profiles-strict. The camera is a second process rendering the
+// synthetic scene.
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
@@ -214,6 +216,52 @@ TEST(DdsCameraInfo, ADdsSourceWithCameraInfoRunsSlam) {
   const double ate = j["ate"]["translation_m"]["rmse"].get<double>();
   std::printf("dds camera_info run: %d poses, ATE %.4f m\n", poses, ate);
   EXPECT_LT(ate, 0.05) << "SLAM on the DDS frames with CameraInfo intrinsics";
+}
+
+/// `slamadapt run` on the DDS camera (160x120, 20 frames) with the fr1_rpy profiles (640x480) and
+/// `extra`; returns the run's exit status. The dds: source knows its camera only at the first frame.
+int run_with_fr1_profiles(const fs::path& dir, const std::string& prefix,
+                          const std::vector<std::string>& extra) {
+  const std::string program = std::string(SLAMADAPT_BINARY_DIR) + "/runtime/slamadapt";
+  const std::string uri = "dds:" + std::to_string(kDomain) + "?colour_topic=rt/" + prefix +
+                          "/color&depth=rt/" + prefix + "/depth&camera_info=rt/" + prefix +
+                          "/camera_info&idle_timeout=3&config=" +
+                          slamadapt::test::dds_loopback_file();
+  std::vector<std::string> args = {
+      "run", "--source", uri, "--profiles",
+      std::string(SLAMADAPT_SOURCE_DIR) + "/profiles/shipped/kinfu-tum-fr1_rpy.yaml", "--quiet",
+      "--no-plot", "--out", (dir / "out").string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const pid_t run = slamadapt::test::spawn_program(program, args, dir);
+  if (run <= 0) return -1;
+  slamadapt::test::ChildProcess camera(
+      "synthetic_camera", {{"DDS_PREFIX", prefix}, {"DDS_FRAMES", "20"}, {"DDS_PERIOD_MS", "40"}});
+  EXPECT_NE(camera.next_line(60s).find("done"), std::string::npos);
+  return slamadapt::test::wait_exit(run);
+}
+
+TEST(DdsCameraInfo, AFileForAnotherCameraIsWarnedAboutAtTheFirstFrame) {
+  const fs::path dir = slamadapt::test::scratch_dir("warn");
+  ASSERT_EQ(run_with_fr1_profiles(dir, "warn_test", {}), 0) << slurp(dir / "stderr.txt");
+  const std::string err = slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("warning: at the first frame: "), std::string::npos) << err;
+  EXPECT_NE(err.find("kinfu-tum-fr1_rpy.yaml: its profiles were measured with camera 640x480"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("this source is 160x120"), std::string::npos) << err;
+  const std::string events = slurp(dir / "out" / "events.jsonl");
+  EXPECT_NE(events.find("\"kind\":\"profiles_warning\""), std::string::npos) << events;
+  const auto summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_GT(summary.at("frames").at("processed").get<int>(), 0) << "a warning: the run goes on";
+}
+
+TEST(DdsCameraInfo, ProfilesStrictRefusesAnotherCameraAtTheFirstFrame) {
+  const fs::path dir = slamadapt::test::scratch_dir("strict");
+  EXPECT_NE(run_with_fr1_profiles(dir, "strict_test", {"--profiles-strict"}), 0);
+  const std::string err = slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("profiles_refused"), std::string::npos) << err;
+  EXPECT_NE(err.find("this source is 160x120"), std::string::npos) << err;
+  const auto summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary.at("frames").at("processed").get<int>(), 0) << summary.dump(2);
 }
 
 }  // namespace

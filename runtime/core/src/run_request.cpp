@@ -135,7 +135,11 @@ ResolvedRun resolve_run(const RunRequest& request, const profiles::LoadedProfile
                         const SourceInfo& source) {
   ResolvedRun out = resolve_run(request, file,
                                 source.nominal_rate_hz > 0.0 ? source.nominal_rate_hz : 30.0);
-  if (file.profiles.empty() || source.width == 0) return out;
+  if (file.profiles.empty()) return out;
+  if (source.width == 0) {  // the camera is known at the first frame: the runtime checks it then
+    out.options.camera_check = {true, file.camera, file.from, request.profiles_strict};
+    return out;
+  }
   if (std::string m = profiles::camera_mismatch(file.camera, camera_of(source), file.from);
       !m.empty()) {
     if (request.profiles_strict) {

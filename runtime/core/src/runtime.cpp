@@ -91,6 +91,7 @@ std::string_view to_string(StopReason r) {
     case StopReason::kSourceEnded: return "source_ended";
     case StopReason::kSourceFailed: return "source_failed";
     case StopReason::kSlamFault: return "slam_fault";
+    case StopReason::kProfilesRefused: return "profiles_refused";
   }
   return "unknown";
 }
@@ -164,7 +165,7 @@ class Runtime::Impl {
         pool_(options_.input_queue_capacity + options_.slam_queue_capacity + 3),
         sink_(options_.notice_queue_capacity, options_.block_when_full),
         slam_(options_, std::move(pipe), profiles_, pool_, sink_, from_slam_,
-              [this](std::string why) { self_stop(std::move(why)); }),
+              [this](std::string why) { self_stop(StopReason::kSlamFault, std::move(why)); }),
         gate_(options_, profiles_, *battery_, pool_, sink_, from_slam_, slam_) {}
 
   ~Impl() {
@@ -220,7 +221,37 @@ class Runtime::Impl {
 
   PushResult push(Frame&& frame) {
     if (!started_ || stopping_.load(std::memory_order_acquire)) return PushResult::kRefused;
+    if (!first_pushed_.exchange(true) && !first_frame(frame)) return PushResult::kRefused;
     return gate_.push(std::move(frame));
+  }
+
+  /// Keeps the first frame's camera for the summary and applies RuntimeOptions::camera_check:
+  /// false when the run stops for it.
+  bool first_frame(const Frame& frame) {
+    const Intrinsics& k = frame.intrinsics;
+    const profiles::CameraInfo seen{frame.width(), frame.height(), k.fx, k.fy, k.cx, k.cy};
+    {
+      std::lock_guard lock(camera_mutex_);
+      camera_ = seen;
+    }
+    const RuntimeOptions::FirstFrameCameraCheck& check = options_.camera_check;
+    if (!check.enabled) return true;
+    std::string m = profiles::camera_mismatch(check.camera, seen, check.file);
+    if (m.empty()) return true;
+    m = "at the first frame: " + m;
+    if (check.strict) {
+      m += " (refused: profiles strict; give a file made for this camera, or run without profiles)";
+    } else {
+      m += ": its bounds and metrics may not hold here";
+    }
+    AdaptationEvent e;
+    e.kind = EventKind::kProfilesWarning;
+    e.t_s = frame.t_s;
+    e.reason = m;
+    (void)report_event(std::move(e));
+    if (!check.strict) return true;
+    self_stop(StopReason::kProfilesRefused, std::move(m));
+    return false;
   }
 
   CommandResult submit(const Command& c) { return gate_.submit(c, started_.load()); }
@@ -251,7 +282,7 @@ class Runtime::Impl {
     slam_.finish();  // drains the SLAM queue, joins the SLAM thread and the watchdog
     if (self_stop_) {
       std::lock_guard sl(self_stop_mutex_);
-      reason = StopReason::kSlamFault;
+      reason = self_stop_reason_;
       detail = self_stop_detail_;
     }
     gate_.finish(/*running=*/false);
@@ -276,6 +307,10 @@ class Runtime::Impl {
     s.notices_dropped = sink_.notices_dropped();
     s.frames_per_profile = slam_.frames_per_profile();
     s.final_profile = profiles_.names[gate_.active()];
+    {
+      std::lock_guard camera_lock(camera_mutex_);
+      s.camera = camera_;
+    }
     s.stream_duration_s = gate_.have_frames() ? gate_.last_t_s() - gate_.first_t_s() : 0.0;
     s.wall_duration_s = detail::ms_between(start_wall_ns_, detail::steady_ns()) * 1e-3;
     s.slam_ms = slam_.slam_ms();
@@ -362,12 +397,14 @@ class Runtime::Impl {
     return detail::make_profile_table(std::move(profs), *pipe);
   }
 
-  /// The SLAM stage cannot go on (FaultPolicy::kStop, too many restarts): push() refuses from now
-  /// on, the gate drains and ends, and run_source() stops with kSlamFault.
-  void self_stop(std::string why) {
+  /// The run cannot go on (the SLAM stage: FaultPolicy::kStop, too many restarts; the first
+  /// frame's camera refused): push() refuses from now on, the gate drains and ends, and
+  /// run_source() stops with `reason`. The first call wins.
+  void self_stop(StopReason reason, std::string why) {
     {
       std::lock_guard lock(self_stop_mutex_);
       if (self_stop_) return;
+      self_stop_reason_ = reason;
       self_stop_detail_ = std::move(why);
     }
     self_stop_ = true;
@@ -393,7 +430,11 @@ class Runtime::Impl {
   RunSummary summary_;
   std::atomic<bool> self_stop_{false};
   std::mutex self_stop_mutex_;
+  StopReason self_stop_reason_ = StopReason::kSlamFault;
   std::string self_stop_detail_;
+  std::atomic<bool> first_pushed_{false};
+  std::mutex camera_mutex_;
+  profiles::CameraInfo camera_;  // guarded by camera_mutex_
   std::int64_t start_wall_ns_ = 0;
 };
 

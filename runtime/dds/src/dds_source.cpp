@@ -106,9 +106,9 @@ class DdsFrameSource final : public FrameSource {
                         (options_.use_camera_info ? ", intrinsics from " + options_.camera_info_topic
                                                   : std::string(", intrinsics given"));
     intrinsics_ = options_.intrinsics;
+    // The image size (and with CameraInfo the intrinsics) is known at the first image only:
+    // width and height 0 say so, and the runtime checks the profiles' camera at the first frame.
     info_.intrinsics = options_.intrinsics;
-    info_.width = int(std::lround((options_.intrinsics.cx + 0.5) * 2.0));
-    info_.height = int(std::lround((options_.intrinsics.cy + 0.5) * 2.0));
     waitset_ = make_entity(dds_create_waitset(participant_.get()), "dds_create_waitset");
     open(colour_, options_.colour_topic, 1);
     open(depth_, options_.depth_topic, 2);

@@ -47,6 +47,18 @@ class ProgressLine final : public RuntimeObserver {
   bool dirty_ = false;
 };
 
+/// profiles_warning events posted during the run (they have a stream time; the start notes have
+/// none and were printed by whoever resolved the run), as a console line each.
+class WarningLines final : public RuntimeObserver {
+ public:
+  void on_event(const AdaptationEvent& e) override {
+    if (e.kind != EventKind::kProfilesWarning || !std::isfinite(e.t_s)) return;
+    // A new line first when the progress line may be on the terminal.
+    std::fprintf(stderr, "%sslamadapt run: warning: %s\n", isatty(STDERR_FILENO) == 1 ? "\n" : "",
+                 e.reason.c_str());
+  }
+};
+
 unsigned long long u(std::uint64_t v) { return static_cast<unsigned long long>(v); }
 
 void print_counts(FILE* f, const RunReportOptions& options, const RunSummary& s,
@@ -124,8 +136,8 @@ struct RunReport::Impl {
 
   Impl(Runtime& rt, RunReportOptions o) : runtime(rt), options(std::move(o)) {}
 
-  nlohmann::json summary_extra(const FrameSource* source, bool interrupted, double energy_j,
-                               bool rapl) const {
+  nlohmann::json summary_extra(const RunSummary& summary, const FrameSource* source,
+                               bool interrupted, double energy_j, bool rapl) const {
     const RuntimeOptions& o = runtime.options();
     nlohmann::json extra = {{"source", options.source},
                             {"pipeline", options.pipeline},
@@ -149,7 +161,11 @@ struct RunReport::Impl {
                                                  : nlohmann::json(to_string(o.cpu_affinity))},
                             {"memory", {{"peak_rss_mb", double(slam::peak_memory_bytes()) / (1024.0 * 1024.0)}}}};
     if (source != nullptr) {
-      extra["camera"] = camera_of(source->info()).describe();
+      // What the frames had; a source that knows its camera only from its frames (dds:) and
+      // sent none has no camera to say.
+      const profiles::CameraInfo camera = summary.camera.empty() ? camera_of(source->info())
+                                                                 : summary.camera;
+      extra["camera"] = camera.empty() ? nlohmann::json(nullptr) : nlohmann::json(camera.describe());
       extra["source_untaken"] = source->counters().untaken;
       extra["source_gaps_skipped"] = source->counters().gaps_skipped;
     }
@@ -173,7 +189,7 @@ struct RunReport::Impl {
     } else {
       out.accuracy.why_not = "the run's files could not be written";
     }
-    nlohmann::json extra = summary_extra(source, interrupted, energy_j, rapl);
+    nlohmann::json extra = summary_extra(summary, source, interrupted, energy_j, rapl);
     if (nlohmann::json t = check_targets(runtime.options(), runtime.profiles(), out.accuracy,
                                          summary, out.targets_line);
         !t.is_null()) {
@@ -257,6 +273,7 @@ RunReport::RunReport(Runtime& runtime, RunReportOptions options)
     impl_->recorder = std::make_shared<RunRecorder>(RunOutputPaths::in(impl_->options.out_dir));
     runtime.add_observer(impl_->recorder);
   }
+  runtime.add_observer(std::make_shared<WarningLines>());
   if (impl_->options.progress && isatty(STDERR_FILENO) == 1) {
     impl_->progress = std::make_shared<ProgressLine>();
     runtime.add_observer(impl_->progress);

@@ -132,6 +132,17 @@ struct RuntimeOptions {
   /// Posted as profiles_warning events right after the started event (e.g. the profile file was
   /// made for another camera: run_request.hpp).
   std::vector<std::string> start_notes;
+  /// The camera the profiles were measured with, checked against the first frame pushed: set by
+  /// resolve_run when the source knew no camera before its first frame (`dds:`). A mismatch
+  /// (profiles::camera_mismatch) is a profiles_warning event; with `strict` that frame is refused
+  /// and the run stops (StopReason::kProfilesRefused).
+  struct FirstFrameCameraCheck {
+    bool enabled = false;
+    profiles::CameraInfo camera;  ///< the file's (empty: the file does not say)
+    std::string file;             ///< the file's name, for the messages
+    bool strict = false;
+  };
+  FirstFrameCameraCheck camera_check;
   /// Throws std::invalid_argument naming every field that is out of range (one line each).
   void validate() const;
 };
@@ -192,6 +203,7 @@ enum class StopReason {
   kSourceEnded,   ///< run_source(): the source reached its end
   kSourceFailed,  ///< run_source(): the source failed for good
   kSlamFault,     ///< FaultPolicy::kStop (or too many restarts)
+  kProfilesRefused,  ///< the first frame's camera is not the profiles' (camera_check.strict)
 };
 [[nodiscard]] std::string_view to_string(StopReason r);
 
@@ -204,6 +216,8 @@ struct RunSummary {
   std::uint64_t notices_dropped = 0;  ///< frame notices observers never saw (slow observers)
   std::vector<std::uint64_t> frames_per_profile;  ///< processed frames, indexed like profiles()
   std::string final_profile;
+  /// The camera of the first frame pushed: size and intrinsics (empty when none was pushed).
+  profiles::CameraInfo camera;
   double stream_duration_s = 0.0;   ///< last minus first frame time
   double wall_duration_s = 0.0;     ///< start() to stop()
   LatencyStats slam_ms;             ///< Pipeline::process per processed frame
