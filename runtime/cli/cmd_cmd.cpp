@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/dds/dds_clients.hpp"
 
 namespace slamadapt::cli {
@@ -57,18 +58,12 @@ Command make_command(const CmdArgs& a) {
     if (a.ate == "inf" || a.ate == "none") {
       c.ate_target_m = std::numeric_limits<double>::infinity();
     } else {
-      std::size_t used = 0;
-      double v = 0.0;
-      try {
-        v = std::stod(a.ate, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != a.ate.size() || !(v > 0.0) || !std::isfinite(v)) {
+      const std::optional<double> v = to_number(a.ate);
+      if (!v || !(*v > 0.0) || !std::isfinite(*v)) {
         throw std::invalid_argument("cmd targets --ate '" + a.ate +
                                     "': must be a number of metres > 0, or inf (no target)");
       }
-      c.ate_target_m = v;
+      c.ate_target_m = *v;
     }
   } else {
     throw std::invalid_argument("cmd: unknown command '" + a.what +
@@ -138,10 +133,8 @@ void add_cmd_command(CLI::App& app) {
       ->check(CLI::IsMember({"pause", "resume", "force", "release", "targets"}));
   cmd->add_option("profile", args->profile, "force: the profile's name as in the profile file");
   cmd->add_option("--ate", args->ate, "targets: maximum ATE in metres, or inf (no target)");
-  cmd->add_option("--timeout", args->timeout_s,
-                  "seconds to wait for the runtime and for its answer")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  add_number(cmd, "--timeout", args->timeout_s, kTimeoutRule,
+             "seconds to wait for the runtime and for its answer");
   add_dds_options(cmd, args->dds, false, "controller");
   cmd->callback([args] { run_cmd(*args); });
 }

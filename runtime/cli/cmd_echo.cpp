@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "number_option.hpp"
 #include "slamadapt/runtime/dds/dds_clients.hpp"
 #include "slamadapt/runtime/report/json_forms.hpp"
 
@@ -82,10 +83,10 @@ void add_echo_command(CLI::App& app) {
   add_dds_options(cmd, args->dds, false, "monitor");
   cmd->add_option("--config", args->dds.config, "Old spelling of --dds-config")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--count", args->count, "exit after this many samples (0: never)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--timeout", args->timeout_s, "exit after this many seconds (0: never)")
-      ->check(CLI::NonNegativeNumber);
+  add_number(cmd, "--count", args->count, NumberRule::integer_from(0),
+             "exit after this many samples (0: never)");
+  add_number(cmd, "--timeout", args->timeout_s, NumberRule::in(0.0, kTimeoutRule.max),
+             "exit after this many seconds (0: never)");
   cmd->callback([args] { run_echo(*args); });
 }
 

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "number_option.hpp"
+
 namespace slamadapt::cli {
 
 std::string seconds_text(double s) {
@@ -82,10 +84,10 @@ void add_dds_options(CLI::App* cmd, DdsCliOptions& options, bool with_switch,
                   "Talk DDS (state, events, decisions, pose out; battery in; commands with "
                   "--dds-commands) on the domain of --domain, else ROS_DOMAIN_ID, else 0");
   }
-  cmd->add_option("--domain,--dds-domain", options.domain,
-                  std::string("DDS domain id 0..232") + (with_switch ? " (implies --dds)" : "") +
-                      " (default: env ROS_DOMAIN_ID, else 0)")
-      ->check(CLI::Range(0, 232));
+  add_number(cmd, "--domain,--dds-domain", options.domain, NumberRule::integer_in(0, 232),
+             std::string("DDS domain id 0..232, decimal as ROS_DOMAIN_ID") +
+                 (with_switch ? " (implies --dds)" : ""))
+      ->default_str("ROS_DOMAIN_ID, else 0");
   cmd->add_option("--ns,--dds-ns", options.ns,
                   "DDS topic namespace: topics rt/<ns>/slamadapt/... (default: none)");
   cmd->add_option("--dds-config", options.config,

@@ -20,6 +20,10 @@
 
 namespace slamadapt::cli {
 
+/// Seconds to wait for something (a runtime, an answer, samples): > 0 and at most 10^6 s (11.6
+/// days), so that every timeout converts to a clock duration without overflow ("1e300" refused).
+inline const NumberRule kTimeoutRule{0.0, 1e6, true, false};
+
 namespace detail {
 
 template <class T>

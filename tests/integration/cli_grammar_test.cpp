@@ -70,6 +70,17 @@ const std::vector<BadNumber> kBadNumbers = {
     {{"gate-eval", "synthetic:handheld", "--keep", "1/0", "-o", "x"}, "denominator '0'"},
     {{"record", "synthetic:handheld", "x", "--frames", "-1"}, "--frames '-1': expected an integer >= 0"},
     {{"dse", "--space", "s", "--source", "t", "--budget", "0", "-o", "x"}, "--budget '0'"},
+    // Domains are decimal, as ROS_DOMAIN_ID is in ROS 2 (CLI11 read 010 as 8 and 0x10 as 16).
+    {{"run", "--domain", "0x10"}, "--domain '0x10': expected an integer in [0, 232]"},
+    {{"echo", "state", "--domain", " 7"}, "--domain ' 7'"},
+    {{"run", "--source", "dds:1.9"}, "key 'domain' '1.9'"},
+    // Timeouts: no NaN (it compared false and never timed out) and none a clock overflows.
+    {{"cmd", "pause", "--timeout", "1e300"}, "--timeout '1e300': expected a number in (0, 1e+06]"},
+    {{"cmd", "pause", "--timeout", "nan"}, "--timeout 'nan'"},
+    {{"echo", "state", "--timeout", "nan"}, "--timeout 'nan': expected a number in [0, 1e+06]"},
+    {{"echo", "state", "--count", "1.5"}, "--count '1.5'"},
+    {{"cmd", "targets", "--ate", " 0.05"}, "--ate ' 0.05'"},
+    {{"cmd", "targets", "--ate", "0x1p-4"}, "--ate '0x1p-4'"},
 };
 
 TEST(CliGrammar, EveryLooseNumberIsRefusedNamingTheOption) {
