@@ -88,6 +88,19 @@ void emit_camera(YAML::Emitter& out, const CameraInfo& c) {
   out << YAML::EndMap;
 }
 
+void emit_difficulty(YAML::Emitter& out, const DifficultyInfo& d) {
+  out << YAML::Key << "difficulty" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "frames" << YAML::Value << d.frames;
+  for (const auto& [name, r] : {std::pair{"intensity", d.intensity}, std::pair{"depth", d.depth}}) {
+    out << YAML::Key << name << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "p50" << YAML::Value << format_double(r.p50);
+    out << YAML::Key << "p95" << YAML::Value << format_double(r.p95);
+    out << YAML::Key << "max" << YAML::Value << format_double(r.max);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+}
+
 // The run: section; called only when `sw` is not empty.
 void emit_run(YAML::Emitter& out, const RunSettings& sw) {
   out << YAML::Key << "run" << YAML::Value << YAML::Flow << YAML::BeginMap;
@@ -215,6 +228,7 @@ std::string write_profile_text(const ProfileFile& file) {
   out << YAML::Key << "pipeline" << YAML::Value << YAML::DoubleQuoted << file.pipeline;
   emit_provenance(out, file.provenance);
   if (!file.camera.empty()) emit_camera(out, file.camera);
+  if (!file.difficulty.empty()) emit_difficulty(out, file.difficulty);
   if (!file.divergence.empty()) emit_divergence(out, file.divergence);
   if (!file.run.empty()) emit_run(out, file.run);
   out << YAML::Key << "objectives" << YAML::Value << YAML::Flow << YAML::BeginSeq;

@@ -48,6 +48,7 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     out.divergence = f.divergence;
     out.run = f.run;
     out.camera = f.camera;
+    out.difficulty = f.difficulty;
     out.from = spec;
     return out;
   }
@@ -80,6 +81,7 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
       out.divergence = r.file->divergence;
       out.run = r.file->run;
       out.camera = r.file->camera;
+      out.difficulty = r.file->difficulty;
       out.warnings.clear();
       for (auto& d : r.diagnostics) out.warnings.push_back(std::move(d));
       out.from = f.string();

@@ -89,8 +89,8 @@ void ProfileParser::parse_root(const YAML::Node& root, ProfileFile& out) {
   }
   std::vector<std::pair<std::string, YAML::Node>> fields;
   if (!read_map(root, "",
-                {"format", "pipeline", "provenance", "camera", "divergence", "run", "objectives",
-                 "profiles"},
+                {"format", "pipeline", "provenance", "camera", "difficulty", "divergence", "run",
+                 "objectives", "profiles"},
                 fields)) {
     return;
   }
@@ -113,6 +113,7 @@ void ProfileParser::parse_root(const YAML::Node& root, ProfileFile& out) {
   }
   if (const YAML::Node* f = require(fields, root, "", "provenance")) parse_provenance(*f, out.provenance);
   if (const YAML::Node* f = field(fields, "camera")) parse_camera(*f, out.camera);
+  if (const YAML::Node* f = field(fields, "difficulty")) parse_difficulty(*f, out.difficulty);
   if (const YAML::Node* f = field(fields, "divergence")) parse_divergence(*f, out.divergence);
   if (const YAML::Node* f = field(fields, "run")) parse_run(*f, out.run);
   std::vector<YAML::Node> objective_nodes;

@@ -68,6 +68,7 @@ class ProfileParser {
   void parse_provenance(const YAML::Node& node, Provenance& out);
   void parse_run(const YAML::Node& node, RunSettings& out);
   void parse_camera(const YAML::Node& node, CameraInfo& out);
+  void parse_difficulty(const YAML::Node& node, DifficultyInfo& out);
   void parse_divergence(const YAML::Node& node, DivergenceInfo& out);
   void parse_objectives(const YAML::Node& node, std::vector<std::string>& out,
                         std::vector<YAML::Node>& nodes);

@@ -104,6 +104,52 @@ void ProfileParser::parse_camera(const YAML::Node& node, CameraInfo& out) {
   if (ok) out = c;
 }
 
+// difficulty: {frames, intensity: {p50, p95, max}, depth: {p50, p95, max}}, every key required,
+// frames a positive whole number, each range finite with 0 <= p50 <= p95 <= max.
+void ProfileParser::parse_difficulty(const YAML::Node& node, DifficultyInfo& out) {
+  std::vector<std::pair<std::string, YAML::Node>> fields;
+  if (!read_map(node, "difficulty", {"frames", "intensity", "depth"}, fields)) return;
+  DifficultyInfo d;
+  bool ok = true;
+  double frames = 0.0;
+  if (const YAML::Node* f = require(fields, node, "difficulty", "frames")) {
+    if (!read_number(*f, "difficulty.frames", frames, positive)) {
+      ok = false;
+    } else if (frames != std::floor(frames) || frames > 1e12) {
+      error(*f, "difficulty.frames", "expected a whole number of frames");
+      ok = false;
+    }
+  } else {
+    ok = false;
+  }
+  d.frames = static_cast<std::int64_t>(frames);
+  for (const char* component : {"intensity", "depth"}) {
+    const std::string path = std::string("difficulty.") + component;
+    const YAML::Node* f = require(fields, node, "difficulty", component);
+    std::vector<std::pair<std::string, YAML::Node>> range;
+    if (f == nullptr || !read_map(*f, path, {"p50", "p95", "max"}, range)) {
+      ok = false;
+      continue;
+    }
+    DifficultyRange& r = component == std::string("intensity") ? d.intensity : d.depth;
+    double* values[] = {&r.p50, &r.p95, &r.max};
+    const char* keys[] = {"p50", "p95", "max"};
+    bool range_ok = true;
+    for (int i = 0; i < 3; ++i) {
+      const YAML::Node* v = require(range, *f, path, keys[i]);
+      if (v == nullptr || !read_number(*v, join(path, keys[i]), *values[i], non_negative)) {
+        range_ok = false;
+      }
+    }
+    if (range_ok && !(r.p50 <= r.p95 && r.p95 <= r.max)) {
+      error(*f, path, "expected p50 <= p95 <= max");
+      range_ok = false;
+    }
+    ok = ok && range_ok;
+  }
+  if (ok) out = d;
+}
+
 void ProfileParser::parse_divergence(const YAML::Node& node, DivergenceInfo& out) {
   std::vector<std::pair<std::string, YAML::Node>> fields;
   if (!read_map(node, "divergence",

@@ -132,6 +132,7 @@ void write_outputs(const std::vector<profiles::SampleRecord>& records, const Out
   file.run.gate = args.gate.empty() ? "budget" : args.gate;
   file.run.switch_cost = args.objectives.find("energy") != std::string::npos ? "energy" : "time";
   file.camera = args.camera;
+  file.difficulty = args.difficulty;
   // What the runtime will load must load: validate what we write against the pipeline.
   const profiles::PipelineInfo info{args.pipeline, descriptions};
   const profiles::LoadResult check =
@@ -215,25 +216,6 @@ void check_front_options(const OutputArgs& o, const std::vector<std::string>& me
   }
 }
 
-/// The dataset must open and give a frame with ground truth (ATE is always measured); returns
-/// the source's description.
-std::string probe_source_description(const std::string& source, profiles::CameraInfo* camera) {
-  runtime::SourceOptions source_options;
-  source_options.load_colour = false;
-  std::unique_ptr<runtime::FrameSource> probe_source = runtime::open_source(source, source_options);
-  slamadapt::Frame first;
-  const runtime::PullResult pulled = probe_source->next(first);
-  if (pulled.status != runtime::PullStatus::kFrame) {
-    throw DseError(source + ": cannot read a first frame" +
-                   (pulled.reason.empty() ? std::string() : ": " + pulled.reason));
-  }
-  if (!first.T_world_cam_gt) {
-    throw DseError(source + ": the source has no ground truth, so ATE cannot be measured");
-  }
-  *camera = runtime::camera_of(probe_source->info());
-  return probe_source->info().description;
-}
-
 /// How the samples were made, for the front's provenance: dataset, method (sampler, drop rates,
 /// objectives, MS bound, energy source), date and the canonical command.
 profiles::Provenance dse_provenance(const DseArgs& a, const profiles::ParamSpace& space,
@@ -297,7 +279,8 @@ void run_dse_command(const DseArgs& given) {
   options.run.window_s = a.output.window_s;
   options.validate();
   const std::string reference = apply_reference(a);  // a.source's ground truth is the reference
-  const std::string description = probe_source_description(a.source, &output.camera);
+  const std::string description =
+      probe_recording(a.source, output.bound_intensity, options.max_frames, output);
 
   fs::create_directories(a.out);
   profiles::ResultsFile results(fs::path(a.out) / "samples.csv", descriptions, measures);

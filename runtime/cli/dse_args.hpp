@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "slamadapt/profiles/dse_front.hpp"
@@ -30,6 +31,8 @@ struct OutputArgs {
   std::string pipeline = std::string(slam::kDefaultPipeline);
   /// The camera of the recording (dse: from the source; dse-report: unknown), for the front.
   profiles::CameraInfo camera;
+  /// The recording's difficulty in the front's measures (dse: measured; dse-report: unknown).
+  profiles::DifficultyInfo difficulty;
 };
 
 struct DseArgs {
@@ -64,6 +67,12 @@ void run_dse_command(const DseArgs& given);
 /// --reference: makes the reference (auto) and points a.source's ground truth at it; returns what
 /// the errors are measured against, for the provenance. Throws std::invalid_argument.
 std::string apply_reference(DseArgs& a);
+
+/// Opens the recording and checks that it has ground truth (throws DseError naming what is
+/// wrong); sets output.camera and output.difficulty (in `intensity_measure` and depth_kl, over the
+/// first max_frames frames); returns the source's description.
+std::string probe_recording(const std::string& source, const std::string& intensity_measure,
+                            std::optional<std::int64_t> max_frames, OutputArgs& output);
 
 /// Adds `dse`'s own flags (space, source, sampler, workers, sample runs; not the output flags) to
 /// `cmd`, each filling `args` (which must outlive the parse).

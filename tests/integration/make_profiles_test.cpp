@@ -1,6 +1,6 @@
 // make-profiles from a plain recording with no motion capture (its groundtruth.txt removed): a
-// reference run, a few DSE samples over the shipped joint space, a front with run: and camera
-// sections, which `run --profiles-strict` then loads for that recording and runs as measured.
+// reference run, a few DSE samples over the shipped joint space, a front with run:, difficulty and
+// camera sections, which `run --profiles-strict` then loads for that recording and runs as measured.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -36,6 +36,8 @@ TEST(MakeProfiles, APlainRecordingGivesAFileThatRunLoadsAndRunsAsMeasured) {
   const std::string front = slamadapt::test::slurp(out / "front.yaml");
   EXPECT_NE(front.find("camera: {width: 320, height: 240"), std::string::npos) << front;
   EXPECT_NE(front.find("run: {gate: \"budget\""), std::string::npos) << front;
+  // The recording's difficulty: 40 frames, in the bounds' measures.
+  EXPECT_NE(front.find("difficulty: {frames: 40, intensity: {p50: "), std::string::npos) << front;
   const std::string machine = std::string(SLAMADAPT_BINARY_DIR);  // the recording is under it
   EXPECT_EQ(front.find(machine), std::string::npos) << "a machine path in the front:\n" << front;
   EXPECT_NE(front.find(".../recording"), std::string::npos) << front;

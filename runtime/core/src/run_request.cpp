@@ -136,6 +136,10 @@ ResolvedRun resolve_run(const RunRequest& request, const profiles::LoadedProfile
   ResolvedRun out = resolve_run(request, file,
                                 source.nominal_rate_hz > 0.0 ? source.nominal_rate_hz : 30.0);
   if (file.profiles.empty()) return out;
+  if (!file.difficulty.empty()) {
+    out.options.difficulty_check = {
+        true, {file.difficulty.intensity.max, file.difficulty.depth.max}, file.from};
+  }
   if (source.width == 0) {  // the camera is known at the first frame: the runtime checks it then
     out.options.camera_check = {true, file.camera, file.from, request.profiles_strict};
     return out;

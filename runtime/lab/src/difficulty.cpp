@@ -106,6 +106,24 @@ DifficultyReport compute_difficulty(FrameSource& source, const std::string& uri,
   return report;
 }
 
+profiles::DifficultyInfo recording_difficulty(FrameSource& source, const std::string& uri,
+                                              Measure intensity,
+                                              std::optional<std::int64_t> max_frames) {
+  DifficultyOptions options;
+  options.skips = {1};
+  options.divergence.measures = MeasureSet{intensity, Measure::kDepthKl};
+  options.max_frames = max_frames;
+  const DifficultyReport report = compute_difficulty(source, uri, options);
+  profiles::DifficultyInfo out;
+  out.frames = report.frames;
+  for (const DifficultyRow& row : report.rows) {
+    if (row.stats.count == 0) return {};  // a component never measured: no range to record
+    profiles::DifficultyRange& r = row.measure == Measure::kDepthKl ? out.depth : out.intensity;
+    r = {row.stats.p50, row.stats.p95, row.stats.max};
+  }
+  return out;
+}
+
 namespace {
 
 std::string number(double v) {

@@ -644,3 +644,54 @@ TEST(ProfileFileCamera, ABadCameraIsRefusedNamingTheKey) {
 
 }  // namespace
 }  // namespace slamadapt::profiles
+
+namespace slamadapt::profiles {
+namespace {
+
+std::string with_difficulty(const std::string& section) {
+  std::string text = kValid;
+  text.replace(text.find("divergence:"), 0, section + "\n");
+  return text;
+}
+
+TEST(ProfileFile, ReadsAndWritesTheRecordingsDifficulty) {
+  const LoadResult r = parse_profile_text(
+      with_difficulty("difficulty: {frames: 240, intensity: {p50: 0.1, p95: 0.4, max: 0.9}, "
+                      "depth: {p50: 0.01, p95: 0.02, max: 0.05}}"),
+      "d.yaml");
+  ASSERT_TRUE(r.ok()) << r.report();
+  const DifficultyInfo& d = r.file->difficulty;
+  EXPECT_EQ(d.frames, 240);
+  EXPECT_EQ(d.intensity, (DifficultyRange{0.1, 0.4, 0.9}));
+  EXPECT_EQ(d.depth, (DifficultyRange{0.01, 0.02, 0.05}));
+  const std::string text = write_profile_text(*r.file);
+  const LoadResult back = parse_profile_text(text, "back.yaml");
+  ASSERT_TRUE(back.ok()) << back.report() << text;
+  EXPECT_EQ(*back.file, *r.file) << text;
+  // A file without the section has none, and writes none.
+  const LoadResult plain = parse_profile_text(kValid, "plain.yaml");
+  ASSERT_TRUE(plain.ok());
+  EXPECT_TRUE(plain.file->difficulty.empty());
+  EXPECT_EQ(write_profile_text(*plain.file).find("difficulty"), std::string::npos);
+}
+
+TEST(ProfileFile, ReportsEveryProblemOfADifficultySection) {
+  const LoadResult r = parse_profile_text(
+      with_difficulty("difficulty: {frames: 2.5, intensity: {p50: 0.5, p95: 0.4, max: 0.9}, "
+                      "depth: {p50: -1, p95: .nan}}"),
+      "bad.yaml");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(find_diag(r, "difficulty.frames", "whole number"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "difficulty.intensity", "p50 <= p95 <= max"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "difficulty.depth.p50", ">= 0"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "difficulty.depth.p95", ">= 0"), nullptr) << r.report();
+  EXPECT_NE(find_diag(r, "difficulty.depth", "max"), nullptr) << r.report();
+  const LoadResult unknown = parse_profile_text(
+      with_difficulty("difficulty: {frames: 3, intensity: {p50: 0, p95: 0, max: 0}, "
+                      "depth: {p50: 0, p95: 0, max: 0}, speed: 1}"),
+      "u.yaml");
+  EXPECT_NE(find_diag(unknown, "difficulty.speed"), nullptr) << unknown.report();
+}
+
+}  // namespace
+}  // namespace slamadapt::profiles

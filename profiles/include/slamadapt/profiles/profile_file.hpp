@@ -24,6 +24,7 @@
 #pragma once
 
 #include <map>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -148,6 +149,24 @@ struct CameraInfo {
   [[nodiscard]] std::string describe() const;
 };
 
+/// One component of a recording's difficulty: the divergence between each frame and the one
+/// before it, in the measure's units (nearest statistics of profiles::summarize).
+struct DifficultyRange {
+  double p50 = 0.0, p95 = 0.0, max = 0.0;  ///< finite, 0 <= p50 <= p95 <= max
+  bool operator==(const DifficultyRange&) const = default;
+};
+
+/// The difficulty of the recording a file's profiles were validated on (optional `difficulty:`
+/// section; frames 0 when absent): Table I's consecutive-frame row (skip 1) in the file's
+/// divergence measures (divergence.intensity, depth_kl). A run warns when the stream leaves it
+/// (policies::DifficultyWatch).
+struct DifficultyInfo {
+  std::int64_t frames = 0;  ///< frame pairs summarised (> 0 when present)
+  DifficultyRange intensity, depth;
+  bool operator==(const DifficultyInfo&) const = default;
+  [[nodiscard]] bool empty() const { return frames == 0; }
+};
+
 /// How far a source's camera may be from a file's for its profiles to apply: focal lengths within
 /// this fraction, principal point within this fraction of the image size (2 %).
 inline constexpr double kCameraTolerance = 0.02;
@@ -162,6 +181,7 @@ struct ProfileFile {
   std::string pipeline;
   Provenance provenance;
   CameraInfo camera;
+  DifficultyInfo difficulty;
   DivergenceInfo divergence;
   RunSettings run;
   std::vector<std::string> objectives;  ///< metric names; the front is minimal in these

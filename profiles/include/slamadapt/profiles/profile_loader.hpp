@@ -28,6 +28,7 @@ struct LoadedProfiles {
   DivergenceInfo divergence;          ///< how the file's bounds were measured (empty when none)
   RunSettings run;                    ///< the file's run settings (empty when none)
   CameraInfo camera;                  ///< the camera the file was made for (empty when not said)
+  DifficultyInfo difficulty;          ///< the recording's difficulty (empty when not said)
   std::vector<Diagnostic> warnings;   ///< the loaded file's warnings
 };
 

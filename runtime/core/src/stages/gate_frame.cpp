@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "gate_stage.hpp"
+#include "slamadapt/base/output_file.hpp"
 
 namespace slamadapt::runtime::detail {
 namespace {
@@ -85,6 +86,32 @@ GateStage::Comparison GateStage::compare(const FrameSignature& sig, const Frame&
   d.delta_I = c.reference.intensity;
   d.delta_D = c.reference.depth;
   return c;
+}
+
+void GateStage::watch_difficulty(const Frame& frame, const FrameDecision& d) {
+  const policies::DifficultyLeft left =
+      difficulty_->push(d.delta_I_consecutive, d.delta_D_consecutive);
+  if (!left.any()) return;
+  const policies::DifficultyLimits& limits = options_.difficulty_check.limits;
+  for (const bool intensity : {true, false}) {
+    if (intensity ? !left.intensity : !left.depth) continue;
+    AdaptationEvent e;
+    e.kind = EventKind::kProfilesWarning;
+    e.t_s = frame.t_s;
+    e.frame_index = frame.index;
+    e.from_profile = profiles_.names[active_.load()];
+    append_format(e.reason,
+                  "%s: the stream left the difficulty range its profiles were validated on: %s "
+                  "(%s) between consecutive frames, median of the last %zu frames %.4g > the "
+                  "recording's largest %.4g; its bounds and metrics may not hold here",
+                  options_.difficulty_check.file.c_str(), intensity ? "intensity" : "depth",
+                  intensity ? std::string(to_string(options_.intensity_measure)).c_str()
+                            : "depth_kl",
+                  policies::DifficultyWatch::kWindowFrames,
+                  intensity ? left.intensity_median : left.depth_median,
+                  intensity ? limits.intensity : limits.depth);
+    sink_.post_event(std::move(e));
+  }
 }
 
 bool GateStage::decide(const InputEntry& entry, const Frame& frame, const Comparison& c, int cur,
@@ -184,6 +211,7 @@ void GateStage::gate_frame(const InputEntry& entry) {
   } else {
     const Comparison c = compare(sig, frame, d);
     keep = decide(entry, frame, c, cur, d);
+    if (difficulty_) watch_difficulty(frame, d);
   }
   prev_ = cur;
   d.kept = keep;

@@ -61,6 +61,7 @@ GateStage::GateStage(const RuntimeOptions& options, const ProfileTable& profiles
   switcher_ = std::make_unique<policies::ProfileSwitcher>(
       profiles_.switcher_points(), options_.targets, options_.switcher, initial);
   switcher_->set_switch_costs(profiles_.costs);
+  if (options_.difficulty_check.enabled) difficulty_.emplace(options_.difficulty_check.limits);
   active_.store(static_cast<std::uint32_t>(switcher_->active()));
   budget_mode_ = options_.gate.mode == policies::GateMode::kBudget;
   path_rule_ = budget_mode_ && options_.gate.budget.rule == policies::BudgetRule::kPath;

@@ -22,6 +22,7 @@
 #include "slam_mailbox.hpp"
 #include "slam_stage.hpp"
 #include "stamp_check.hpp"
+#include "slamadapt/policies/difficulty_watch.hpp"
 #include "slamadapt/policies/frame_gate.hpp"
 #include "slamadapt/policies/measure_combiner.hpp"
 #include "slamadapt/policies/motion_model.hpp"
@@ -102,6 +103,7 @@ class GateStage {
   void answer_command(const Command& c, const CommandResult& r, double t_s);
   void apply_command(const Command& c);
   void update_switcher(const Frame& frame, const policies::Divergence& div);
+  void watch_difficulty(const Frame& frame, const FrameDecision& d);
   void hold_profile_budget();
   void report_switch_event(const policies::SwitchEvent& ev, std::int64_t frame_index);
   void absorb_energy();
@@ -132,6 +134,7 @@ class GateStage {
   DivergenceEngine engine_;
   policies::FrameGate gate_;
   std::unique_ptr<policies::ProfileSwitcher> switcher_;
+  std::optional<policies::DifficultyWatch> difficulty_;  // RuntimeOptions::difficulty_check
   std::array<FrameSignature, 3> signatures_;
   StampCheck stamps_;
   std::uint64_t bad_stamps_ = 0;

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "slamadapt/policies/battery.hpp"
+#include "slamadapt/policies/difficulty_watch.hpp"
 #include "slamadapt/policies/frame_gate.hpp"
 #include "slamadapt/policies/profile_switcher.hpp"
 #include "slamadapt/profiles/profile_file.hpp"
@@ -143,6 +144,16 @@ struct RuntimeOptions {
     bool strict = false;
   };
   FirstFrameCameraCheck camera_check;
+  /// The difficulty range the profiles were validated on (a file's `difficulty:`; resolve_run
+  /// sets it): when the stream's consecutive-frame divergence leaves it for a whole window
+  /// (policies::DifficultyWatch against the recording's max), a profiles_warning event names the
+  /// file, the component and both values, once per component. The run goes on.
+  struct DifficultyCheck {
+    bool enabled = false;
+    policies::DifficultyLimits limits;  ///< the recording's max per component
+    std::string file;
+  };
+  DifficultyCheck difficulty_check;
   /// Throws std::invalid_argument naming every field that is out of range (one line each).
   void validate() const;
 };

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "slamadapt/profiles/dse_stats.hpp"
+#include "slamadapt/profiles/profile_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 
@@ -54,6 +55,13 @@ struct DifficultyReport {
 /// std::runtime_error when the source fails for good or yields fewer than two frames.
 [[nodiscard]] DifficultyReport compute_difficulty(FrameSource& source, const std::string& uri,
                                                   const DifficultyOptions& options = {});
+
+/// What a profile file records of its recording (profiles::DifficultyInfo): the consecutive-frame
+/// row (skip 1) of `intensity` and depth_kl, read from `source` to its end (or max_frames). Throws
+/// as compute_difficulty does.
+[[nodiscard]] profiles::DifficultyInfo recording_difficulty(
+    FrameSource& source, const std::string& uri, Measure intensity,
+    std::optional<std::int64_t> max_frames = std::nullopt);
 
 /// A fixed-width text table, one row per (measure, skip).
 [[nodiscard]] std::string format_difficulty_table(const DifficultyReport& report);
