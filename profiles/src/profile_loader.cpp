@@ -42,6 +42,11 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     return out;
   }
   std::error_code ec;
+  if (const char* env = std::getenv("SLAMADAPT_PROFILES_DIR");
+      spec.empty() && env != nullptr && *env != '\0' && !fs::is_directory(env, ec)) {
+    throw std::invalid_argument(std::string("SLAMADAPT_PROFILES_DIR=") + env +
+                                ": no such folder (unset it for the shipped profiles)");
+  }
   if (!spec.empty() && !fs::is_directory(spec, ec)) {
     const ProfileFile f = load_profile_file_or_throw(spec, &pipeline, &out.warnings);
     out.profiles = f.profiles;
@@ -65,9 +70,20 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
     std::sort(files.begin(), files.end());
     int best_match = -1;
     std::vector<std::string> unfit;
+    std::vector<Diagnostic> passed_over;  // broken files of this folder, said whatever is picked
     for (const auto& f : files) {
       LoadResult r = load_profile_file(f.string(), &pipeline);
-      if (!r.ok()) continue;  // another pipeline's file, or broken: try the next
+      if (!r.ok()) {  // another pipeline's file: the next; broken: said, then the next
+        const LoadResult any = load_profile_file(f.string(), nullptr);
+        if (any.ok() && any.file->pipeline != pipeline.name) continue;
+        Diagnostic d;
+        d.severity = Diagnostic::Severity::kWarning;
+        d.file = f.string();
+        const std::string report = r.report();
+        d.message = "not used: " + report.substr(0, report.find('\n'));
+        passed_over.push_back(std::move(d));
+        continue;
+      }
       // A file made for another camera is not picked for this one.
       if (!camera.empty() && !r.file->camera.empty() &&
           !camera_mismatch(r.file->camera, camera, f.string()).empty()) {
@@ -86,13 +102,21 @@ LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeli
       for (auto& d : r.diagnostics) out.warnings.push_back(std::move(d));
       out.from = f.string();
     }
-    if (best_match >= 0) return out;
+    if (best_match >= 0) {
+      out.warnings.insert(out.warnings.end(), passed_over.begin(), passed_over.end());
+      return out;
+    }
     if (!unfit.empty()) {
       out.from = "none fits this camera (" + camera.describe() + ") in " + dir.string() + ": ";
       for (std::size_t i = 0; i < unfit.size(); ++i) out.from += (i ? ", " : "") + unfit[i];
       return out;
     }
-    if (!spec.empty()) break;
+    if (!spec.empty()) {  // the user's folder holds no file for this pipeline: refused
+      std::string why = "--profiles " + spec + ": no profile file for pipeline '" +
+                        pipeline.name + "' in it";
+      for (const Diagnostic& d : passed_over) why += "\n  " + d.file + ": " + d.message;
+      throw std::invalid_argument(why);
+    }
   }
   out.from = "none found for pipeline '" + pipeline.name +
              "' (looked in $SLAMADAPT_PROFILES_DIR, share/slamadapt/profiles, profiles/shipped)";

@@ -17,6 +17,7 @@
 #include "commands.hpp"
 #include "number_option.hpp"
 #include "slamadapt/base/output_file.hpp"
+#include "slamadapt/base/path_guard.hpp"
 #include "slamadapt/slam/metrics.hpp"
 #include "slamadapt/slam/trajectory.hpp"
 
@@ -60,6 +61,12 @@ void write_report(const std::string& path, const std::string& text) {
 }
 
 void run_eval(const EvalArgs& args) {
+  if (!args.output.empty()) {
+    if (std::string why = output_overlaps_input(args.output, {args.gt_path, args.est_path});
+        !why.empty()) {
+      throw std::invalid_argument("eval: " + why);
+    }
+  }
   const slam::Trajectory gt = slam::read_tum_trajectory(args.gt_path);
   const slam::Trajectory est = slam::read_tum_trajectory(args.est_path);
 

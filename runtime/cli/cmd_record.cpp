@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "number_option.hpp"
+#include "slamadapt/base/path_guard.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/runtime/sources/tum_writer.hpp"
 
@@ -33,6 +34,10 @@ void add_record_command(CLI::App& app) {
   cmd->add_flag("--overwrite", args->overwrite, "Write into a folder that already holds rgb.txt");
   cmd->callback([args] {
     auto source = runtime::open_source(args->source);
+    if (std::string why = output_overlaps_input(args->out_dir, source->info().inputs);
+        !why.empty()) {
+      throw std::invalid_argument("record: " + why);
+    }
     for (const std::string& warning : source->info().warnings) {
       std::fprintf(stderr, "slamadapt record: warning: %s\n", warning.c_str());
     }

@@ -13,6 +13,7 @@
 // signal kills the program. A file that cannot be written is named and the exit code is 1.
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -23,6 +24,7 @@
 #include "commands.hpp"
 #include "run_args.hpp"
 #include "run_demo.hpp"
+#include "slamadapt/base/path_guard.hpp"
 #include "slamadapt/base/threads.hpp"
 #include "slamadapt/profiles/profile_loader.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
@@ -100,6 +102,29 @@ std::shared_ptr<runtime::DdsBridge> make_bridge(const RunArgs& a,
   return std::make_shared<runtime::DdsBridge>(bo);
 }
 
+/// Before anything is written: no output over or into an input (the source's files, the profile
+/// file), and the map's folder exists (else the whole run would be done before its refusal).
+void check_outputs(const RunArgs& a, const runtime::FrameSource& source,
+                   const profiles::LoadedProfiles& loaded) {
+  std::vector<std::string> inputs = source.info().inputs;
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(loaded.from, ec)) inputs.push_back(loaded.from);
+  for (const std::string& output : {a.out, a.map_ply}) {
+    if (output.empty()) continue;
+    if (std::string why = output_overlaps_input(output, inputs); !why.empty()) {
+      throw std::invalid_argument("run: " + why);
+    }
+  }
+  if (!a.map_ply.empty()) {
+    const std::filesystem::path folder =
+        std::filesystem::absolute(a.map_ply, ec).parent_path();
+    if (!std::filesystem::is_directory(folder, ec)) {
+      throw std::invalid_argument("--map " + a.map_ply + ": no folder " + folder.string() +
+                                  " to write it into");
+    }
+  }
+}
+
 void run(RunArgs a) {
   if (a.source.empty()) {
     std::printf("slamadapt run: no --source: the demo, i.e. %s\n", apply_demo_defaults(a).c_str());
@@ -130,6 +155,7 @@ void run(RunArgs a) {
   for (const auto& w : loaded.warnings) {
     std::fprintf(stderr, "slamadapt run: %s\n", w.to_string().c_str());
   }
+  check_outputs(a, *source, loaded);
   const runtime::ResolvedRun resolved = runtime::resolve_run(a.request, loaded, source->info());
   for (const auto& w : resolved.warnings) std::fprintf(stderr, "slamadapt run: warning: %s\n", w.c_str());
   const bool default_profile = loaded.profiles.empty();  // --set below may add one

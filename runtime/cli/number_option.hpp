@@ -24,6 +24,17 @@ namespace slamadapt::cli {
 /// days), so that every timeout converts to a clock duration without overflow ("1e300" refused).
 inline const NumberRule kTimeoutRule{0.0, 1e6, true, false};
 
+/// For text options whose empty value would silently mean something else (`--source ""` the demo,
+/// `-o ""` no output): an empty value given is refused, naming the option.
+inline CLI::Validator non_empty() {
+  return CLI::Validator(
+      [](std::string& value) {
+        return value.empty() ? std::string("empty (leave the option out for its default)")
+                             : std::string();
+      },
+      "", "non_empty");
+}
+
 namespace detail {
 
 template <class T>

@@ -75,10 +75,12 @@ void add_io_options(CLI::App* cmd, RunArgs& a) {
                   "a plain TUM-layout folder (docs/sources.md)")
       ->default_str(std::string("the demo: ") + std::string(runtime::kDefaultSourceUri) +
                     " with the demo's battery, gate, measure and switcher defaults (each shown "
-                    "as 'demo:'; docs/runtime.md)");
+                    "as 'demo:'; docs/runtime.md)")
+      ->check(non_empty());
   cmd->add_option("--profiles", a.profiles,
                   "Profile file or folder ('none': one profile with the pipeline's defaults)")
-      ->default_str("the shipped profiles for the pipeline");
+      ->default_str("the shipped profiles for the pipeline")
+      ->check(non_empty());
   cmd->add_flag("--profiles-strict", r.profiles_strict,
                 "Refuse a profile file made for another camera, or one that does not say which "
                 "(default: warn on the console and in events.jsonl, and run)");
@@ -87,7 +89,8 @@ void add_io_options(CLI::App* cmd, RunArgs& a) {
                   "sim[:capacity_j=..,initial=..,idle_w=..,processing_w=..] | fixed:LEVEL | "
                   "sysfs[:FOLDER] | script:FILE.csv | dds | dds-px4 (from the DDS battery topic; "
                   "needs --dds)")
-      ->default_str(std::string("sim; without --source: ") + kDemoBattery);
+      ->default_str(std::string("sim; without --source: ") + kDemoBattery)
+      ->check(non_empty());
   add_number(cmd, "--target-ate", r.target_ate_m, NumberRule::positive(),
              "Application's maximum ATE, metres")
       ->default_str("none");
@@ -101,11 +104,13 @@ void add_io_options(CLI::App* cmd, RunArgs& a) {
   cmd->add_option("-o,--out,--output", a.out,
                   "Folder for trajectory, frames.csv, events.jsonl, summary.json, plot.png "
                   "(--output: old spelling)")
-      ->default_str("none");
+      ->default_str("none")
+      ->check(non_empty());
   cmd->add_option("--map", a.map_ply,
                   "Write the fused map at the end of the run as a PLY point cloud (the pipeline's "
                   "export_map; kinfu: TSDF surface points with normals and grey)")
-      ->default_str("none");
+      ->default_str("none")
+      ->check(non_empty());
   add_number(cmd, "--max-frames", a.max_frames, NumberRule::integer_from(0),
              "Stop after this many source frames (0 = all)");
 }

@@ -32,6 +32,7 @@ class ConcatSource final : public FrameSource {
     info_ = first;
     info_.uri = std::move(uri);
     info_.warnings.clear();
+    info_.inputs.clear();
     std::int64_t count = 0;
     bool count_known = true;
     std::ostringstream d;
@@ -48,6 +49,7 @@ class ConcatSource final : public FrameSource {
       if (i.frame_count) count += *i.frame_count;
       else count_known = false;
       for (const std::string& w : i.warnings) info_.warnings.push_back(p.uri + ": " + w);
+      info_.inputs.insert(info_.inputs.end(), i.inputs.begin(), i.inputs.end());
       d << " [" << i.description << "]";
     }
     info_.frame_count = count_known ? std::optional<std::int64_t>(count) : std::nullopt;

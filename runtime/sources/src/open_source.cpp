@@ -115,6 +115,7 @@ bool apply_common(const std::string& uri, detail::QueryParams& params, SourceOpt
       throw SourceError("source '" + uri + "': give calibration=FILE or fx, fy, cx, cy, not both");
     }
     const CalibrationFile file = read_calibration_file(calibration_file);
+    options.calibration_file = calibration_file;
     options.pinhole = file.pinhole;
     if (file.depth_scale && !depth_scale_given) options.depth_scale = *file.depth_scale;
   } else if (!pinhole_keys.empty()) {

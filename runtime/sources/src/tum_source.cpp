@@ -329,6 +329,9 @@ std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
   info.intrinsics = calibration.intrinsics;
   info.frame_count = std::int64_t(pairs.size());
   info.has_ground_truth = with_gt > 0;
+  info.inputs.push_back(folder.string());
+  if (!options.groundtruth_file.empty()) info.inputs.push_back(options.groundtruth_file);
+  if (!options.calibration_file.empty()) info.inputs.push_back(options.calibration_file);
   if (pairs.size() >= 2) {
     info.nominal_rate_hz = double(pairs.size() - 1) / (pairs.back().t_rgb_s - pairs.front().t_rgb_s);
   }

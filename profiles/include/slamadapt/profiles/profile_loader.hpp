@@ -42,7 +42,10 @@ struct LoadedProfiles {
 
 /// `spec`: "none" (no profiles), a profile file (loaded or ProfileFileError with every problem),
 /// a folder (the best file in it for `pipeline` and `source`), or "" (the shipped files). A folder
-/// without a usable file gives no profiles and says so in `from`.
+/// given in `spec` without a usable file throws std::invalid_argument naming each file not used;
+/// the shipped folders without one give no profiles and say so in `from`. Broken files passed over
+/// are in `warnings` (another pipeline's files are passed over without a word).
+/// SLAMADAPT_PROFILES_DIR set to what is not a folder throws std::invalid_argument.
 /// When the file is picked from a folder, a file whose camera section does not fit `camera` (not
 /// empty) is passed over; when none fits, no profiles, and `from` says so naming the files.
 [[nodiscard]] LoadedProfiles load_profiles(const std::string& spec, const PipelineInfo& pipeline,

@@ -37,6 +37,10 @@ struct SourceInfo {
   /// Problems found at open time that did not stop the source (e.g. list lines skipped under
   /// SourceOptions::skip_bad_list_lines), one message each naming the file and line.
   std::vector<std::string> warnings;
+  /// The files and folders the source reads (a dataset folder, its ground truth and calibration
+  /// files), so that no output is written over or into one (base/path_guard.hpp). Empty for
+  /// sources that read none (synthetic, cameras, DDS).
+  std::vector<std::string> inputs;
 };
 
 /// Running counts a source keeps; read them from the consumer thread (or after the run).

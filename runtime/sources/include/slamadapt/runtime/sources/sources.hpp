@@ -90,6 +90,8 @@ struct SourceOptions {
   /// Datasets: a TUM trajectory file to use as the ground truth instead of the folder's
   /// groundtruth.txt (key `groundtruth`; a missing file is an error). Empty: groundtruth.txt.
   std::string groundtruth_file;
+  /// Datasets: the calibration=FILE the pinhole came from (empty: none), for SourceInfo::inputs.
+  std::string calibration_file;
   /// Datasets: undistort colour (and the intensity made from it) with the preset's distortion,
   /// keeping the preset's pinhole matrix. No effect for presets without distortion.
   bool undistort = false;
