@@ -36,6 +36,9 @@ constexpr int kDomain = 158;
 /// Publishes DDS_FRAMES frames of the synthetic scene as mono8 + 32FC1 on rt/<DDS_PREFIX>/color and
 /// /depth, and from frame DDS_INFO_FROM on a CameraInfo with the frames' intrinsics on
 /// /camera_info; ground truth to DDS_GT (TUM format); one frame every DDS_PERIOD_MS (default 40).
+/// With DDS_PACE_FILE (a run's trajectory.txt) each frame after the CameraInfo also waits until
+/// that run has all but two of the frames before it in its trajectory (at most 10 s), so that a
+/// run as slow as a sanitizer build makes it processes the frames a fast one does.
 int synthetic_camera_role() {
   const std::string prefix = "rt/" + slamadapt::test::env_or("DDS_PREFIX", "cam");
   const int frames = slamadapt::test::env_int("DDS_FRAMES", 60);
@@ -116,6 +119,19 @@ int synthetic_camera_role() {
     }
     const int period_ms = slamadapt::test::env_int("DDS_PERIOD_MS", 40);
     std::this_thread::sleep_for(std::chrono::milliseconds(period_ms));
+    if (const std::string pace = slamadapt::test::env_or("DDS_PACE_FILE", ""); !pace.empty()) {
+      const int after_info = k + 1 - info_from;  // frames sent that the run can have taken
+      const auto until = std::chrono::steady_clock::now() + 10s;
+      while (std::chrono::steady_clock::now() < until) {
+        std::ifstream trajectory(pace);
+        int poses = 0;
+        for (std::string line; std::getline(trajectory, line);) {
+          poses += !line.empty() && line[0] != '#';
+        }
+        if (poses >= after_info - 2) break;
+        std::this_thread::sleep_for(20ms);
+      }
+    }
   }
   gt.flush();
   std::printf("{\"done\": true}\n");
@@ -196,14 +212,16 @@ TEST(DdsCameraInfo, ADdsSourceWithCameraInfoRunsSlam) {
   slamadapt::test::ChildProcess camera(
       "synthetic_camera",
       {{"DDS_PREFIX", "run_test"}, {"DDS_FRAMES", "90"}, {"DDS_INFO_FROM", "3"},
-       {"DDS_PERIOD_MS", "80"}, {"DDS_GT", (dir / "gt.txt").string()}});
+       {"DDS_PERIOD_MS", "80"}, {"DDS_GT", (dir / "gt.txt").string()},
+       {"DDS_PACE_FILE", (dir / "out" / "trajectory.txt").string()}});
   EXPECT_NE(camera.next_line(60s).find("done"), std::string::npos);
   EXPECT_EQ(slamadapt::test::wait_exit(run), 0) << slurp(dir / "stderr.txt");
   const std::string trajectory = slurp(dir / "out" / "trajectory.txt");
   int poses = 0;
   for (const char ch : trajectory) poses += ch == '\n';
   // A live source: what SLAM is too slow for is dropped at the DDS reader (keep-last 8), so not
-  // every one of the 87 frames after the CameraInfo is processed.
+  // every one of the 87 frames after the CameraInfo need be processed; the camera waits for the
+  // run (DDS_PACE_FILE), so how many are does not depend on the machine's speed.
   EXPECT_GE(poses, 40) << "processed frames of 90 (the first 3 are refused)";
 
   const pid_t eval = slamadapt::test::spawn_program(
