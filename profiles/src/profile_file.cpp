@@ -1,10 +1,12 @@
 // Profile files around the parser: reports of diagnostics, loading from disk, writing, and the
 // cost of switching between two profiles' parameters. The parser is in profile_parser*.cpp, the
 // YAML scalar rules both sides share in profile_yaml.cpp (yaml-cpp stays in profiles/src).
-#include <cmath>
+#include "slamadapt/profiles/profile_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <set>
@@ -15,7 +17,7 @@
 #include <variant>
 
 #include "profile_yaml.hpp"
-#include "slamadapt/profiles/profile_file.hpp"
+#include "slamadapt/base/input_file.hpp"
 
 namespace slamadapt::profiles {
 namespace {
@@ -181,32 +183,21 @@ std::string LoadResult::report() const {
 }
 
 LoadResult load_profile_file(const std::string& path, const PipelineInfo* pipeline) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string text;
+  if (const std::string why = read_input_file(path, kMaxProfileFileBytes, text); !why.empty()) {
     LoadResult result;
     Diagnostic d;
     d.file = path;
-    d.message = "cannot open the profile file";
+    d.message = "cannot open the profile file: it " + why;
+    if (why.rfind("has more than", 0) == 0) {
+      d.message = "a profile file may have at most " + std::to_string(kMaxProfileFileBytes) +
+                  " bytes and " + std::to_string(kMaxProfiles) +
+                  " profiles (a Pareto front, not a table of DSE samples): it " + why;
+    }
     result.diagnostics.push_back(d);
     return result;
   }
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  if (size > std::streamoff(kMaxProfileFileBytes)) {
-    LoadResult result;
-    Diagnostic d;
-    d.file = path;
-    d.message = std::to_string(size) + " bytes: a profile file may have at most " +
-                std::to_string(kMaxProfileFileBytes) + " bytes and " +
-                std::to_string(kMaxProfiles) + " profiles (a Pareto front, not a table of DSE " +
-                "samples)";
-    result.diagnostics.push_back(d);
-    return result;
-  }
-  std::ostringstream content;
-  content << in.rdbuf();
-  return parse_profile_text(content.str(), path, pipeline);
+  return parse_profile_text(text, path, pipeline);
 }
 
 ProfileFile load_profile_file_or_throw(const std::string& path, const PipelineInfo* pipeline,

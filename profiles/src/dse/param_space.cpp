@@ -9,7 +9,9 @@
 #include <set>
 #include <sstream>
 
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/profiles/dse.hpp"
+#include "slamadapt/profiles/profile_file.hpp"
 
 namespace slamadapt::profiles {
 
@@ -475,11 +477,11 @@ ParamSpace parse_param_space(std::string_view yaml_text, const std::string& file
 ParamSpace load_param_space(const std::filesystem::path& path,
                             const std::vector<slam::ParamDescription>& descriptions,
                             const std::string& pipeline_name) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DseError(path.string() + ": cannot read the parameter-space file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_param_space(text.str(), path.string(), descriptions, pipeline_name);
+  std::string text;
+  if (const std::string why = read_input_file(path, kMaxProfileFileBytes, text); !why.empty()) {
+    throw DseError(path.string() + ": cannot read the parameter-space file: it " + why);
+  }
+  return parse_param_space(text, path.string(), descriptions, pipeline_name);
 }
 
 }  // namespace slamadapt::profiles

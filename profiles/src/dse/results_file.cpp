@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "results_row.hpp"
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/profiles/dse.hpp"
 
 namespace slamadapt::profiles {
@@ -23,11 +24,9 @@ using detail::parse_row;
 using detail::split_csv;
 
 std::vector<std::string> read_lines(const std::filesystem::path& path, std::string& raw) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DseError(path.string() + ": cannot read the results file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  raw = text.str();
+  if (const std::string why = read_input_file(path, kMaxTextFileBytes, raw); !why.empty()) {
+    throw DseError(path.string() + ": cannot read the results file: it " + why);
+  }
   std::vector<std::string> lines;
   std::size_t start = 0;
   while (start < raw.size()) {

@@ -10,8 +10,9 @@
 #include <string_view>
 #include <vector>
 
-#include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/base/parse_number.hpp"
+#include "slamadapt/runtime/sources/battery_reader.hpp"
 
 namespace slamadapt::runtime {
 
@@ -112,8 +113,11 @@ std::unique_ptr<BatteryReader> make_fixed_battery(double state_of_charge) {
 }
 
 std::unique_ptr<BatteryReader> make_scripted_battery(const std::string& csv_path) {
-  std::ifstream in(csv_path);
-  if (!in) throw std::runtime_error(csv_path + ": cannot open battery script");
+  std::string text;
+  if (const std::string why = read_input_file(csv_path, kMaxTextFileBytes, text); !why.empty()) {
+    throw std::runtime_error(csv_path + ": cannot open battery script: it " + why);
+  }
+  std::istringstream in(std::move(text));
   std::vector<double> times;
   std::vector<double> levels;
   std::string line;

@@ -2,13 +2,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
-#include "slamadapt/runtime/sources/sources.hpp"
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/base/parse_number.hpp"
+#include "slamadapt/runtime/sources/sources.hpp"
 #include "source_factories.hpp"
 
 namespace slamadapt::runtime {
@@ -193,8 +194,11 @@ Calibration calibration_of(IntrinsicsPreset preset) {
 }
 
 CalibrationFile read_calibration_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw SourceError("calibration file " + path + ": cannot open it");
+  std::string text;
+  if (const std::string why = read_input_file(path, kMaxTextFileBytes, text); !why.empty()) {
+    throw SourceError("calibration file " + path + ": cannot open it: it " + why);
+  }
+  std::istringstream in(std::move(text));
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {

@@ -1,10 +1,12 @@
 #include "slamadapt/runtime/sources/opencv_frame.hpp"
 
 #include <cmath>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/base/parse_number.hpp"
 
 namespace slamadapt::runtime {
@@ -77,6 +79,25 @@ void frame_from_mat(const cv::Mat& image,
   } else {
     depth.copyTo(depth_m);
   }
+}
+
+std::string read_image_file(const std::filesystem::path& path,
+                            int imread_flags,
+                            cv::Mat& out,
+                            std::vector<unsigned char>& buffer) {
+  out.release();
+  if (const std::string why = read_input_file(path, kMaxImageFileBytes, buffer); !why.empty()) {
+    if (why == "does not exist") return path.string() + ": missing image file (it does not exist)";
+    return path.string() + ": image file " + why;
+  }
+  if (buffer.empty()) return path.string() + ": empty image file";
+  try {
+    cv::imdecode(buffer, imread_flags, &out);
+  } catch (const cv::Exception&) {
+    out.release();
+  }
+  if (out.empty()) return path.string() + ": cannot decode image (corrupt or truncated PNG/JPEG)";
+  return {};
 }
 
 }  // namespace slamadapt::runtime

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "slamadapt/base/input_file.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 #include "slamadapt/runtime/sources/tum.hpp"
 
@@ -38,8 +39,11 @@ bool parse_double(const std::string& s, double& value) {
 std::vector<TumListEntry> read_tum_list(const std::filesystem::path& path,
                                         const TumListReadOptions& options,
                                         std::vector<std::string>* warnings) {
-  std::ifstream in(path);
-  if (!in) throw SourceError(path.string() + ": cannot open list file");
+  std::string text;
+  if (const std::string why = read_input_file(path, kMaxTextFileBytes, text); !why.empty()) {
+    throw SourceError(path.string() + ": cannot open list file: it " + why);
+  }
+  std::istringstream in(std::move(text));
   std::vector<TumListEntry> entries;
   std::vector<std::string> tokens;
   std::string line;

@@ -1,15 +1,15 @@
 // TUM RGB-D (and ICL-NUIM in TUM layout) folder source.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "slamadapt/runtime/sources/tum.hpp"
 #include "slamadapt/base/parse_number.hpp"
+#include "slamadapt/runtime/sources/opencv_frame.hpp"
+#include "slamadapt/runtime/sources/tum.hpp"
 #include "source_factories.hpp"
 #include "tum_format.hpp"
 
@@ -25,19 +25,6 @@ struct FramePair {
   std::filesystem::path depth_path;
   std::optional<Eigen::Isometry3d> T_world_cam_gt;
 };
-
-// Reads a whole file into a reused buffer; false when it cannot be opened.
-bool read_file(const std::filesystem::path& path, std::vector<uchar>& buffer) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return false;
-  buffer.clear();
-  uchar chunk[1 << 16];
-  size_t n = 0;
-  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) buffer.insert(buffer.end(), chunk, chunk + n);
-  const bool ok = std::ferror(f) == 0;
-  std::fclose(f);
-  return ok;
-}
 
 class TumSource final : public FrameSource {
  public:
@@ -121,27 +108,8 @@ class TumSource final : public FrameSource {
   static std::string stamp(double t) { return detail::tum_stamp(t); }
 
   bool decode(const std::filesystem::path& path, cv::Mat& out, std::string& reason) {
-    if (!read_file(path, file_buffer_)) {
-      reason = path.string() + ": missing image file (cannot open it)";
-      return false;
-    }
-    if (file_buffer_.empty()) {
-      reason = path.string() + ": empty image file";
-      return false;
-    }
-    // imdecode leaves `out` untouched when it fails: release it first so that a bad file can never
-    // come back as the previous frame's image.
-    out.release();
-    try {
-      cv::imdecode(file_buffer_, cv::IMREAD_UNCHANGED, &out);
-    } catch (const cv::Exception& e) {
-      out.release();
-    }
-    if (out.empty()) {
-      reason = path.string() + ": cannot decode image (corrupt or truncated PNG/JPEG)";
-      return false;
-    }
-    return true;
+    reason = read_image_file(path, cv::IMREAD_UNCHANGED, out, file_buffer_);
+    return reason.empty();
   }
 
   bool load_colour(const std::filesystem::path& path, std::string& reason) {
@@ -191,9 +159,12 @@ class TumSource final : public FrameSource {
 // Image size of the first decodable colour image (640x480 when none decodes: frames are then
 // skipped one by one with their own reasons).
 cv::Size probe_size(const std::vector<FramePair>& pairs) {
+  std::vector<unsigned char> buffer;
+  cv::Mat img;
   for (std::size_t k = 0; k < pairs.size() && k < 8; ++k) {
-    const cv::Mat img = cv::imread(pairs[k].rgb_path.string(), cv::IMREAD_UNCHANGED);
-    if (!img.empty()) return img.size();
+    if (read_image_file(pairs[k].rgb_path, cv::IMREAD_UNCHANGED, img, buffer).empty()) {
+      return img.size();
+    }
   }
   return {640, 480};
 }

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string_view>
 
+#include "slamadapt/base/input_file.hpp"
+
 namespace slamadapt::slam {
 namespace {
 
@@ -99,10 +101,11 @@ Trajectory parse_tum_trajectory(std::istream& in, const std::string& source_name
 }
 
 Trajectory read_tum_trajectory(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw TrajectoryError(path + ": cannot open trajectory file");
+  std::string text;
+  if (const std::string why = read_input_file(path, kMaxTextFileBytes, text); !why.empty()) {
+    throw TrajectoryError(path + ": cannot open trajectory file: it " + why);
   }
+  std::istringstream in(std::move(text));
   return parse_tum_trajectory(in, path);
 }
 

@@ -121,6 +121,15 @@ TEST(DseSpace, UnreadableFileIsAnError) {
   } catch (const DseError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/space.yaml"), std::string::npos);
   }
+  try {
+    (void)load_param_space("/dev/zero", kinfu());  // stat size 0, no end
+    FAIL() << "expected DseError";
+  } catch (const DseError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: cannot read the parameter-space file: it is a "
+                                         "character device, not a regular file"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(DseSpace, ValuesRoundTripThroughText) {

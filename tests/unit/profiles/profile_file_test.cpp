@@ -302,6 +302,19 @@ TEST(ProfileFile, AFileBeyondTheSizeLimitIsRefusedBeforeItIsParsed) {
       << r.diagnostics.front().message;
 }
 
+TEST(ProfileFile, ADeviceOrAFolderIsRefusedByWhatItIsNotReadToTheEnd) {
+  // /dev/zero has size 0 by stat and no end: it must be refused, not read until memory runs out.
+  for (const auto& [path, kind] : {std::pair{std::string("/dev/zero"), "a character device"},
+                                   std::pair{test::scratch_dir("folder").string(), "a folder"}}) {
+    const LoadResult r = load_profile_file(path);
+    ASSERT_FALSE(r.ok()) << path;
+    EXPECT_NE(
+        r.diagnostics.front().message.find(std::string("it is ") + kind + ", not a regular file"),
+        std::string::npos)
+        << r.diagnostics.front().message;
+  }
+}
+
 TEST(ProfileFile, DiagnosticReadsLikeACompilerMessage) {
   Diagnostic d;
   d.file = "p.yaml";

@@ -2,6 +2,7 @@
 // Each must give a message naming the file and what is wrong; a bad frame is skipped and counted,
 // the good ones around it still arrive.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -82,6 +83,40 @@ TEST(TumBadInput, MissingImageFileIsSkippedAndCounted) {
   EXPECT_TRUE(contains(p.skip_reasons[0], "missing")) << p.skip_reasons[0];
   EXPECT_EQ(source->counters().skipped, 1);
   EXPECT_EQ(source->counters().delivered, 4);
+}
+
+TEST(TumBadInput, AFifoOrADeviceWhereAnImageShouldBeIsSkippedNeverWaitedOn) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  Fixture fx("fifo", 6);
+  const fs::path fifo = fx.file_of(fx.rgb_lines[0]);  // the first: the size probe reads it too
+  const fs::path device = fx.file_of(fx.depth_lines[3]);
+  fs::remove(fifo);
+  fs::remove(device);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  fs::create_symlink("/dev/zero", device);
+  auto source = open_source(fx.uri());
+  const Pulled p = pull_all(*source);
+  EXPECT_EQ(p.frames, 4);
+  ASSERT_EQ(p.skip_reasons.size(), 2u);
+  EXPECT_TRUE(contains(p.skip_reasons[0], fifo.string() + ": image file is a FIFO"))
+      << p.skip_reasons[0];
+  EXPECT_TRUE(contains(p.skip_reasons[1], device.string() + ": image file is a character device"))
+      << p.skip_reasons[1];
+  EXPECT_EQ(source->counters().skipped, 2);
+  EXPECT_EQ(source->info().width, 640) << "the size comes from the first image that decodes";
+}
+
+TEST(TumBadInput, AListThatIsADeviceOrAFifoIsRefusedByWhatItIs) {
+  SLAMADAPT_REQUIRE_DATA("tum_fr1_rpy");
+  Fixture fx("fifo_list", 3);
+  fs::remove(fx.dir / "depth.txt");
+  ASSERT_EQ(::mkfifo((fx.dir / "depth.txt").c_str(), 0600), 0);
+  EXPECT_TRUE(contains(open_error(fx.uri()), "depth.txt: cannot open list file: it is a FIFO"))
+      << open_error(fx.uri());
+  fs::remove(fx.dir / "depth.txt");
+  fs::create_symlink("/dev/zero", fx.dir / "depth.txt");
+  EXPECT_TRUE(contains(open_error(fx.uri()), "it is a character device, not a regular file"))
+      << open_error(fx.uri());
 }
 
 TEST(TumBadInput, CorruptPngIsSkippedAndCounted) {

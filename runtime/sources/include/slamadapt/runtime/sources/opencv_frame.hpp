@@ -8,7 +8,10 @@
 // code already uses OpenCV, and link opencv_core. Nothing else in slamadapt's headers needs OpenCV.
 #pragma once
 
+#include <filesystem>
 #include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
 
 #include "slamadapt/base/frame.hpp"
 
@@ -36,5 +39,16 @@ void frame_from_mat(const cv::Mat& image,
                     double t_s,
                     const MatFrameOptions& options,
                     Frame& frame);
+
+/// Decodes the image file `path` (PNG, JPEG, ... as cv::imdecode, `imread_flags` as cv::imread)
+/// into `out`, reading it through base/input_file.hpp (a regular file of at most
+/// kMaxImageFileBytes: a FIFO or a device is refused, never waited on) into `buffer`, which is
+/// reused. "" on success; else the reason, naming the path ("missing image file", "is a FIFO, not
+/// a regular file", "cannot decode image (corrupt or truncated PNG/JPEG)"), and `out` is empty, so
+/// a bad file can never come back as an earlier image.
+std::string read_image_file(const std::filesystem::path& path,
+                            int imread_flags,
+                            cv::Mat& out,
+                            std::vector<unsigned char>& buffer);
 
 }  // namespace slamadapt::runtime
