@@ -277,7 +277,7 @@ runtime::PlannerRuns run_planner(runtime::ActiveSimOptions o,
   }
   const nlohmann::json summary = summary_json(o, a, planner_name, series, runs);
   std::ofstream out(std::filesystem::path(out_dir) / "summary.json");
-  out << summary.dump(2) << '\n';
+  out << summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   if (!out) throw std::runtime_error("cannot write summary.json in '" + out_dir + "'");
   std::printf("%s %s: ATE mean %.4f m (std %.4f), failure rate %d/%d\n",
               planner_name.c_str(),

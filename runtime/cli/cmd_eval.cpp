@@ -100,7 +100,7 @@ void run_eval(const EvalArgs& args) {
           {"translation_m", stats_json(rpe.translation_m)},
           {"rotation_deg", stats_json(rpe.rotation_deg)}}},
     };
-    out << j.dump(2) << '\n';
+    out << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   } else {
     out << "ground truth: " << args.gt_path << " (" << gt.size() << " poses)\n"
         << "estimate:     " << args.est_path << " (" << est.size() << " poses)\n"

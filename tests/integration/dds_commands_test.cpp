@@ -1,6 +1,8 @@
-// Commands over DDS between two processes on loopback (domains 151..152): they are opt-in, every
-// command of a 3,000-command burst is answered (accepted, rate limited, or dropped: queue full),
-// and the origin of an answer is the DDS publication it came from, not what the sample claims.
+// Commands over DDS between two processes on loopback (domains 151, 152, 165): they are opt-in,
+// every command of a 3,000-command burst is answered (accepted, rate limited, or dropped: queue
+// full), the origin of an answer is the DDS publication it came from, not what the sample claims,
+// and a command with a 1 MB field or bytes that are not UTF-8 is refused with an answer of
+// bounded size that every JSON writer can write.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +16,7 @@
 #include "dds_test_util.hpp"
 #include "slamadapt/runtime/dds/dds_bridge.hpp"
 #include "slamadapt/runtime/dds/dds_clients.hpp"
+#include "slamadapt/runtime/report/json_forms.hpp"
 
 namespace {
 
@@ -81,7 +84,57 @@ int burst_role() {
   return 0;
 }
 
-SLAMADAPT_DDS_CHILD_ROLES({{"burst", &burst_role}});
+/// Sends force_profile with a 1 MB profile name (id 1), one with a 1 MB origin (id 2) and one whose
+/// profile name is not UTF-8 (id 3); prints, per answer, its kind, reason, and the sizes of the
+/// answer's fields and of its events.jsonl line.
+int oversized_role() {
+  const DdsOptions o = loopback_options(env_int("DDS_DOMAIN", 0), "cmd_test");
+  DdsMonitorOptions mo;
+  mo.dds = o;
+  mo.state = false;
+  DdsMonitor monitor(mo);
+  DdsCommander commander(o);
+  if (!commander.wait_for_bridge(10s)) {
+    std::printf("{\"error\": \"no bridge\"}\n");
+    return 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (monitor.events_reader_status().matched == 0 &&
+         std::chrono::steady_clock::now() - t0 < 10s) {
+    std::this_thread::sleep_for(10ms);
+  }
+  json answers = json::object();
+  monitor.on_event([&](const AdaptationEvent& e) {
+    if (e.kind != EventKind::kCommandAccepted && e.kind != EventKind::kCommandRejected) return;
+    const std::string line = event_json(e);  // throws on bytes that are not UTF-8 unless replaced
+    answers[std::to_string(e.command_id)] = {
+        {"accepted", e.kind == EventKind::kCommandAccepted},
+        {"reason", e.reason.substr(0, 120)},
+        {"field_bytes", e.reason.size() + e.to_profile.size() + e.command_origin.size()},
+        {"line_bytes", line.size()},
+        {"replaced", line.find("\xEF\xBF\xBD") != std::string::npos}};
+  });
+  const std::string mega(1 << 20, 'p');
+  Command c;
+  c.kind = CommandKind::kForceProfile;
+  c.id = 1;
+  c.profile = mega;
+  commander.send(c);
+  c.id = 2;
+  c.profile = "light";
+  c.origin = mega;
+  commander.send(c);
+  c.id = 3;
+  c.profile = "li\xff\xfeght";
+  c.origin = "";
+  commander.send(c);
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (answers.size() < 3 && std::chrono::steady_clock::now() < deadline) monitor.poll(50ms);
+  std::printf("%s\n", answers.dump(-1, ' ', false, json::error_handler_t::replace).c_str());
+  return 0;
+}
+
+SLAMADAPT_DDS_CHILD_ROLES({{"burst", &burst_role}, {"oversized", &oversized_role}});
 
 json run_burst(int domain, int count) {
   ChildProcess child("burst", {{"DDS_DOMAIN", std::to_string(domain)},
@@ -151,6 +204,36 @@ TEST(DdsCommands, EveryCommandOfA3000BurstIsAnsweredOnce) {
   while (bridge.pop_command(c)) ++queued;
   EXPECT_EQ(queued, accepted);
   expect_origin_is_the_publication(r);
+}
+
+TEST(DdsCommands, AFieldOverItsBoundOrNotUtf8IsRefusedWithABoundedAnswer) {
+  DdsBridgeOptions bo;
+  bo.dds = loopback_options(165, "cmd_test");
+  bo.battery = BatteryInput::kNone;
+  bo.accept_commands = true;
+  bo.profile_names = {"light", "robust"};
+  DdsBridge bridge(bo);
+  ChildProcess child("oversized", {{"DDS_DOMAIN", "165"}});
+  const std::string line = child.next_line(90s);
+  EXPECT_EQ(child.wait(10s), 0);
+  const json r = json::parse(line.empty() ? "{}" : line, nullptr, false);
+  ASSERT_TRUE(r.is_object() && r.size() == 3) << line.substr(0, 2000);
+  for (const char* id : {"1", "2"}) {
+    EXPECT_FALSE(r[id]["accepted"].get<bool>()) << r.dump();
+    EXPECT_NE(r[id]["reason"].get<std::string>().find("is longer than 256 bytes"),
+              std::string::npos)
+        << r.dump();
+  }
+  EXPECT_NE(r["1"]["reason"].get<std::string>().find("field 'profile'"), std::string::npos);
+  EXPECT_NE(r["2"]["reason"].get<std::string>().find("field 'origin'"), std::string::npos);
+  EXPECT_FALSE(r["3"]["accepted"].get<bool>()) << "no profile of that name: " << r.dump();
+  EXPECT_TRUE(r["3"]["replaced"].get<bool>()) << "bytes that are not UTF-8 written as U+FFFD";
+  for (const auto& [id, answer] : r.items()) {
+    EXPECT_LT(answer["field_bytes"].get<int>(), 2000) << id << ": " << r.dump();
+    EXPECT_LT(answer["line_bytes"].get<int>(), 2000) << id << ": " << r.dump();
+  }
+  Command c;
+  EXPECT_FALSE(bridge.pop_command(c)) << "no refused command reaches the runtime";
 }
 
 }  // namespace

@@ -135,6 +135,8 @@ void DdsBridge::Impl::handle_command(ParsedCommand& parsed) {
     std::snprintf(limit, sizeof limit, "rate limited: more than %d commands at once or %.4g per second",
                   options_.command_burst, options_.command_rate_hz);
     result = {false, limit};
+  } else if (!parsed.too_long.empty()) {
+    result = {false, parsed.too_long + " (each string field of a command is cut there)"};
   } else if (!parsed.kind_known) {
     result = {false, "field 'kind': unknown command '" + parsed.kind_name +
                          "' (known: force_profile, release_profile, set_ate_target, "

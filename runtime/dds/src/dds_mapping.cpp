@@ -1,8 +1,10 @@
 // Mapping between events.hpp's value types and the DDS samples (see dds_mapping.hpp).
 #include "dds_mapping.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "dds_core.hpp"
 
@@ -189,11 +191,21 @@ void from_sample(const DecisionSample& in, FrameDecision& d) {
 }
 
 void from_sample(const CommandSample& in, ParsedCommand& out) {
-  out.kind_name = or_empty(in.kind);
+  // Each field cut at kMaxCommandFieldBytes (strnlen: a 1 MB field is not even scanned whole).
+  const auto bounded = [&out](const char* text, const char* field) {
+    const char* s = or_empty(text);
+    const std::size_t n = strnlen(s, kMaxCommandFieldBytes + 1);
+    if (n > kMaxCommandFieldBytes && out.too_long.empty()) {
+      out.too_long = std::string("field '") + field + "' is longer than " +
+                     std::to_string(kMaxCommandFieldBytes) + " bytes";
+    }
+    return std::string(s, std::min(n, kMaxCommandFieldBytes));
+  };
+  out.kind_name = bounded(in.kind, "kind");
   out.kind_known = parse_command_kind(out.kind_name, out.command.kind);
-  out.command.profile = or_empty(in.profile);
+  out.command.profile = bounded(in.profile, "profile");
   out.command.ate_target_m = in.ate_target_m;
-  out.command.origin = or_empty(in.origin);
+  out.command.origin = bounded(in.origin, "origin");
   out.command.id = in.command_id;
 }
 

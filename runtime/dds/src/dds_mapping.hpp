@@ -36,11 +36,18 @@ void to_sample(const FrameDecision& d, DecisionSample& out);
 /// Unknown reason strings map to kInvalidFrame with `kept` as received.
 void from_sample(const DecisionSample& in, FrameDecision& d);
 
-/// `kind` keeps the command's kind name as received; false (with `reason`) when it is unknown.
+/// At most this many bytes of a command's string fields (kind, profile, origin) are taken: a
+/// longer field is cut to this here and the command refused, so that no sample from any
+/// participant can make an event, a log line or an answer longer than this.
+inline constexpr std::size_t kMaxCommandFieldBytes = 256;
+
+/// `kind_name` keeps the command's kind as received; `kind_known` false when it is unknown.
+/// `too_long` names the first field over kMaxCommandFieldBytes ("" when none is).
 struct ParsedCommand {
   Command command;
   bool kind_known = false;
   std::string kind_name;
+  std::string too_long;
 };
 void from_sample(const CommandSample& in, ParsedCommand& out);
 void to_sample(const Command& c, CommandSample& out);

@@ -192,7 +192,7 @@ std::string format_difficulty_json(const DifficultyReport& report) {
                     {"no_depth_pairs", r.no_depth_pairs}});
   }
   j["rows"] = rows;
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace slamadapt::runtime

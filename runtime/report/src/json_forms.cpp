@@ -34,7 +34,7 @@ std::string event_json(const AdaptationEvent& e) {
     j["command_id"] = e.command_id;
     j["command_origin"] = e.command_origin;
   }
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string state_json(const RuntimeState& s) {
@@ -74,7 +74,7 @@ std::string state_json(const RuntimeState& s) {
         {"profile_switches", c.profile_switches}}},
       {"input_queue", {s.input_queue_depth, s.input_queue_capacity}},
       {"slam_queue", {s.slam_queue_depth, s.slam_queue_capacity}}};
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string decision_json(const FrameDecision& d) {
@@ -91,7 +91,7 @@ std::string decision_json(const FrameDecision& d) {
                   {"battery_soc", num(d.battery_soc)},
                   {"profile", d.active_profile.str()},
                   {"decision_latency_ms", num(d.decision_latency_ms)}};
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace slamadapt::runtime

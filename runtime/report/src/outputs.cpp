@@ -377,7 +377,7 @@ std::string summary_json_text(const RunSummary& s, const AccuracyResult& a,
     const nlohmann::json e = nlohmann::json::parse(extra);
     for (auto it = e.begin(); it != e.end(); ++it) j[it.key()] = it.value();
   }
-  return j.dump(2);
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void write_summary_json(const std::string& path, const RunSummary& s, const AccuracyResult& a,

@@ -202,9 +202,13 @@ struct RunReport::Impl {
       out.tracking_line = tracking_line(traces);
     }
     try {
-      write_file_atomically(recorder->paths().summary_json,
-                            summary_json_text(summary, out.accuracy, runtime.profiles(),
-                                              extra.dump()) + "\n");
+      write_file_atomically(
+          recorder->paths().summary_json,
+          summary_json_text(summary,
+                            out.accuracy,
+                            runtime.profiles(),
+                            extra.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) +
+              "\n");
     } catch (const std::exception& e) {
       out.write_errors.emplace_back(e.what());
     }

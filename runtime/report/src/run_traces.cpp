@@ -150,7 +150,7 @@ std::string run_traces_json(const RunTraces& t) {
         {"battery_soc", trace_json(t.battery_soc)},
         {"keep_fraction", trace_json(t.keep_fraction)},
         {"tau_i", trace_json(t.tau_i)}}}};
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string tracking_line(const RunTraces& t) {
