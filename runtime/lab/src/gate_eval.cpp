@@ -34,7 +34,7 @@ std::string number_text(double v) {
 
 /// K of the throttle at keep fraction F.
 int throttle_every(double keep_fraction) {
-  return std::max(1, int(std::lround(1.0 / keep_fraction)));
+  return std::max(1, int(std::lround(std::min(1.0 / keep_fraction, 1e9))));  // no int overflow
 }
 
 // --- the index-range source -------------------------------------------------------------------
@@ -112,7 +112,19 @@ std::vector<GateEvalRow> plan_rows(const GateEvalOptions& o, const std::vector<S
     rows.push_back(every);
     for (const double f : o.keep_fractions) {
       const int k = throttle_every(f);
-      for (int p = 0; p < k; ++p) {
+      // One row per phase: a throttle longer than the stream would be K rows that keep 0 or 1
+      // frame each (1e-9: a billion rows), so it is refused, naming the smallest fraction; in a
+      // segment shorter than K only the phases that fall in it are run.
+      const std::int64_t length = s.end > s.begin ? s.end - s.begin : -1;
+      if (s.segment == 0 && length > 0 && k > length) {
+        throw std::invalid_argument(
+            "GateEvalOptions.keep_fractions: " + number_text(f) + " is 1 frame in " +
+            std::to_string(k) + ", more than the " + std::to_string(length) +
+            " frames of the stream (the smallest keep fraction there is 1/" +
+            std::to_string(length) + ")");
+      }
+      const int phases = length > 0 ? int(std::min<std::int64_t>(k, length)) : k;
+      for (int p = 0; p < phases; ++p) {
         GateEvalRow r = base;
         r.policy = "throttle";
         r.keep_fraction = f;
@@ -313,6 +325,9 @@ void GateEvalOptions::validate() const {
     if (!(f > 0.0 && f <= 1.0)) {
       problems.push_back("GateEvalOptions.keep_fractions: " + number_text(f) +
                          " is outside (0, 1]");
+    } else if (f < 1e-6) {
+      problems.push_back("GateEvalOptions.keep_fractions: " + number_text(f) +
+                         " is below 1e-6 (a throttle of more than a million phases)");
     }
   }
   for (const double f : nearby_factors) {

@@ -263,6 +263,12 @@ TEST(GateEval, RefusesBadOptionsNamingTheFieldBeforeAnyRun) {
   expect_refused(o, "keep_fractions: 0 is outside (0, 1]");
   o.keep_fractions = {};
   expect_refused(o, "keep_fractions: empty");
+  o.keep_fractions = {1e-9};  // a billion throttle phases: refused, not planned
+  expect_refused(o, "keep_fractions: 1e-09 is below 1e-6");
+  o.keep_fractions = {1.0 / 50};
+  expect_refused(o,
+                 "is 1 frame in 50, more than the 40 frames of the stream (the smallest keep "
+                 "fraction there is 1/40)");
   o = fast_options();
   o.gates = {"budget:no_such_measure"};
   expect_refused(o, "no_such_measure");
