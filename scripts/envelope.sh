@@ -1,7 +1,8 @@
 #!/bin/bash
 # docs/results-profiles.md, "The envelope table": on one recording, the default at every frame, fixed
-# configurations at every frame and under the budget gate, each shipped single profile, and the
-# adaptive run (the shipped fr1_rpy profiles, switching) at a few budgets; each row REPS times (the
+# configurations at every frame, under the budget gate and under the 1-in-K throttle at each phase,
+# each shipped single profile, and the adaptive run (the shipped fr1_rpy profiles, switching) at a
+# few budgets; each row REPS times (the
 # SLAM CPU figure is the minimum, ATE the median); then, for each row, the envelope of the fixed
 # configurations at equal SLAM CPU (+10 %): the lowest ATE among fixed rows whose CPU is at most 1.1
 # times the row's. Prints a Markdown table.
@@ -27,6 +28,11 @@ rows=(
   "A, gate 1/2|fixed|--profiles none --keep-fraction 0.5 $A"
   "A, gate 1/3|fixed|--profiles none --keep-fraction 0.3333333333 $A"
   "A, gate 1/4|fixed|--profiles none --keep-fraction 0.25 $A"
+  "A, throttle 1 in 2 phase 0|fixed|--profiles none --gate fixed:2:0 $A"
+  "A, throttle 1 in 2 phase 1|fixed|--profiles none --gate fixed:2:1 $A"
+  "A, throttle 1 in 3 phase 0|fixed|--profiles none --gate fixed:3:0 $A"
+  "A, throttle 1 in 3 phase 1|fixed|--profiles none --gate fixed:3:1 $A"
+  "A, throttle 1 in 3 phase 2|fixed|--profiles none --gate fixed:3:2 $A"
   "B, every frame|fixed|--profiles none --gate every $B"
   "B, gate 1/2|fixed|--profiles none --keep-fraction 0.5 $B"
   "B, gate 1/3|fixed|--profiles none --keep-fraction 0.3333333333 $B"
