@@ -15,7 +15,10 @@
 #include "number_option.hpp"
 #include "slamadapt/base/output_file.hpp"
 #include "slamadapt/runtime/divergence/divergence.hpp"
+#include "slamadapt/runtime/sources/interrupt_watcher.hpp"
+#include "slamadapt/runtime/sources/opencv_frame.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "stop_signals.hpp"
 
 namespace slamadapt::cli {
 namespace {
@@ -61,10 +64,17 @@ Frame load_pair(const std::string& rgb_path,
                 const std::string& depth_path,
                 double depth_scale,
                 const slamadapt::Intrinsics& intrinsics) {
-  const cv::Mat bgr = cv::imread(rgb_path, cv::IMREAD_COLOR);
-  if (bgr.empty()) throw std::runtime_error(rgb_path + ": cannot read the image");
-  const cv::Mat depth = cv::imread(depth_path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-  if (depth.empty()) throw std::runtime_error(depth_path + ": cannot read the image");
+  std::vector<unsigned char> buffer;
+  cv::Mat bgr, depth;
+  if (std::string why = runtime::read_image_file(rgb_path, cv::IMREAD_COLOR, bgr, buffer);
+      !why.empty()) {
+    throw std::runtime_error(why);
+  }
+  if (std::string why = runtime::read_image_file(
+          depth_path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR, depth, buffer);
+      !why.empty()) {
+    throw std::runtime_error(why);
+  }
   if (depth.type() != CV_16UC1) {
     throw std::runtime_error(
         depth_path + ": depth must be a 16-bit single-channel image (TUM: metres = value / " +
@@ -173,7 +183,9 @@ void print_source_divergence(const DivergenceArgs& a, const DivergenceEngine& en
   std::vector<FrameSignature> ring(size_t(a.skip) + 1);
   Frame frame;
   std::int64_t index = 0;
-  for (;;) {
+  const StopSignals stop;  // Ctrl-C / SIGTERM end the table after a whole row
+  const runtime::InterruptWatcher watcher(*source, &stop.flag());
+  while (!stop.flag().load()) {
     const runtime::PullResult r = source->next(frame);
     if (r.status == runtime::PullStatus::kEnd) break;
     if (r.status == runtime::PullStatus::kFailed) throw std::runtime_error(r.reason);
@@ -220,6 +232,8 @@ void run(DivergenceArgs& a) {
     if (!file) throw std::runtime_error(a.output + ": cannot open for writing");
     out = file.get();
   }
+  // Line-buffered: each row reaches the file in one write, so even a killed run leaves whole rows.
+  std::setvbuf(out, nullptr, _IOLBF, 0);
   if (!a.pair.empty()) {
     print_pair_divergence(a, engine, variants, out);
   } else {

@@ -12,6 +12,7 @@
 #include "slamadapt/base/path_guard.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/runtime/sources/tum_writer.hpp"
+#include "stop_signals.hpp"
 
 namespace slamadapt::cli {
 
@@ -41,16 +42,25 @@ void add_record_command(CLI::App& app) {
     for (const std::string& warning : source->info().warnings) {
       std::fprintf(stderr, "slamadapt record: warning: %s\n", warning.c_str());
     }
-    const runtime::RecordResult result =
-        runtime::record_to_tum(*source, args->out_dir, args->frames.value_or(-1), args->overwrite);
-    std::printf("%s\nwrote %lld frames to %s", source->info().description.c_str(),
-                static_cast<long long>(result.frames_written), args->out_dir.c_str());
+    const StopSignals stop;  // Ctrl-C / SIGTERM: a whole sequence of what was recorded
+    const runtime::RecordResult result = runtime::record_to_tum(
+        *source, args->out_dir, args->frames.value_or(-1), args->overwrite, &stop.flag());
+    std::printf("%s\nwrote %lld frames to %s%s",
+                source->info().description.c_str(),
+                static_cast<long long>(result.frames_written),
+                args->out_dir.c_str(),
+                result.interrupted ? " (stopped by a signal)" : "");
     if (result.frames_skipped > 0) {
       std::printf(", skipped %lld bad frames (last: %s)", static_cast<long long>(result.frames_skipped),
                   result.last_skip_reason.c_str());
     }
     std::printf("\n");
     if (result.source_failed) throw std::runtime_error("source failed: " + result.failure);
+    if (result.frames_written == 0 && result.frames_skipped > 0) {
+      throw std::runtime_error(
+          "no usable frame: all " + std::to_string(result.frames_skipped) +
+          " frames of the source were skipped; the last: " + result.last_skip_reason);
+    }
   });
 }
 

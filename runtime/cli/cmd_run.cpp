@@ -6,15 +6,13 @@
 //
 //   slamadapt run                                     the demo (run_demo.hpp): alternating scene
 //   slamadapt run --source tum:/data/fr1_rpy --realtime --out run1
-//   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of docs/results-fr1_rpy.md
+//   slamadapt run --gate fixed:3 --no-switching ...   the comparison modes of results-fr1_rpy.md
 //
 // SIGINT (Ctrl-C), SIGTERM and SIGHUP end the run cleanly: the source stops, queued frames are
-// drained, every output is written, and the exit code is as for a run that ended by itself. A second
-// signal kills the program. A file that cannot be written is named and the exit code is 1.
-#include <atomic>
-#include <csignal>
-#include <filesystem>
+// drained, every output is written, and the exit code is as for a run that ended by itself. A
+// second signal kills the program. A file that cannot be written is named and the exit code is 1.
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -33,23 +31,10 @@
 #include "slamadapt/runtime/sources/battery_reader.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
 #include "slamadapt/slam/params.hpp"
+#include "stop_signals.hpp"
 
 namespace slamadapt::cli {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-
-/// The signals that stop a run cleanly: Ctrl-C, `kill` (systemd, docker stop), a closed terminal.
-constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
-
-extern "C" void on_stop_signal(int signal_number) {
-  g_interrupted.store(true);
-  std::signal(signal_number, SIG_DFL);  // a second one ends the program at once
-}
-
-void handle_stop_signals(bool enable) {
-  for (const int s : kStopSignals) std::signal(s, enable ? on_stop_signal : SIG_DFL);
-}
 
 /// --set NAME=VALUE for every profile (a profile "default" with no bound when there is none).
 void apply_set(const std::vector<std::string>& set,
@@ -182,12 +167,15 @@ void run(RunArgs a) {
   ro.progress = !a.quiet;
   runtime::RunReport report(rt, ro);
 
-  g_interrupted = false;
-  handle_stop_signals(true);
-  const runtime::RunSummary summary = rt.run_source(*source, &g_interrupted);
-  handle_stop_signals(false);
+  bool interrupted = false;
+  const runtime::RunSummary summary = [&] {
+    const StopSignals stop;
+    runtime::RunSummary s = rt.run_source(*source, &stop.flag());
+    interrupted = stop.flag().load();
+    return s;
+  }();
   if (dds) dds->stop();
-  report.finish(summary, source.get(), g_interrupted.load());
+  report.finish(summary, source.get(), interrupted);
   if (summary.stop_reason == runtime::StopReason::kSourceFailed ||
       summary.stop_reason == runtime::StopReason::kSlamFault ||
       summary.stop_reason == runtime::StopReason::kProfilesRefused) {

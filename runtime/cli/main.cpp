@@ -1,11 +1,29 @@
 // The `slamadapt` program: one binary, one sub-command per job (see `slamadapt --help`).
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <functional>
+#include <iostream>
 #include <string>
 #include <utility>
 
 #include "commands.hpp"
+
+namespace {
+
+/// `code`, or 1 when what the command printed did not all reach standard output (`difficulty >
+/// /dev/full`, a closed pipe): a table that was lost is a failure, said on stderr.
+int with_stdout_checked(int code) {
+  std::cout.flush();
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0 || std::cout.fail()) {
+    std::fprintf(stderr, "slamadapt: standard output: write failed: %s\n", std::strerror(errno));
+    return code == 0 ? 1 : code;
+  }
+  return code;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"slamadapt: run-time adaptation middleware for embedded RGB-D SLAM"};
@@ -41,10 +59,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return with_stdout_checked(app.exit(e));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "slamadapt: %s\n", e.what());
-    return 1;
+    return with_stdout_checked(1);
   }
-  return 0;
+  return with_stdout_checked(0);
 }

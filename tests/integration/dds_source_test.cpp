@@ -2,20 +2,22 @@
 // depth the way a camera driver does (rgb8 / bgr8 + 16UC1 mm), paired by stamp; and kept frames
 // republished (rgb8 + 32FC1) read back through the same source; the start and idle timeouts.
 // Domains 56..59.
+#include "slamadapt/runtime/dds/dds_source.hpp"
+
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <thread>
 #include <vector>
 
 #include "dds_test_util.hpp"
 #include "sensor_msgs.h"
-#include "test_data.hpp"
-#include "slamadapt/runtime/dds/dds_source.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
+#include "test_data.hpp"
 
 namespace {
 
@@ -183,6 +185,28 @@ TEST(DdsSource, BeforeTheFirstImageTheStartTimeoutIsWaitedNotTheIdleOne) {
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(source->next(frame).status, PullStatus::kEnd);
   EXPECT_GE(std::chrono::steady_clock::now() - t0, 1s) << "ended at the idle timeout";
+}
+
+TEST(DdsSource, AStopEndsAWaitForACameraWhateverTheTimeouts) {
+  DdsSourceOptions o;
+  o.dds = slamadapt::test::loopback_options(59);
+  o.colour_topic = "rt/nobody/color";
+  o.depth_topic = "rt/nobody/depth";
+  o.use_camera_info = false;
+  o.idle_timeout_s = std::numeric_limits<double>::infinity();
+  o.start_timeout_s = 0.0;  // no start timeout either: without a stop it would wait for ever
+  const auto source = make_dds_source(o);
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(300ms);
+    source->interrupt();
+  });
+  Frame frame;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(source->next(frame).status, PullStatus::kEnd);
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  stopper.join();
+  EXPECT_LT(waited, 10s) << "the stop was not obeyed";
+  EXPECT_EQ(source->next(frame).status, PullStatus::kEnd) << "a stopped source stays ended";
 }
 
 TEST(DdsSource, UriWithUnknownKeyIsRefusedWithItsName) {

@@ -2,16 +2,17 @@
 // gap of 1e5 s, absurd stamps, a folder whose depth is all 8-bit, and files that cannot be written.
 // Frames come from the synthetic scene (recorded to a TUM folder where a case needs one), so the
 // tests need no data; the built-in SLAM runs small (kCheapSlam) to stay fast.
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
-
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -274,6 +275,75 @@ TEST(ReliabilityCli, EvalAndDivergenceFailWhenTheirOutputCannotBeWritten) {
             1);
   EXPECT_NE(slurp(dir / "stderr.txt").find("/dev/full: write failed"), std::string::npos)
       << slurp(dir / "stderr.txt");
+}
+
+TEST(ReliabilityCli, WhatACommandPrintsThatIsLostIsAFailure) {
+  const fs::path dir = slamadapt::test::scratch_dir("stdout");
+  // Standard output on /dev/full: the table (difficulty), the report (eval without -o), the help.
+  const fs::path traj = dir / "traj.txt";
+  {
+    std::ofstream t(traj);
+    for (int i = 0; i < 10; ++i) t << i * 0.1 << ' ' << i * 0.01 << " 0 0 0 0 0 1\n";
+  }
+  for (const std::string& args :
+       {std::string("difficulty 'synthetic:handheld?frames=6&width=64&height=48'"),
+        "eval --gt " + traj.string() + " --est " + traj.string(),
+        std::string("--help")}) {
+    const pid_t pid = slamadapt::test::spawn_program(
+        "/bin/sh", {"-c", "exec " + std::string(kProgram) + " " + args + " > /dev/full"}, dir);
+    EXPECT_EQ(wait_exit(pid), 1) << args << "\n" << slurp(dir / "stderr.txt");
+    EXPECT_NE(slurp(dir / "stderr.txt").find("standard output: write failed: No space left"),
+              std::string::npos)
+        << args << "\n"
+        << slurp(dir / "stderr.txt");
+  }
+}
+
+TEST(ReliabilityCli, RecordAndDivergenceStoppedBySigtermLeaveWholeFiles) {
+  const fs::path dir = slamadapt::test::scratch_dir("stopped");
+  const std::string endless = "synthetic:handheld?frames=100000&width=64&height=48";
+  // record: a whole TUM sequence of what was written, that reads back.
+  const pid_t record = slamadapt::test::spawn_program(
+      kProgram, {"record", endless, "-o", (dir / "tum").string()}, dir);
+  EXPECT_TRUE(wait_until([&] { return data_lines(dir / "tum" / "rgb.txt").size() >= 5; }, 60s));
+  kill(record, SIGTERM);
+  EXPECT_EQ(wait_exit_within(record, 30s), 0) << slurp(dir / "stderr.txt");
+  EXPECT_NE(slurp(dir / "stdout.txt").find("(stopped by a signal)"), std::string::npos);
+  const std::size_t listed = data_lines(dir / "tum" / "rgb.txt").size();
+  EXPECT_EQ(data_lines(dir / "tum" / "depth.txt").size(), listed);
+  EXPECT_GE(std::size_t(std::distance(fs::directory_iterator(dir / "tum" / "rgb"),
+                                      fs::directory_iterator())),
+            listed);
+  const auto back = slamadapt::runtime::open_source("tum:" + (dir / "tum").string());
+  EXPECT_EQ(back->info().frame_count.value_or(-1), std::int64_t(listed));
+
+  // divergence -o: whole rows, each with the header's columns.
+  const fs::path csv = dir / "div.csv";
+  const pid_t div =
+      slamadapt::test::spawn_program(kProgram, {"divergence", endless, "-o", csv.string()}, dir);
+  EXPECT_TRUE(wait_until([&] { return lines_of(csv).size() >= 5; }, 60s));
+  kill(div, SIGTERM);
+  EXPECT_EQ(wait_exit_within(div, 30s), 0) << slurp(dir / "stderr.txt");
+  const std::string text = slurp(csv);
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n') << "the last row was cut";
+  const auto rows = lines_of(csv);
+  const auto columns = [](const std::string& r) { return std::count(r.begin(), r.end(), ','); };
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(columns(rows[i]), columns(rows[0])) << i;
+}
+
+TEST(ReliabilityCli, RecordOfASourceWhoseEveryFrameIsBadIsAnError) {
+  const fs::path dir = slamadapt::test::scratch_dir("record_bad");
+  const fs::path tum = record_synthetic(dir / "tum", 3);
+  for (const auto& line : data_lines(tum / "depth.txt")) {
+    std::ofstream(tum / line.substr(line.find(' ') + 1), std::ios::trunc) << "not a png";
+  }
+  const pid_t pid = slamadapt::test::spawn_program(
+      kProgram, {"record", "tum:" + tum.string(), "-o", (dir / "copy").string()}, dir);
+  EXPECT_EQ(wait_exit_within(pid, 60s), 1);
+  const std::string err = slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("no usable frame: all 3 frames of the source were skipped"), std::string::npos)
+      << err;
 }
 
 }  // namespace

@@ -2,10 +2,8 @@
 // and queue (stages/); they share only the frame pool and the event sink. See runtime.hpp for the
 // data flow and the full policies.
 #include "slamadapt/runtime/core/runtime.hpp"
-#include "slamadapt/runtime/core/run_request.hpp"
 
 #include <chrono>
-#include <condition_variable>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -13,7 +11,9 @@
 #include <utility>
 
 #include "slamadapt/runtime/core/gate_spec.hpp"
+#include "slamadapt/runtime/core/run_request.hpp"
 #include "slamadapt/runtime/sources/battery_reader.hpp"
+#include "slamadapt/runtime/sources/interrupt_watcher.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
 #include "stages/event_sink.hpp"
 #include "stages/frame_pool.hpp"
@@ -30,42 +30,6 @@ class FullBattery final : public BatteryReader {
  public:
   BatteryReading read(double /*t_s*/) override { return {1.0, BatteryStatus::kOk, ""}; }
   std::string describe() const override { return "none (treated as full)"; }
-};
-
-/// While it lives, a thread that calls source.interrupt() once `*interrupt` becomes true (polled
-/// every 20 ms; a signal handler may only set the flag). Nothing when `interrupt` is null.
-class InterruptWatcher {
- public:
-  InterruptWatcher(FrameSource& source, const std::atomic<bool>* interrupt) {
-    if (interrupt == nullptr) return;
-    thread_ = std::thread([this, &source, interrupt] {
-      std::unique_lock lock(mutex_);
-      while (!done_) {
-        if (interrupt->load()) {
-          source.interrupt();
-          return;
-        }
-        done_changed_.wait_for(lock, std::chrono::milliseconds(20));
-      }
-    });
-  }
-  InterruptWatcher(const InterruptWatcher&) = delete;
-  InterruptWatcher& operator=(const InterruptWatcher&) = delete;
-  ~InterruptWatcher() {
-    if (!thread_.joinable()) return;
-    {
-      std::lock_guard lock(mutex_);
-      done_ = true;
-    }
-    done_changed_.notify_all();
-    thread_.join();
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable done_changed_;
-  bool done_ = false;
-  std::thread thread_;
 };
 
 const RuntimeOptions& validated(const RuntimeOptions& o) {

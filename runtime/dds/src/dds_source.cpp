@@ -2,6 +2,7 @@
 #include "slamadapt/runtime/dds/dds_source.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -11,9 +12,9 @@
 #include <vector>
 
 #include "dds_core.hpp"
+#include "dds_mapping.hpp"
 #include "slamadapt/base/parse_number.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
-#include "dds_mapping.hpp"
 
 namespace slamadapt::runtime {
 
@@ -125,9 +126,14 @@ class DdsFrameSource final : public FrameSource {
 
   const SourceInfo& info() const override { return info_; }
 
+  /// A stop (Ctrl-C, SIGTERM) ends a next() that waits for a camera within one 50 ms wait,
+  /// whatever the start and idle timeouts (infinite included).
+  void interrupt() override { interrupted_.store(true); }
+
   PullResult next(Frame& frame) override {
     const auto start = std::chrono::steady_clock::now();
     while (true) {
+      if (interrupted_.load()) return {PullStatus::kEnd, {}};
       if (!skip_reason_.empty()) {
         PullResult r{PullStatus::kSkipped, skip_reason_};
         skip_reason_.clear();
@@ -370,6 +376,7 @@ class DdsFrameSource final : public FrameSource {
   SourceInfo info_;
   DdsSourceCounters counters_;
   std::string skip_reason_;
+  std::atomic<bool> interrupted_{false};
 };
 
 }  // namespace

@@ -5,14 +5,17 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
+#include "slamadapt/base/output_file.hpp"
+#include "slamadapt/runtime/sources/interrupt_watcher.hpp"
 #include "tum_format.hpp"
 
 namespace slamadapt::runtime {
 
 struct TumWriter::Impl {
   std::filesystem::path folder;
-  std::ofstream rgb_list, depth_list, gt_list;
+  std::unique_ptr<OutputFile> rgb_list, depth_list, gt_list;
   double last_t = -INFINITY;
   cv::Mat bgr, depth16;
   bool closed = false;
@@ -20,10 +23,15 @@ struct TumWriter::Impl {
 
 namespace {
 
-std::ofstream open_list(const std::filesystem::path& path, const char* header) {
-  std::ofstream out(path);
-  if (!out) throw SourceError(path.string() + ": cannot create file");
-  out << header;
+std::unique_ptr<OutputFile> open_list(const std::filesystem::path& path, const char* header) {
+  std::unique_ptr<OutputFile> out;
+  try {
+    out = std::make_unique<OutputFile>(path.string());
+  } catch (const std::runtime_error& e) {
+    throw SourceError(e.what());
+  }
+  out->append(header);
+  if (!out->flush()) throw SourceError(out->error());
   return out;
 }
 
@@ -33,7 +41,9 @@ TumWriter::TumWriter(const std::filesystem::path& folder, bool overwrite) : impl
   impl_->folder = folder;
   std::error_code ec;
   if (!overwrite && std::filesystem::exists(folder / "rgb.txt")) {
-    throw SourceError(folder.string() + ": already holds a TUM sequence (rgb.txt); not overwriting it");
+    throw SourceError(folder.string() +
+                      ": already holds a TUM sequence (rgb.txt); not overwriting it (--overwrite "
+                      "writes over it)");
   }
   for (const char* sub : {"rgb", "depth"}) {
     std::filesystem::create_directories(folder / sub, ec);
@@ -89,16 +99,25 @@ void TumWriter::write(const Frame& frame) {
   if (!cv::imwrite((s.folder / depth_name).string(), s.depth16)) {
     throw SourceError((s.folder / depth_name).string() + ": cannot write image");
   }
-  s.rgb_list << stamp << ' ' << rgb_name << '\n';
-  s.depth_list << stamp << ' ' << depth_name << '\n';
+  // The lines go out after both images and each list is flushed per frame, whole lines only: a
+  // record stopped at any point (SIGKILL included) leaves lists that name only written images.
+  s.rgb_list->append(stamp + ' ' + rgb_name + '\n');
+  s.depth_list->append(stamp + ' ' + depth_name + '\n');
   if (frame.T_world_cam_gt) {
     const Eigen::Vector3d t = frame.T_world_cam_gt->translation();
     const Eigen::Quaterniond q(frame.T_world_cam_gt->linear());
-    s.gt_list << stamp
-              << detail::format_text(" %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t.x(), t.y(), t.z(),
-                                     q.x(), q.y(), q.z(), q.w());
+    s.gt_list->append(stamp + detail::format_text(" %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                                                  t.x(),
+                                                  t.y(),
+                                                  t.z(),
+                                                  q.x(),
+                                                  q.y(),
+                                                  q.z(),
+                                                  q.w()));
   }
-  if (!s.rgb_list || !s.depth_list || !s.gt_list) throw SourceError(s.folder.string() + ": write error in a list file");
+  for (OutputFile* list : {s.rgb_list.get(), s.depth_list.get(), s.gt_list.get()}) {
+    if (!list->flush()) throw SourceError(list->error());
+  }
   s.last_t = frame.t_s;
   ++frames_written_;
 }
@@ -107,28 +126,41 @@ void TumWriter::close() {
   Impl& s = *impl_;
   if (s.closed) return;
   s.closed = true;
-  s.rgb_list.close();
-  s.depth_list.close();
-  s.gt_list.close();
-  if (s.rgb_list.fail() || s.depth_list.fail() || s.gt_list.fail()) {
-    throw SourceError(s.folder.string() + ": error closing the list files");
+  std::string errors;
+  for (OutputFile* list : {s.rgb_list.get(), s.depth_list.get(), s.gt_list.get()}) {
+    if (!list->close()) errors += (errors.empty() ? "" : "; ") + list->error();
   }
+  if (!errors.empty()) throw SourceError(errors);
 }
 
-RecordResult record_to_tum(FrameSource& source, const std::filesystem::path& folder, std::int64_t max_frames,
-                           bool overwrite) {
+RecordResult record_to_tum(FrameSource& source,
+                           const std::filesystem::path& folder,
+                           std::int64_t max_frames,
+                           bool overwrite,
+                           const std::atomic<bool>* stop) {
   TumWriter writer(folder, overwrite);
   {
     const Intrinsics& K = source.info().intrinsics;
-    std::ofstream calib(folder / "calibration.txt");
+    std::ostringstream calib;
     calib << "# fx fy cx cy (pixels) of " << source.info().uri << "\n"
           << K.fx << ' ' << K.fy << ' ' << K.cx << ' ' << K.cy << '\n';
+    OutputFile file((folder / "calibration.txt").string());
+    file.append(calib.str());
+    if (!file.close()) throw SourceError(file.error());
   }
   RecordResult result;
   Frame frame;
+  const InterruptWatcher watcher(source, stop);  // a source that waits (a camera) hears the stop
   while (max_frames < 0 || writer.frames_written() < max_frames) {
+    if (stop != nullptr && stop->load()) {
+      result.interrupted = true;
+      break;
+    }
     const PullResult r = source.next(frame);
-    if (r.status == PullStatus::kEnd) break;
+    if (r.status == PullStatus::kEnd) {
+      result.interrupted = stop != nullptr && stop->load();
+      break;
+    }
     if (r.status == PullStatus::kFailed) {
       result.source_failed = true;
       result.failure = r.reason;

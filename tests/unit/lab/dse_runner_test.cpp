@@ -1,13 +1,17 @@
 // Running DSE samples: what one sample measures, failures recorded (not dropped), resume, and the
 // command line (worker processes, bad input rejected before any work).
+#include "slamadapt/runtime/lab/dse_runner.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include "slamadapt/profiles/dse.hpp"
-#include "slamadapt/runtime/lab/dse_runner.hpp"
 #include "slamadapt/slam/kinfu.hpp"
+#include "spawn_program.hpp"
 #include "test_data.hpp"
 
 namespace slamadapt::runtime {
@@ -185,6 +189,62 @@ TEST(DseCli, WorkerProcessesWriteSamplesFrontAndPlots) {
   EXPECT_EQ(profiles::read_results(dir / "all.csv", slam::kinfu_param_descriptions()).size(), 3u);
 }
 
+/// The pids whose parent is `parent` (from /proc/<pid>/stat's fourth field).
+std::vector<pid_t> children_of(pid_t parent) {
+  std::vector<pid_t> out;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line) || line.rfind(')') == std::string::npos) continue;
+    std::istringstream rest(line.substr(line.rfind(')') + 2));
+    char state = 0;
+    pid_t ppid = 0;
+    if (rest >> state >> ppid && ppid == parent) out.push_back(pid_t(std::stoi(name)));
+  }
+  return out;
+}
+
+/// true when `pid` is gone or a zombie (dead, waiting for whoever reaps orphans here).
+bool ended(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line) || line.rfind(')') == std::string::npos) return true;
+  return line[line.rfind(')') + 2] == 'Z';
+}
+
+TEST(DseCli, WorkersEndWithTheirParentHoweverItIsStopped) {
+  SLAMADAPT_REQUIRE_BINARY();
+  const auto dir = test::scratch_dir("cli-stop");
+  std::ofstream(dir / "space.yaml") << kTinySpace;
+  const pid_t dse =
+      test::spawn_program(binary(),
+                          {"dse",
+                           "--space",
+                           (dir / "space.yaml").string(),
+                           "--source",
+                           "synthetic:handheld?frames=400&width=160&height=120&seed=2",
+                           "--budget",
+                           "40",
+                           "--workers",
+                           "2",
+                           "--no-progress",
+                           "--out",
+                           (dir / "o").string()},
+                          dir);
+  std::vector<pid_t> workers;
+  EXPECT_TRUE(test::wait_until([&] { return (workers = children_of(dse)).size() == 2; },
+                               std::chrono::seconds(120)))
+      << "workers seen: " << workers.size() << "\n"
+      << test::slurp(dir / "stderr.txt");
+  kill(dse, SIGTERM);
+  EXPECT_EQ(test::wait_exit_within(dse, std::chrono::seconds(30)), 128 + SIGTERM);
+  for (const pid_t w : workers) {
+    EXPECT_TRUE(test::wait_until([&] { return ended(w); }, std::chrono::seconds(10)))
+        << "worker " << w << " outlived its parent";
+  }
+}
 
 // The gate in the loop: the runtime's budget gate picks the frames, and the windows hold the
 // run-time statistic (the max over the windows of the raw statistic is the stream's max).

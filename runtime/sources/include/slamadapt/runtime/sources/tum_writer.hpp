@@ -8,10 +8,11 @@
 // source reads it with `tum:FOLDER?calibration=FOLDER/calibration.txt`).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <memory>
+#include <string>
 
 #include "slamadapt/base/frame.hpp"
 #include "slamadapt/runtime/sources/source.hpp"
@@ -47,10 +48,17 @@ struct RecordResult {
   std::string last_skip_reason;
   bool source_failed = false;       ///< the source ended with kFailed (`failure` says why)
   std::string failure;
+  bool interrupted = false;  ///< ended by `stop` before the source did
 };
 
-/// Pulls up to `max_frames` frames (all when < 0) from `source` into a TUM folder.
-[[nodiscard]] RecordResult record_to_tum(FrameSource& source, const std::filesystem::path& folder,
-                                         std::int64_t max_frames = -1, bool overwrite = false);
+/// Pulls up to `max_frames` frames (all when < 0) from `source` into a TUM folder. When `*stop`
+/// becomes true (a signal handler may set it) the recording ends after the frame being written,
+/// a source that waits is interrupted, and the folder is a whole TUM sequence of what was written:
+/// the lists are flushed frame by frame, so even a killed recording names only written images.
+[[nodiscard]] RecordResult record_to_tum(FrameSource& source,
+                                         const std::filesystem::path& folder,
+                                         std::int64_t max_frames = -1,
+                                         bool overwrite = false,
+                                         const std::atomic<bool>* stop = nullptr);
 
 }  // namespace slamadapt::runtime
