@@ -7,7 +7,8 @@
 # configurations at equal SLAM CPU (+10 %): the lowest ATE among fixed rows whose CPU is at most 1.1
 # times the row's. Prints a Markdown table.
 #   scripts/envelope.sh [BUILD_DIR] [OUT_DIR] [SOURCE] [REPS] [EXTRA_RUN_FLAGS...]
-#   defaults: build/release, /tmp/envelope, tum:$DATA/tum_fr1_rpy_b, 3; e.g. EXTRA "--realtime"
+#   defaults: build/release, /tmp/envelope, tum:$DATA/tum_fr1_rpy_b, 3; e.g. EXTRA "--realtime";
+#   REPS 0 prints the table again from the runs already in OUT_DIR
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 S="${1:-$here/build/release}/runtime/slamadapt"
@@ -21,7 +22,8 @@ P="$here/profiles/shipped/kinfu-tum-fr1_rpy.yaml"
 A="--set compute_size_ratio=4 --set volume_resolution=128 --set icp_iterations_l0=4 \
 --set icp_iterations_l1=3 --set icp_iterations_l2=3 --set bilateral_filter=false"
 B="--set compute_size_ratio=2 --set volume_resolution=128"
-# name|kind|flags   (kind: fixed rows make the envelope; adaptive rows are judged against it)
+# name|kind|flags   (kind: fixed rows make the envelope; shipped singles and adaptive rows are
+# judged against it, and adaptive rows against the best single too)
 rows=(
   "default, every frame|fixed|--profiles none --gate every"
   "A, every frame|fixed|--profiles none --gate every $A"
@@ -38,7 +40,7 @@ rows=(
   "B, gate 1/3|fixed|--profiles none --keep-fraction 0.3333333333 $B"
 )
 for name in $(grep -E '^  - name: ' "$P" | sed -E 's/.*"(.*)"/\1/'); do
-  rows+=("shipped single $name|fixed|--profiles $P --initial-profile $name --no-switching")
+  rows+=("shipped single $name|single|--profiles $P --initial-profile $name --no-switching")
 done
 rows+=(
   "adaptive (shipped, no target)|adaptive|--profiles $P"
@@ -47,7 +49,7 @@ rows+=(
   "adaptive, --target-ate 0.03|adaptive|--profiles $P --target-ate 0.03"
 )
 mkdir -p "$out"
-: > "$out/rows.txt"
+[ "$reps" -gt 0 ] && : > "$out/rows.txt"
 for rep in $(seq 1 "$reps"); do
   for i in "${!rows[@]}"; do
     IFS='|' read -r name kind flags <<< "${rows[$i]}"
@@ -59,14 +61,16 @@ for rep in $(seq 1 "$reps"); do
     echo "rep $rep/$reps row $((i + 1))/${#rows[@]}: $name" >&2
   done
 done
-python3 - "$out/rows.txt" "$src" "$reps" <<'PY'
+python3 - "$out/rows.txt" "$src" <<'PY'
 import json, statistics, sys
 from collections import defaultdict
 runs = defaultdict(list)
 meta = {}
+reps = defaultdict(int)
 for line in open(sys.argv[1]):
     i, name, kind, d = line.rstrip('\n').split('|')
     meta[int(i)] = (name, kind)
+    reps[int(i)] += 1
     try:
         j = json.load(open(d + '/summary.json'))
     except (OSError, ValueError):
@@ -82,16 +86,24 @@ for i, rs in runs.items():
                    switches=statistics.median(r[5] for r in rs))
 default_cpu = rows[0]['cpu'] if 0 in rows else float('nan')
 fixed = [i for i in rows if meta[i][1] == 'fixed']
-print(f'{sys.argv[2]}: {sys.argv[3]} runs per row (SLAM CPU: the minimum; ATE: the median)\n')
-print('| configuration | SLAM CPU s | % of default | kept | lost | switches | ATE m | envelope at <= 1.1x CPU |')
-print('|---|---|---|---|---|---|---|---|')
+singles = [i for i in rows if meta[i][1] == 'single']
+def best(kinds, i):
+    under = [rows[k]['ate'] for k in kinds if k != i and rows[k]['cpu'] <= 1.1 * rows[i]['cpu']]
+    return min(under) if under else None
+def cell(value, i):
+    if value is None:
+        return '—'
+    if meta[i][1] == 'fixed':
+        return f'{value:.4f}'
+    return f"{value:.4f} ({'at or below' if rows[i]['ate'] <= value else 'above'})"
+print(f'{sys.argv[2]}: {max(reps.values())} runs per row (SLAM CPU: the minimum; ATE: the median)\n')
+print('| configuration | SLAM CPU s | % of default | kept | lost | switches | ATE m '
+      '| best fixed at <= 1.1x CPU | best shipped single at <= 1.1x CPU |')
+print('|---|---|---|---|---|---|---|---|---|')
 for i in sorted(rows):
     r = rows[i]
-    under = [rows[k]['ate'] for k in fixed if k != i and rows[k]['cpu'] <= 1.1 * r['cpu']]
-    env = f'{min(under):.4f}' if under else '—'
-    mark = ''
-    if under and meta[i][1] == 'adaptive':
-        mark = ' (at or below)' if r['ate'] <= min(under) else ' (above)'
+    single = cell(best(singles, i), i) if meta[i][1] == 'adaptive' else ''
     print(f"| {meta[i][0]} | {r['cpu']:.2f} | {100 * r['cpu'] / default_cpu:.1f} | "
-          f"{100 * r['kept']:.0f} % | {r['lost']} | {r['switches']:g} | {r['ate']:.4f} | {env}{mark} |")
+          f"{100 * r['kept']:.0f} % | {r['lost']} | {r['switches']:g} | {r['ate']:.4f} | "
+          f"{cell(best(fixed, i), i)} | {single} |")
 PY
