@@ -125,6 +125,27 @@ TEST_P(StopSignal, EndsARealTimeRunLikeSigintWithEveryOutput) {
   (void)expect_every_file_parses(out);
 }
 
+TEST(ReliabilityCli, ASecondRunIntoAFolderInUseIsRefusedAndTheFirstLosesNothing) {
+  const fs::path dir = slamadapt::test::scratch_dir("two_runs");
+  const fs::path out = dir / "out";
+  const fs::path second_dir = dir / "second";
+  fs::create_directories(second_dir);
+  const pid_t first = spawn({"run", "--realtime", "--out", out.string()}, dir);
+  ASSERT_TRUE(wait_until([&] { return lines_of(out / "frames.csv").size() > 3; }, 60s))
+      << slurp(dir / "stderr.txt");
+  const pid_t second = spawn({"run", "--out", out.string()}, second_dir);
+  EXPECT_EQ(wait_exit_within(second, 60s), 1);
+  EXPECT_NE(slurp(second_dir / "stderr.txt").find("is writing this folder"), std::string::npos)
+      << slurp(second_dir / "stderr.txt");
+  kill(first, SIGINT);
+  ASSERT_EQ(wait_exit_within(first, 30s), 0) << slurp(dir / "stderr.txt");
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(lines_of(out / "frames.csv").size(),
+            summary.at("rows_written").get<std::size_t>() + 1)
+      << "the refused run wrote nothing into the first one's files";
+  (void)expect_every_file_parses(out);
+}
+
 INSTANTIATE_TEST_SUITE_P(ReliabilityCli, StopSignal, ::testing::Values(SIGINT, SIGTERM, SIGHUP),
                          [](const ::testing::TestParamInfo<int>& p) { return std::string(sigabbrev_np(p.param)); });
 

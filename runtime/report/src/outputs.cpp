@@ -63,9 +63,16 @@ RunOutputPaths RunOutputPaths::in(const std::string& dir) {
 }
 
 RunRecorder::RunRecorder(RunOutputPaths paths) : paths_(std::move(paths)) {
-  std::error_code ec;
-  std::filesystem::create_directories(paths_.dir, ec);
-  if (ec) throw std::runtime_error(paths_.dir + ": cannot create the output folder: " + ec.message());
+  lock_ = std::make_unique<FolderLock>(paths_.dir, "this run");
+  // An earlier run's summary and plot would stand beside this run's frames until this one writes
+  // its own (and for ever when it is killed first or runs with --no-plot).
+  for (const std::string& stale :
+       {paths_.summary_json, paths_.summary_json + ".tmp", paths_.plot_png}) {
+    if (stale.empty() || stale == ".tmp") continue;
+    std::error_code ec;
+    std::filesystem::remove(stale, ec);
+    if (ec) throw std::runtime_error(stale + ": cannot remove the earlier run's file: " + ec.message());
+  }
   trajectory_ = std::make_unique<OutputFile>(paths_.trajectory);
   groundtruth_ = std::make_unique<OutputFile>(paths_.groundtruth);
   frames_ = std::make_unique<OutputFile>(paths_.frames_csv);

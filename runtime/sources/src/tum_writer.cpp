@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "slamadapt/base/folder_lock.hpp"
 #include "slamadapt/base/output_file.hpp"
 #include "slamadapt/runtime/sources/interrupt_watcher.hpp"
 #include "tum_format.hpp"
@@ -14,6 +15,7 @@
 namespace slamadapt::runtime {
 
 struct TumWriter::Impl {
+  std::unique_ptr<FolderLock> lock;  ///< first: held until the lists are closed
   std::filesystem::path folder;
   std::unique_ptr<OutputFile> rgb_list, depth_list, gt_list;
   double last_t = -INFINITY;
@@ -39,6 +41,11 @@ std::unique_ptr<OutputFile> open_list(const std::filesystem::path& path, const c
 
 TumWriter::TumWriter(const std::filesystem::path& folder, bool overwrite) : impl_(std::make_unique<Impl>()) {
   impl_->folder = folder;
+  try {
+    impl_->lock = std::make_unique<FolderLock>(folder, "this recording");
+  } catch (const std::runtime_error& e) {
+    throw SourceError(e.what());
+  }
   std::error_code ec;
   if (!overwrite && std::filesystem::exists(folder / "rgb.txt")) {
     throw SourceError(folder.string() +

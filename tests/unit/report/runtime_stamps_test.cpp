@@ -2,6 +2,7 @@
 // Unusable stamps are dropped and counted with a reason and an event; a jump is reported and does
 // not drain the battery; and no stamp, however long its digits, cuts or merges an output line.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -98,6 +99,29 @@ TEST(RuntimeStamps, MaxStampStepIsValidated) {
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o.max_stamp_step_s = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
+TEST(RunRecorder, OneRunPerFolderAndNothingLeftOfAnEarlierOne) {
+  const auto dir = test::scratch_dir("out");
+  std::ofstream(dir / "summary.json") << "{\"an\": \"earlier run\"}\n";
+  std::ofstream(dir / "plot.png") << "earlier";
+  {
+    RunRecorder first(RunOutputPaths::in(dir.string()));
+    EXPECT_FALSE(std::filesystem::exists(dir / "summary.json")) << "an earlier run's summary";
+    EXPECT_FALSE(std::filesystem::exists(dir / "plot.png")) << "an earlier run's plot";
+    try {
+      RunRecorder second(RunOutputPaths::in(dir.string()));
+      ADD_FAILURE() << "a second writer of the folder was let in";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("another slamadapt process (pid " +
+                                           std::to_string(::getpid()) + ") is writing this folder"),
+                std::string::npos)
+          << e.what();
+    }
+    first.finish();
+  }
+  EXPECT_NO_THROW({ RunRecorder third(RunOutputPaths::in(dir.string())); })
+      << "the lock ends with its run";
 }
 
 TEST(RunRecorder, StampsOfAnyLengthStayOnTheirOwnLine) {

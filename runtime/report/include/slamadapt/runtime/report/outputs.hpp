@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "slamadapt/runtime/core/events.hpp"
+#include "slamadapt/base/folder_lock.hpp"
 #include "slamadapt/base/output_file.hpp"
 #include "slamadapt/runtime/core/runtime.hpp"
 
@@ -55,8 +56,10 @@ struct RunOutputPaths {
 
 class RunRecorder final : public RuntimeObserver {
  public:
-  /// Creates `paths.dir` if needed and opens the files. Throws std::runtime_error naming the file
-  /// that cannot be written.
+  /// Creates `paths.dir` if needed, locks it (base/folder_lock.hpp: a second run into the same
+  /// folder is refused while this one lives), removes what an earlier run left that this one may
+  /// not rewrite (summary.json and its .tmp, plot.png), and opens the files. Throws
+  /// std::runtime_error naming the folder or the file that cannot be written.
   explicit RunRecorder(RunOutputPaths paths);
   ~RunRecorder() override;
 
@@ -99,6 +102,7 @@ class RunRecorder final : public RuntimeObserver {
 
   RunOutputPaths paths_;
   mutable std::mutex mutex_;
+  std::unique_ptr<FolderLock> lock_;  ///< first: held until every file is closed
   std::unique_ptr<OutputFile> trajectory_, groundtruth_, frames_, events_;
   std::int64_t last_flush_ns_ = 0;
   std::deque<Row> pending_;

@@ -21,8 +21,9 @@ namespace slamadapt::runtime {
 
 class TumWriter {
  public:
-  /// Creates `folder` (and rgb/, depth/). Throws SourceError when the folder cannot be created, or
-  /// when it already holds an rgb.txt and `overwrite` is false.
+  /// Creates `folder` (and rgb/, depth/) and locks it (base/folder_lock.hpp) while it lives. Throws
+  /// SourceError when the folder cannot be created, another process writes it, or it already holds
+  /// an rgb.txt and `overwrite` is false.
   explicit TumWriter(const std::filesystem::path& folder, bool overwrite = false);
   ~TumWriter();
   TumWriter(const TumWriter&) = delete;
