@@ -31,7 +31,15 @@ LoadResult ProfileParser::run(std::string_view text) {
   }
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(text));
+    // Every document, so that a second one (after "---") is refused, not silently ignored.
+    const std::vector<YAML::Node> documents = YAML::LoadAll(std::string(text));
+    if (documents.size() > 1) {
+      add(Severity::kError, documents[1].Mark(), "",
+          "the file holds " + std::to_string(documents.size()) +
+              " YAML documents; a profile file is one (the second starts here)");
+      return finish(std::move(result), std::nullopt);
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     add(Severity::kError, e.mark, "", "not valid YAML: " + e.msg);
     return finish(std::move(result), std::nullopt);

@@ -62,6 +62,11 @@ std::string apply_reference(DseArgs& a) {
     throw std::invalid_argument("--reference: needs a dataset folder source (tum:, icl: or a "
                                 "plain folder), not '" + a.source + "'");
   }
+  if (a.source.find("?groundtruth=") != std::string::npos ||
+      a.source.find("&groundtruth=") != std::string::npos) {
+    throw std::invalid_argument("--reference '" + a.reference + "' and the source's groundtruth= "
+                                "both name the errors' reference; give one");
+  }
   std::string file = a.reference;
   std::string said = "the trajectory " + fs::path(file).filename().string() + " (--reference FILE)";
   if (a.reference == "auto") {

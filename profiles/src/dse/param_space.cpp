@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "slamadapt/base/input_file.hpp"
 #include "slamadapt/profiles/dse.hpp"
@@ -273,7 +274,15 @@ void parse_dim(const std::string& name, const YAML::Node& node, const ParamDescr
 YAML::Node load_root(std::string_view yaml_text, Problems& problems) {
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(yaml_text));
+    // Every document, so that a second one (after "---") is refused, not silently ignored.
+    const std::vector<YAML::Node> documents = YAML::LoadAll(std::string(yaml_text));
+    if (documents.size() > 1) {
+      problems.add_line(documents[1].Mark().line + 1, "",
+                        "the file holds " + std::to_string(documents.size()) +
+                            " YAML documents; a space file is one (the second starts here)");
+      problems.throw_if_any();
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     problems.add_line(e.mark.line + 1, "", "not valid YAML: " + e.msg);
     problems.throw_if_any();

@@ -142,7 +142,7 @@ void validate_for(const std::string& uri, const SourceOptions& options) {
 }
 
 /// Cuts the query ("?key=value&key=value") off `target` and returns its keys; empty items are
-/// skipped, a later key replaces an earlier one.
+/// skipped, a key given twice is refused (neither silently wins).
 detail::QueryParams split_query(const std::string& uri, std::string& target) {
   detail::QueryParams params;
   if (const auto q = target.find('?'); q != std::string::npos) {
@@ -158,7 +158,12 @@ detail::QueryParams split_query(const std::string& uri, std::string& target) {
       if (eq == std::string::npos || eq == 0) {
         throw SourceError("source '" + uri + "': malformed option '" + item + "' (expected key=value)");
       }
-      params[item.substr(0, eq)] = item.substr(eq + 1);
+      const std::string key = item.substr(0, eq);
+      if (const auto it = params.find(key); it != params.end()) {
+        throw SourceError("source '" + uri + "': key '" + key + "' given twice ('" + it->second +
+                          "' and '" + item.substr(eq + 1) + "')");
+      }
+      params.emplace(key, item.substr(eq + 1));
     }
   }
   return params;

@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 
 #include "slamadapt/base/parse_number.hpp"
@@ -210,20 +211,24 @@ std::vector<FramePair> pair_frames(const std::string& what, const std::filesyste
   return pairs;
 }
 
-// The pose of one groundtruth.txt line (`tx ty tz qx qy qz qw`).
-Eigen::Isometry3d gt_pose(const std::string& what, const std::filesystem::path& gt_list,
+// The pose of one groundtruth.txt line (`tx ty tz qx qy qz qw`), each number by the strict parser
+// (no hex, no spaces); nullopt for a quaternion of norm 0, which TUM's tools read as "no
+// orientation" (never as the identity).
+std::optional<Eigen::Isometry3d> gt_pose(const std::string& what, const std::filesystem::path& gt_list,
                           const TumListEntry& entry) {
+  static constexpr const char* kNames[7] = {"tx", "ty", "tz", "qx", "qy", "qz", "qw"};
+  const std::string where = what + gt_list.string() + ":" + std::to_string(entry.line) + ":";
   double v[7];
   for (int f = 0; f < 7; ++f) {
-    const std::string& s = entry.fields[std::size_t(f)];
-    char* end = nullptr;
-    v[f] = std::strtod(s.c_str(), &end);
-    if (end != s.c_str() + s.size() || !std::isfinite(v[f])) {
-      throw SourceError(what + gt_list.string() + ":" + std::to_string(entry.line) +
-                        ": malformed line: field " + std::to_string(f + 2) + " '" + s +
-                        "' is not a number");
+    const std::string& field = entry.fields[std::size_t(f)];
+    const std::optional<double> value = to_number(field);
+    if (!value) {
+      throw SourceError(where + " malformed line: field " + std::to_string(f + 2) + " (" +
+                        kNames[f] + ") '" + field + "' is not a number");
     }
+    v[f] = *value;
   }
+  if (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6] < 1e-12) return std::nullopt;
   return tum_pose(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
 }
 
@@ -247,9 +252,21 @@ std::int64_t attach_ground_truth(const std::string& what, const std::filesystem:
   std::vector<double> t_frames, t_gt;
   for (const auto& p : pairs) t_frames.push_back(p.t_rgb_s);
   for (const auto& e : gt) t_gt.push_back(e.t_s);
+  std::int64_t no_orientation = 0;
+  int first_line = 0;
   for (const auto& [i, j] : associate_timestamps(t_frames, t_gt, options.max_difference_s)) {
     pairs[i].T_world_cam_gt = gt_pose(what, gt_list, gt[j]);
-    ++with_gt;
+    if (pairs[i].T_world_cam_gt) {
+      ++with_gt;
+    } else if (no_orientation++ == 0) {
+      first_line = gt[j].line;
+    }
+  }
+  if (no_orientation > 0) {
+    warnings.push_back(gt_list.string() + ":" + std::to_string(first_line) + ": " +
+                       std::to_string(no_orientation) +
+                       " ground-truth pose(s) with quaternion 0 0 0 0 (no orientation, as TUM's "
+                       "tools read them): those frames have no ground truth");
   }
   return with_gt;
 }
@@ -295,6 +312,14 @@ std::unique_ptr<FrameSource> open_tum_folder(const std::string& uri,
 
   const cv::Size size = probe_size(pairs);
   const Calibration calibration = tum_calibration(options, kind, size);
+  if (!options.pinhole && size.width * 3 != size.height * 4) {
+    info.warnings.push_back(
+        what + "images are " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+        ", not 4:3: the 640x480 preset's intrinsics (scaled by width: cx " +
+        format_number(calibration.intrinsics.cx) + ", cy " +
+        format_number(calibration.intrinsics.cy) +
+        ") do not fit them; give fx=&fy=&cx=&cy= or calibration=FILE");
+  }
   info.width = size.width;
   info.height = size.height;
   info.intrinsics = calibration.intrinsics;

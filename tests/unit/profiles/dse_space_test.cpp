@@ -112,6 +112,9 @@ TEST(DseSpace, WrongPipelineFormatOrYamlIsAnError) {
   EXPECT_NE(error_of("params: {}\n").find("format"), std::string::npos);
   EXPECT_NE(error_of("format: [unclosed\n").find("not valid YAML"), std::string::npos);
   EXPECT_NE(error_of("- 1\n- 2\n").find("expected a YAML map"), std::string::npos);
+  EXPECT_NE(error_of("format: slamadapt-space/1\npipeline: kinfu\n---\nparams: {}\n")
+                .find("the file holds 2 YAML documents; a space file is one"),
+            std::string::npos);
 }
 
 TEST(DseSpace, UnreadableFileIsAnError) {

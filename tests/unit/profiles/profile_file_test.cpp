@@ -206,6 +206,15 @@ TEST(ProfileFile, DuplicateKeysAreErrors) {
   EXPECT_EQ(d->line, 3);
 }
 
+TEST(ProfileFile, ASecondYamlDocumentIsAnErrorNotIgnored) {
+  const std::string text = std::string(kValid) + "---\nformat: slamadapt-profiles/1\n";
+  const LoadResult r = parse_profile_text(text, "two.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.report().find("the file holds 2 YAML documents; a profile file is one"),
+            std::string::npos)
+      << r.report();
+}
+
 TEST(ProfileFile, DominatedProfileIsAWarningAndTheFileLoads) {
   std::string text = kValid;
   text += R"(  - name: worse

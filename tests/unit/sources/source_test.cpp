@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "slamadapt/runtime/sources/realtime_source.hpp"
 #include "slamadapt/runtime/sources/sources.hpp"
@@ -166,6 +169,47 @@ TEST(TumWriter, RefusesToOverwriteASequence) {
   { TumWriter first(dir); }
   EXPECT_THROW(TumWriter second(dir), SourceError);
   EXPECT_NO_THROW(TumWriter third(dir, true));
+}
+
+TEST(TumWriter, TwoWritersOfOneFolderAtOnceAreRefused) {
+  const auto dir = test::scratch_dir("two_writers");
+  TumWriter first(dir, true);
+  try {
+    TumWriter second(dir, true);
+    ADD_FAILURE() << "a second writer of the folder was let in";
+  } catch (const SourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("is writing this folder"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TumSource, APoseWithoutOrientationHasNoGroundTruthAndANon43ImageIsWarnedAbout) {
+  const auto dir = test::scratch_dir("gt_zero_q");
+  auto synthetic = open_source("synthetic:handheld?width=160&height=90&frames=4&seed=3");
+  ASSERT_EQ(record_to_tum(*synthetic, dir, -1, true).frames_written, 4);
+  {
+    // TUM's tools read "qx qy qz qw = 0 0 0 0" as a pose without orientation.
+    std::ifstream in(dir / "groundtruth.txt");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    for (std::string& line : lines) {
+      if (line.empty() || line[0] == '#') continue;
+      line = line.substr(0, line.find(' ')) + " 0.1 0.2 0.3 0 0 0 0";
+      break;
+    }
+    std::ofstream out(dir / "groundtruth.txt");
+    for (const std::string& line : lines) out << line << '\n';
+  }
+  auto reread = open_source("tum:" + dir.string());
+  std::string warnings;
+  for (const std::string& w : reread->info().warnings) warnings += w + "\n";
+  EXPECT_NE(warnings.find("1 ground-truth pose(s) with quaternion 0 0 0 0"), std::string::npos)
+      << warnings;
+  EXPECT_NE(warnings.find("images are 160x90, not 4:3"), std::string::npos) << warnings;
+  Frame f;
+  ASSERT_EQ(reread->next(f).status, PullStatus::kFrame);
+  EXPECT_FALSE(f.T_world_cam_gt.has_value()) << "never the identity";
+  ASSERT_EQ(reread->next(f).status, PullStatus::kFrame);
+  EXPECT_TRUE(f.T_world_cam_gt.has_value());
 }
 
 TEST(TumWriter, RejectsStampsGoingBack) {

@@ -229,6 +229,17 @@ TEST(Synthetic, RejectsBadSourceStrings) {
   }
 }
 
+TEST(Synthetic, AKeyGivenTwiceIsRefusedNotLastWins) {
+  try {
+    (void)open_source("synthetic:handheld?frames=10&frames=2");
+    ADD_FAILURE() << "a key given twice was taken";
+  } catch (const SourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'frames' given twice ('10' and '2')"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Synthetic, SourceHasGroundTruthOnEveryFrameAndTheRequestedSize) {
   auto source = open_source("synthetic:vacuum?width=640&height=480&frames=2&noise=0");
   EXPECT_EQ(source->info().width, 640);
