@@ -66,9 +66,8 @@ RunRecorder::RunRecorder(RunOutputPaths paths) : paths_(std::move(paths)) {
   lock_ = std::make_unique<FolderLock>(paths_.dir, "this run");
   // An earlier run's summary and plot would stand beside this run's frames until this one writes
   // its own (and for ever when it is killed first or runs with --no-plot).
-  for (const std::string& stale :
-       {paths_.summary_json, paths_.summary_json + ".tmp", paths_.plot_png}) {
-    if (stale.empty() || stale == ".tmp") continue;
+  for (const std::string& stale : {paths_.summary_json, paths_.plot_png}) {
+    if (stale.empty()) continue;
     std::error_code ec;
     std::filesystem::remove(stale, ec);
     if (ec) throw std::runtime_error(stale + ": cannot remove the earlier run's file: " + ec.message());

@@ -58,7 +58,7 @@ class RunRecorder final : public RuntimeObserver {
  public:
   /// Creates `paths.dir` if needed, locks it (base/folder_lock.hpp: a second run into the same
   /// folder is refused while this one lives), removes what an earlier run left that this one may
-  /// not rewrite (summary.json and its .tmp, plot.png), and opens the files. Throws
+  /// not rewrite (summary.json, plot.png), and opens the files. Throws
   /// std::runtime_error naming the folder or the file that cannot be written.
   explicit RunRecorder(RunOutputPaths paths);
   ~RunRecorder() override;
