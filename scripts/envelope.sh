@@ -8,7 +8,7 @@
 # times the row's. Prints a Markdown table.
 #   scripts/envelope.sh [BUILD_DIR] [OUT_DIR] [SOURCE] [REPS] [EXTRA_RUN_FLAGS...]
 #   defaults: build/release, /tmp/envelope, tum:$DATA/tum_fr1_rpy_b, 3; e.g. EXTRA "--realtime";
-#   REPS 0 prints the table again from the runs already in OUT_DIR
+#   REPS 0 prints the table again from the runs already in OUT_DIR; PROFILES=FILE judges that file
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 S="${1:-$here/build/release}/runtime/slamadapt"
@@ -18,11 +18,12 @@ src="${3:-tum:$data/tum_fr1_rpy_b}"
 reps="${4:-3}"
 shift $(( $# < 4 ? $# : 4 ))
 extra=("$@")
-P="$here/profiles/shipped/kinfu-tum-fr1_rpy.yaml"
+# The profile file judged (PROFILES=FILE for another, e.g. a make-profiles front).
+P="${PROFILES:-$here/profiles/shipped/kinfu-tum-fr1_rpy.yaml}"
 A="--set compute_size_ratio=4 --set volume_resolution=128 --set icp_iterations_l0=4 \
 --set icp_iterations_l1=3 --set icp_iterations_l2=3 --set bilateral_filter=false"
 B="--set compute_size_ratio=2 --set volume_resolution=128"
-# name|kind|flags   (kind: fixed rows make the envelope; shipped singles and adaptive rows are
+# name|kind|flags   (kind: fixed rows make the envelope; the file's singles and adaptive rows are
 # judged against it, and adaptive rows against the best single too)
 rows=(
   "default, every frame|fixed|--profiles none --gate every"
@@ -40,10 +41,10 @@ rows=(
   "B, gate 1/3|fixed|--profiles none --keep-fraction 0.3333333333 $B"
 )
 for name in $(grep -E '^  - name: ' "$P" | sed -E 's/.*"(.*)"/\1/'); do
-  rows+=("shipped single $name|single|--profiles $P --initial-profile $name --no-switching")
+  rows+=("single $name|single|--profiles $P --initial-profile $name --no-switching")
 done
 rows+=(
-  "adaptive (shipped, no target)|adaptive|--profiles $P"
+  "adaptive, no target|adaptive|--profiles $P"
   "adaptive, --frame-budget-ms 14|adaptive|--profiles $P --frame-budget-ms 14"
   "adaptive, --target-ate 0.038|adaptive|--profiles $P --target-ate 0.038"
   "adaptive, --target-ate 0.03|adaptive|--profiles $P --target-ate 0.03"
@@ -98,7 +99,7 @@ def cell(value, i):
     return f"{value:.4f} ({'at or below' if rows[i]['ate'] <= value else 'above'})"
 print(f'{sys.argv[2]}: {max(reps.values())} runs per row (SLAM CPU: the minimum; ATE: the median)\n')
 print('| configuration | SLAM CPU s | % of default | kept | lost | switches | ATE m '
-      '| best fixed at <= 1.1x CPU | best shipped single at <= 1.1x CPU |')
+      '| best fixed at <= 1.1x CPU | best single at <= 1.1x CPU |')
 print('|---|---|---|---|---|---|---|---|---|')
 for i in sorted(rows):
     r = rows[i]
