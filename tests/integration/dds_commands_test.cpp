@@ -27,23 +27,39 @@ using slamadapt::test::loopback_options;
 using json = nlohmann::json;
 using namespace std::chrono_literals;
 
+/// An operator's side on the child's domain: a commander and an events monitor, connected (the
+/// bridge found and the events reader matched) or false after printing why.
+struct Operator {
+  DdsOptions o = loopback_options(env_int("DDS_DOMAIN", 0), "cmd_test");
+  DdsMonitor monitor{[this] {
+    DdsMonitorOptions mo;
+    mo.dds = o;
+    mo.state = false;
+    return mo;
+  }()};
+  DdsCommander commander{o};
+
+  bool connect() {
+    if (!commander.wait_for_bridge(10s)) {
+      std::printf("{\"error\": \"no bridge\"}\n");
+      return false;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    while (monitor.events_reader_status().matched == 0 &&
+           std::chrono::steady_clock::now() - t0 < 10s) {
+      std::this_thread::sleep_for(10ms);
+    }
+    return true;
+  }
+};
+
 /// Sends DDS_COUNT pause commands (ids 1..N, claiming to be groundstation-1) in one burst and
 /// prints how each was answered.
 int burst_role() {
-  const DdsOptions o = loopback_options(env_int("DDS_DOMAIN", 0), "cmd_test");
-  DdsMonitorOptions mo;
-  mo.dds = o;
-  mo.state = false;
-  DdsMonitor monitor(mo);
-  DdsCommander commander(o);
-  if (!commander.wait_for_bridge(10s)) {
-    std::printf("{\"error\": \"no bridge\"}\n");
-    return 1;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  while (monitor.events_reader_status().matched == 0 && std::chrono::steady_clock::now() - t0 < 10s) {
-    std::this_thread::sleep_for(10ms);
-  }
+  Operator op;
+  if (!op.connect()) return 1;
+  DdsMonitor& monitor = op.monitor;
+  DdsCommander& commander = op.commander;
   const auto count = static_cast<std::uint64_t>(env_int("DDS_COUNT", 10));
   std::map<std::uint64_t, int> answers_per_id;
   std::map<std::string, int> reasons;  // by their first two words
@@ -88,21 +104,10 @@ int burst_role() {
 /// profile name is not UTF-8 (id 3); prints, per answer, its kind, reason, and the sizes of the
 /// answer's fields and of its events.jsonl line.
 int oversized_role() {
-  const DdsOptions o = loopback_options(env_int("DDS_DOMAIN", 0), "cmd_test");
-  DdsMonitorOptions mo;
-  mo.dds = o;
-  mo.state = false;
-  DdsMonitor monitor(mo);
-  DdsCommander commander(o);
-  if (!commander.wait_for_bridge(10s)) {
-    std::printf("{\"error\": \"no bridge\"}\n");
-    return 1;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  while (monitor.events_reader_status().matched == 0 &&
-         std::chrono::steady_clock::now() - t0 < 10s) {
-    std::this_thread::sleep_for(10ms);
-  }
+  Operator op;
+  if (!op.connect()) return 1;
+  DdsMonitor& monitor = op.monitor;
+  DdsCommander& commander = op.commander;
   json answers = json::object();
   monitor.on_event([&](const AdaptationEvent& e) {
     if (e.kind != EventKind::kCommandAccepted && e.kind != EventKind::kCommandRejected) return;
