@@ -172,12 +172,18 @@ TEST(DdsSource, RepublishedKeptFramesReadBackThroughTheSource) {
   EXPECT_TRUE(std::isnan(got.depth_m(1, 1)));
 }
 
-TEST(DdsSource, BeforeTheFirstImageTheStartTimeoutIsWaitedNotTheIdleOne) {
+/// A source on domain 59 whose topics no camera publishes.
+DdsSourceOptions no_camera_options() {
   DdsSourceOptions o;
   o.dds = slamadapt::test::loopback_options(59);
   o.colour_topic = "rt/nobody/color";
   o.depth_topic = "rt/nobody/depth";
   o.use_camera_info = false;
+  return o;
+}
+
+TEST(DdsSource, BeforeTheFirstImageTheStartTimeoutIsWaitedNotTheIdleOne) {
+  DdsSourceOptions o = no_camera_options();
   o.idle_timeout_s = 0.1;
   o.start_timeout_s = 1.0;
   const auto source = make_dds_source(o);
@@ -188,11 +194,7 @@ TEST(DdsSource, BeforeTheFirstImageTheStartTimeoutIsWaitedNotTheIdleOne) {
 }
 
 TEST(DdsSource, AStopEndsAWaitForACameraWhateverTheTimeouts) {
-  DdsSourceOptions o;
-  o.dds = slamadapt::test::loopback_options(59);
-  o.colour_topic = "rt/nobody/color";
-  o.depth_topic = "rt/nobody/depth";
-  o.use_camera_info = false;
+  DdsSourceOptions o = no_camera_options();
   o.idle_timeout_s = std::numeric_limits<double>::infinity();
   o.start_timeout_s = 0.0;  // no start timeout either: without a stop it would wait for ever
   const auto source = make_dds_source(o);
