@@ -102,6 +102,17 @@ std::vector<nlohmann::json> difficulty_warnings(const fs::path& out) {
   return found;
 }
 
+/// `slamadapt run --source SOURCE --profiles FILE --gate every` into `dir`/out (its stdout and
+/// stderr in `dir`); the exit code.
+int run_every_frame(const std::string& source, const fs::path& file, const fs::path& dir) {
+  fs::create_directories(dir);
+  return slamadapt::test::wait_exit(slamadapt::test::spawn_program(
+      kProgram,
+      {"run", "--source", source, "--profiles", file.string(), "--gate", "every", "--quiet",
+       "--no-plot", "-o", (dir / "out").string()},
+      dir));
+}
+
 TEST(RunDifficulty, AStreamHarderThanTheRecordingIsWarnedAboutAndItsOwnRecordingIsNot) {
   const fs::path dir = slamadapt::test::scratch_dir("difficulty");
   // Made on the first slow stretch of the alternating stream ([0, 4) s); the stream goes on 5x
@@ -109,22 +120,7 @@ TEST(RunDifficulty, AStreamHarderThanTheRecordingIsWarnedAboutAndItsOwnRecording
   const std::string recording = "synthetic:alternating?frames=120";
   const fs::path file = file_with_difficulty_of(recording, dir);
   const fs::path fast = dir / "fast";
-  fs::create_directories(fast);
-  ASSERT_EQ(
-      slamadapt::test::wait_exit(slamadapt::test::spawn_program(kProgram,
-                                                                {"run",
-                                                                 "--source",
-                                                                 "synthetic:alternating?frames=200",
-                                                                 "--profiles",
-                                                                 file.string(),
-                                                                 "--gate",
-                                                                 "every",
-                                                                 "--quiet",
-                                                                 "--no-plot",
-                                                                 "-o",
-                                                                 (fast / "out").string()},
-                                                                fast)),
-      0)
+  ASSERT_EQ(run_every_frame("synthetic:alternating?frames=200", file, fast), 0)
       << slamadapt::test::slurp(fast / "stderr.txt");
   const auto warnings = difficulty_warnings(fast / "out");
   ASSERT_FALSE(warnings.empty()) << slamadapt::test::slurp(fast / "out" / "events.jsonl");
@@ -139,22 +135,7 @@ TEST(RunDifficulty, AStreamHarderThanTheRecordingIsWarnedAboutAndItsOwnRecording
       << "and on the console";
   // The recording the file was made on never leaves its own range.
   const fs::path same = dir / "same";
-  fs::create_directories(same);
-  ASSERT_EQ(slamadapt::test::wait_exit(slamadapt::test::spawn_program(kProgram,
-                                                                      {"run",
-                                                                       "--source",
-                                                                       recording,
-                                                                       "--profiles",
-                                                                       file.string(),
-                                                                       "--gate",
-                                                                       "every",
-                                                                       "--quiet",
-                                                                       "--no-plot",
-                                                                       "-o",
-                                                                       (same / "out").string()},
-                                                                      same)),
-            0)
-      << slamadapt::test::slurp(same / "stderr.txt");
+  ASSERT_EQ(run_every_frame(recording, file, same), 0) << slamadapt::test::slurp(same / "stderr.txt");
   EXPECT_TRUE(difficulty_warnings(same / "out").empty())
       << slamadapt::test::slurp(same / "out" / "events.jsonl");
 }
