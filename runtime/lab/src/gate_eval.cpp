@@ -34,7 +34,7 @@ std::string number_text(double v) {
 
 /// K of the throttle at keep fraction F.
 int throttle_every(double keep_fraction) {
-  return std::max(1, int(std::lround(std::min(1.0 / keep_fraction, 1e9))));  // no int overflow
+  return std::max(1, int(std::lround(1.0 / keep_fraction)));  // validate(): fraction >= 1e-6
 }
 
 // --- the index-range source -------------------------------------------------------------------
